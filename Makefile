@@ -1,0 +1,62 @@
+# jamrod: make setup | build | decks | run-case CASE=... | sweep | test | bench | clean
+SHELL := /bin/bash
+CXX ?= mpicxx
+CXXFLAGS ?= -O2 -g -Wall -Wextra -Wno-unused-parameter -std=c++11
+LIGGGHTS_INC ?= /usr/include/liggghts
+VENV := .venv
+PY := $(VENV)/bin/python
+CASE ?= 3d_half_jammed
+NP ?= 1
+J ?= 2
+
+APT_PACKAGES := liggghts libliggghts-dev libopenmpi-dev openmpi-bin
+SOURCES := $(wildcard src/*.cpp)
+HEADERS := $(wildcard src/*.h)
+
+.PHONY: setup apt venv build decks run-case sweep test bench bench-tradeoff clean
+
+setup: apt venv
+
+# Debian's LIGGGHTS 3.8.0 and OpenMPI; --no-install-recommends keeps ParaView and a desktop out.
+apt:
+	@missing=""; for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q --no-install-recommends $$missing; \
+	fi
+
+$(VENV)/.installed: pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test]'
+	touch $@
+
+venv: $(VENV)/.installed
+
+build: build/liggghts-jamrod
+
+build/liggghts-jamrod: $(SOURCES) $(HEADERS) | apt
+	@mkdir -p build
+	$(CXX) $(CXXFLAGS) -I$(LIGGGHTS_INC) -Isrc $(SOURCES) -o $@ -lliggghts
+
+decks: venv
+	$(PY) -m postproc render --all
+
+run-case: setup build
+	$(VENV)/bin/jamrod run $(CASE) --np $(NP)
+
+sweep: setup build
+	$(VENV)/bin/jamrod sweep 3d_vacuum_sweep -j $(J)
+
+test: setup build
+	$(PY) -m pytest -q
+
+bench: setup build
+	$(PY) bench/run_all.py
+
+bench-tradeoff: setup build
+	$(PY) bench/tradeoff.py
+
+clean:
+	rm -rf build runs bench/out

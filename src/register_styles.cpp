@@ -1,0 +1,37 @@
+// The one access workaround of the project.
+//
+// LIGGGHTS 3.8 has no plugin loader: fix styles are looked up in
+// Modify::fix_map, a private std::map filled at construction from the
+// style_fix.h list compiled into libliggghts. Debian ships the library
+// without our styles, so the launcher inserts them into that map before
+// the input script is read. The map is private and has no accessor; we
+// widen access for this one translation unit only. Nothing else in the
+// project touches Modify's internals.
+#include <map>
+#include <string>
+
+#define private public
+#include "modify.h"
+#undef private
+
+#include "lammps.h"
+#include "register_styles.h"
+#include "fix_chain_kelvinvoigt.h"
+#include "fix_vacuum_contact.h"
+
+namespace {
+template <typename T>
+LAMMPS_NS::Fix *create_fix(LAMMPS_NS::LAMMPS *lmp, int narg, char **arg) {
+  return new T(lmp, narg, arg);
+}
+}  // namespace
+
+namespace jamrod {
+
+void register_styles(LAMMPS_NS::LAMMPS *lmp) {
+  std::map<std::string, LAMMPS_NS::Modify::FixCreator> &fixes = *lmp->modify->fix_map;
+  fixes["chain/kelvinvoigt"] = &create_fix<LAMMPS_NS::FixChainKelvinVoigt>;
+  fixes["vacuum/contact"] = &create_fix<LAMMPS_NS::FixVacuumContact>;
+}
+
+}  // namespace jamrod
