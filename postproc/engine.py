@@ -1,0 +1,82 @@
+"""Running LIGGGHTS decks through the project's launcher, build/liggghts-jamrod.
+
+One place that knows where the launcher is and how to call it (serial or
+under mpirun), used by `jamrod run`, the sweeps, the tests and the benchmarks.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+from .errors import UserError
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def find_launcher() -> Path:
+    """Path of build/liggghts-jamrod ($JAMROD_LAUNCHER overrides); UserError if it is not built."""
+    path = Path(os.environ.get("JAMROD_LAUNCHER", REPO_ROOT / "build" / "liggghts-jamrod"))
+    if not path.is_file():
+        raise UserError(f"launcher {path} not found: run `make build` first")
+    return path
+
+
+def liggghts_command(deck: Path | str, np: int = 1, variables: dict | None = None,
+                     log: Path | str | None = "log.liggghts", screen: bool = False) -> list[str]:
+    """The command line that runs `deck` on `np` MPI ranks with `-var NAME VALUE` overrides."""
+    cmd = [str(find_launcher()), "-in", str(deck)]
+    for name, value in (variables or {}).items():
+        cmd += ["-var", str(name), str(value)]
+    cmd += ["-log", str(log) if log else "none"]
+    if not screen:
+        cmd += ["-screen", "none"]
+    if np > 1:
+        mpirun = shutil.which("mpirun")
+        if mpirun is None:
+            raise UserError("mpirun not found: install openmpi-bin (make setup)")
+        # --oversubscribe: CI machines have 2 cores; --allow-run-as-root: CI runs as root.
+        extra = ["--oversubscribe", "--allow-run-as-root"] if _is_openmpi(mpirun) else []
+        cmd = [mpirun, "-np", str(np), *extra, *cmd]
+    return cmd
+
+
+def _is_openmpi(mpirun: str) -> bool:
+    try:
+        out = subprocess.run([mpirun, "--version"], capture_output=True, text=True, timeout=30).stdout
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+    return "Open MPI" in out or "OpenRTE" in out
+
+
+def run_liggghts(deck: Path | str, cwd: Path | str, np: int = 1, variables: dict | None = None,
+                 log: str = "log.liggghts", timeout: float | None = None,
+                 stdout=None) -> subprocess.CompletedProcess:
+    """Run a deck in `cwd`; returns the CompletedProcess (stdout/stderr captured unless `stdout` given).
+
+    The deck path is taken relative to `cwd` if relative. LIGGGHTS errors give a
+    non-zero return code; the message is the last 'ERROR' line of the log or stdout.
+    """
+    cmd = liggghts_command(deck, np=np, variables=variables, log=log, screen=stdout is not None)
+    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_ALLOW_RUN_AS_ROOT="1",
+               OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    if stdout is not None:
+        return subprocess.run(cmd, cwd=cwd, env=env, stdout=stdout, stderr=subprocess.STDOUT,
+                              text=True, timeout=timeout)
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def error_message(cwd: Path | str, proc: subprocess.CompletedProcess, log: str = "log.liggghts") -> str:
+    """The LIGGGHTS 'ERROR...' line of a failed run (log first, then captured output)."""
+    texts = []
+    logpath = Path(cwd) / log
+    if logpath.is_file():
+        texts.append(logpath.read_text(errors="replace"))
+    texts += [proc.stdout or "", proc.stderr or ""]
+    for text in texts:
+        lines = [ln for ln in text.splitlines() if ln.startswith("ERROR")]
+        if lines:
+            return lines[-1].strip()
+    tail = ((proc.stderr or "") + (proc.stdout or "")).strip().splitlines()[-3:]
+    return " | ".join(tail) if tail else f"exit code {proc.returncode}"
