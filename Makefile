@@ -1,7 +1,10 @@
 # jamrod: make setup | build | decks | run-case CASE=... | sweep | test | bench | clean
 SHELL := /bin/bash
-CXX ?= mpicxx
-CXXFLAGS ?= -O2 -g -Wall -Wextra -Wno-unused-parameter -std=c++11
+# mpicxx brings MPI's include and link flags (make's built-in default CXX is g++).
+ifeq ($(origin CXX),default)
+CXX := mpicxx
+endif
+CXXFLAGS ?= -O2 -g -Wall -Wextra -Wno-unused-parameter -std=c++11 -DOMPI_SKIP_MPICXX -DMPICH_SKIP_MPICXX
 LIGGGHTS_INC ?= /usr/include/liggghts
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -38,7 +41,7 @@ build: build/liggghts-jamrod
 
 build/liggghts-jamrod: $(SOURCES) $(HEADERS) | apt
 	@mkdir -p build
-	$(CXX) $(CXXFLAGS) -I$(LIGGGHTS_INC) -Isrc $(SOURCES) -o $@ -lliggghts
+	$(CXX) $(CXXFLAGS) -isystem $(LIGGGHTS_INC) -Isrc $(SOURCES) -o $@ -lliggghts
 
 decks: venv
 	$(PY) -m postproc render --all

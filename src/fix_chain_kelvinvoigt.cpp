@@ -1,0 +1,302 @@
+/* fix chain/kelvinvoigt: the core as an ID-ordered chain with Kelvin-Voigt
+   axial bonds and discrete-elastic-rod bending. Physics: MODEL.md "Core";
+   the formulas live in rod_kernels.h and match postproc/geometry.py.
+
+   Parallel design: every rank walks the (short) chain, computes each bond or
+   bending triple that touches an atom it owns, and applies forces to its owned
+   atoms only. No reverse communication is needed, the result does not depend
+   on the decomposition, and energies are counted once (bond: by the owner of
+   its first atom; triple: by the owner of its middle atom). Ghost atoms must
+   reach two bonds away: extend_cut_ghost() asks for that. */
+
+#include "fix_chain_kelvinvoigt.h"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "group.h"
+#include "update.h"
+#include "rod_kernels.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+// Bonds may stretch before a triple loses its far ghost; 1.5x rest is generous
+// for a rod (strains of a percent) and still cheap for the ghost shell.
+const double GHOST_STRETCH_MARGIN = 1.5;
+// A bond this many times the median spacing means the IDs are not in chain order.
+const double CHAIN_ORDER_RATIO = 3.0;
+}  // namespace
+
+FixChainKelvinVoigt::FixChainKelvinVoigt(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), kbond(-1.0), cbond(-1.0), bend_EI(0.0), cbend(0.0), rest_given(-1.0),
+      energy_summed(0) {
+  bool have_kbond = false, have_cbond = false;
+  for (int iarg = 3; iarg < narg; iarg += 2) {
+    const char *key = arg[iarg];
+    if (iarg + 1 >= narg) {
+      char msg[256];
+      snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: keyword '%s' needs a value", key);
+      error->all(FLERR, msg);
+    }
+    const double value = force->numeric(FLERR, arg[iarg + 1]);
+    double *target = NULL;
+    if (strcmp(key, "kbond") == 0) { target = &kbond; have_kbond = true; }
+    else if (strcmp(key, "cbond") == 0) { target = &cbond; have_cbond = true; }
+    else if (strcmp(key, "bend") == 0) target = &bend_EI;
+    else if (strcmp(key, "cbend") == 0) target = &cbend;
+    else if (strcmp(key, "rest") == 0) target = &rest_given;
+    else {
+      char msg[256];
+      snprintf(msg, sizeof(msg),
+               "Fix chain/kelvinvoigt: unknown keyword '%s' (expected kbond, cbond, bend, cbend, rest)", key);
+      error->all(FLERR, msg);
+    }
+    if (value < 0.0 || (target == &rest_given && value == 0.0)) {
+      char msg[256];
+      snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: %s must be %s, got %g", key,
+               target == &rest_given ? "positive" : "non-negative", value);
+      error->all(FLERR, msg);
+    }
+    *target = value;
+  }
+  if (!have_kbond) error->all(FLERR, "Fix chain/kelvinvoigt: missing keyword 'kbond' (bond stiffness, N/m)");
+  if (!have_cbond) error->all(FLERR, "Fix chain/kelvinvoigt: missing keyword 'cbond' (bond damping, N s/m)");
+  if (cbend > 0.0 && bend_EI == 0.0)
+    error->all(FLERR, "Fix chain/kelvinvoigt: cbend needs bending on ('bend EI' with EI > 0)");
+
+  scalar_flag = 1;
+  vector_flag = 1;
+  size_vector = 2;
+  global_freq = 1;
+  extscalar = 1;
+  extvector = 1;
+  energy_local[0] = energy_local[1] = 0.0;
+  energy_total[0] = energy_total[1] = 0.0;
+}
+
+int FixChainKelvinVoigt::setmask() {
+  return POST_FORCE | MIN_POST_FORCE | THERMO_ENERGY;
+}
+
+void FixChainKelvinVoigt::init() {
+  if (!atom->tag_enable) error->all(FLERR, "Fix chain/kelvinvoigt: atoms need IDs (atom_modify id yes)");
+  if (atom->map_style == 0)
+    error->all(FLERR, "Fix chain/kelvinvoigt: needs an atom map; add 'atom_modify map array' before the box is created");
+  const bool damped = cbond > 0.0 || cbend > 0.0;
+  if (damped && !comm->ghost_velocity && (comm->nprocs > 1 || domain->nonperiodic == 0 ||
+                                          domain->xperiodic || domain->yperiodic || domain->zperiodic))
+    error->all(FLERR, "Fix chain/kelvinvoigt: damping needs ghost velocities ('communicate single vel yes')");
+  if (chain.empty()) {
+    build_chain();
+    measure_rest_lengths();
+  } else {
+    // The chain is fixed at the first run; a later run must see the same atoms.
+    int nmine = 0;
+    for (int i = 0; i < atom->nlocal; ++i) nmine += (atom->mask[i] & groupbit) ? 1 : 0;
+    int nall = 0;
+    MPI_Allreduce(&nmine, &nall, 1, MPI_INT, MPI_SUM, world);
+    if (nall != (int)chain.size()) {
+      char msg[256];
+      snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: chain broken: the group has %d atoms, the chain had %d",
+               nall, (int)chain.size());
+      error->all(FLERR, msg);
+    }
+  }
+  check_time_step();
+}
+
+// The group's atom IDs, gathered from all ranks and sorted: the chain order.
+void FixChainKelvinVoigt::build_chain() {
+  std::vector<int> mine;
+  for (int i = 0; i < atom->nlocal; ++i)
+    if (atom->mask[i] & groupbit) mine.push_back(atom->tag[i]);
+  int nmine = (int)mine.size();
+  std::vector<int> counts(comm->nprocs), offsets(comm->nprocs, 0);
+  MPI_Allgather(&nmine, 1, MPI_INT, &counts[0], 1, MPI_INT, world);
+  int n = 0;
+  for (int p = 0; p < comm->nprocs; ++p) { offsets[p] = n; n += counts[p]; }
+  const int nmin = bend_EI > 0.0 ? 3 : 2;
+  if (n < nmin) {
+    char msg[256];
+    snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: group '%s' has %d atoms, a chain%s needs at least %d",
+             group->names[igroup], n, bend_EI > 0.0 ? " with bending" : "", nmin);
+    error->all(FLERR, msg);
+  }
+  chain.assign(n, 0);
+  MPI_Allgatherv(nmine ? &mine[0] : NULL, nmine, MPI_INT, &chain[0], &counts[0], &offsets[0], MPI_INT, world);
+  std::sort(chain.begin(), chain.end());
+  for (int k = 1; k < n; ++k)
+    if (chain[k] == chain[k - 1]) {
+      char msg[256];
+      snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: atom ID %d appears twice in the group: IDs must be unique",
+               chain[k]);
+      error->all(FLERR, msg);
+    }
+}
+
+// Initial spacing of every bond (or the `rest` value), and the check that
+// ID order is a chain: no bond far longer than the median spacing.
+void FixChainKelvinVoigt::measure_rest_lengths() {
+  const int n = (int)chain.size();
+  std::vector<double> mine(3 * n, 0.0), xs(3 * n, 0.0);
+  for (int i = 0; i < atom->nlocal; ++i) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    const int k = (int)(std::lower_bound(chain.begin(), chain.end(), atom->tag[i]) - chain.begin());
+    double xu[3] = {atom->x[i][0], atom->x[i][1], atom->x[i][2]};
+    for (int m = 0; m < 3; ++m) mine[3 * k + m] = xu[m];
+  }
+  MPI_Allreduce(&mine[0], &xs[0], 3 * n, MPI_DOUBLE, MPI_SUM, world);
+  std::vector<double> spacing(n - 1);
+  for (int k = 0; k < n - 1; ++k) {
+    double d[3];
+    jamrod::sub3(&xs[3 * (k + 1)], &xs[3 * k], d);
+    domain->minimum_image(d);
+    spacing[k] = std::sqrt(jamrod::dot3(d, d));
+    if (spacing[k] == 0.0) {
+      char msg[256];
+      snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: atoms ID %d and %d sit at the same position", chain[k],
+               chain[k + 1]);
+      error->all(FLERR, msg);
+    }
+  }
+  std::vector<double> sorted(spacing);
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted[(n - 1) / 2];
+  for (int k = 0; k < n - 1; ++k)
+    if (spacing[k] > CHAIN_ORDER_RATIO * median) {
+      char msg[320];
+      snprintf(msg, sizeof(msg),
+               "Fix chain/kelvinvoigt: group '%s' is not a chain in atom-ID order: atoms ID %d and %d are %g m "
+               "apart, %.1f times the median spacing %g m",
+               group->names[igroup], chain[k], chain[k + 1], spacing[k], spacing[k] / median, median);
+      error->all(FLERR, msg);
+    }
+  rest = spacing;
+  if (rest_given > 0.0) rest.assign(n - 1, rest_given);
+}
+
+// Explicit integration of the chain is stable for dt < 2 (sqrt(1+z^2) - z) / w
+// (VERIFICATION.md section 3) with w the highest chain frequency: axial
+// zig-zag w^2 = 4 k / m, bending zig-zag w^2 = 16 EI / (m dx^3) (a node
+// displaced by +-a turns by 4a/dx). Warn: a deck may hold the light nodes.
+void FixChainKelvinVoigt::check_time_step() {
+  if (!atom->rmass_flag) return;
+  double mmin_local = 1e300;
+  for (int i = 0; i < atom->nlocal; ++i)
+    if (atom->mask[i] & groupbit) mmin_local = std::min(mmin_local, atom->rmass[i]);
+  double mmin = 0.0;
+  MPI_Allreduce(&mmin_local, &mmin, 1, MPI_DOUBLE, MPI_MIN, world);
+  const double dx = *std::min_element(rest.begin(), rest.end());
+  const double w2 = (4.0 * kbond + 16.0 * bend_EI / (dx * dx * dx)) / mmin;
+  if (w2 <= 0.0) return;
+  const double w = std::sqrt(w2);
+  const double zeta = (4.0 * cbond + 16.0 * cbend / (dx * dx * dx)) / (2.0 * mmin * w);
+  const double dt_crit = 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / w;
+  if (update->dt > dt_crit && comm->me == 0) {
+    char msg[256];
+    snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: time step %g s exceeds the chain's stability limit %g s",
+             update->dt, dt_crit);
+    error->warning(FLERR, msg);
+  }
+}
+
+double FixChainKelvinVoigt::extend_cut_ghost() {
+  if (rest.empty()) return 0.0;
+  return 2.0 * GHOST_STRETCH_MARGIN * *std::max_element(rest.begin(), rest.end());
+}
+
+void FixChainKelvinVoigt::setup(int vflag) { post_force(vflag); }
+void FixChainKelvinVoigt::min_setup(int vflag) { post_force(vflag); }
+void FixChainKelvinVoigt::min_post_force(int vflag) { post_force(vflag); }
+
+// Local index of chain atom k, as the image nearest to local atom `near` (if >= 0).
+int FixChainKelvinVoigt::local_index(int k, int near) {
+  int i = atom->map(chain[k]);
+  if (i >= 0 && near >= 0) i = domain->closest_image(near, i);
+  return i;
+}
+
+void FixChainKelvinVoigt::chain_broken(int k, int neighbour_k) {
+  char msg[320];
+  snprintf(msg, sizeof(msg),
+           "Fix chain/kelvinvoigt: chain broken at step " BIGINT_FORMAT ": atom ID %d, bonded to atom ID %d, is "
+           "missing (lost from the box, deleted, or beyond the ghost cutoff: raise 'comm_modify cutoff')",
+           update->ntimestep, chain[k], chain[neighbour_k]);
+  error->one(FLERR, msg);
+}
+
+void FixChainKelvinVoigt::post_force(int) {
+  double **x = atom->x, **v = atom->v, **f = atom->f;
+  const int nlocal = atom->nlocal;
+  const int n = (int)chain.size();
+  energy_local[0] = energy_local[1] = 0.0;
+  energy_summed = 0;
+
+  for (int k = 0; k + 1 < n; ++k) {
+    int a = atom->map(chain[k]), b = atom->map(chain[k + 1]);
+    const bool own_a = a >= 0 && a < nlocal, own_b = b >= 0 && b < nlocal;
+    if (!own_a && !own_b) continue;
+    if (a < 0) chain_broken(k, k + 1);
+    if (b < 0) chain_broken(k + 1, k);
+    if (own_a) b = domain->closest_image(a, b);
+    else a = domain->closest_image(b, a);
+    double fa[3] = {0, 0, 0}, fb[3] = {0, 0, 0};
+    const double e = jamrod::kelvin_voigt_bond(x[a], x[b], v[a], v[b], kbond, cbond, rest[k], fa, fb);
+    if (own_a) {
+      for (int m = 0; m < 3; ++m) f[a][m] += fa[m];
+      energy_local[0] += e;
+    }
+    if (own_b)
+      for (int m = 0; m < 3; ++m) f[b][m] += fb[m];
+  }
+
+  if (bend_EI > 0.0) {
+    for (int k = 1; k + 1 < n; ++k) {
+      const int b = atom->map(chain[k]);
+      int a = atom->map(chain[k - 1]), c = atom->map(chain[k + 1]);
+      const bool own_a = a >= 0 && a < nlocal, own_b = b >= 0 && b < nlocal, own_c = c >= 0 && c < nlocal;
+      if (!own_a && !own_b && !own_c) continue;
+      if (b < 0) chain_broken(k, own_a ? k - 1 : k + 1);
+      if (a < 0) chain_broken(k - 1, k);
+      if (c < 0) chain_broken(k + 1, k);
+      a = domain->closest_image(b, a);
+      c = domain->closest_image(b, c);
+      jamrod::Binormal B;
+      jamrod::binormal(x[a], x[b], x[c], B);
+      const double lsum = rest[k - 1] + rest[k];
+      double fa[3] = {0, 0, 0}, fb[3] = {0, 0, 0}, fc[3] = {0, 0, 0};
+      const double e = jamrod::der_bending(B, bend_EI, lsum, fa, fb, fc);
+      if (cbend > 0.0) jamrod::der_bending_damping(B, v[a], v[b], v[c], cbend, lsum, fa, fb, fc);
+      if (own_b) energy_local[1] += e;
+      for (int m = 0; m < 3; ++m) {
+        if (own_a) f[a][m] += fa[m];
+        if (own_b) f[b][m] += fb[m];
+        if (own_c) f[c][m] += fc[m];
+      }
+    }
+  }
+}
+
+double FixChainKelvinVoigt::compute_scalar() {
+  return compute_vector(0) + compute_vector(1);
+}
+
+double FixChainKelvinVoigt::compute_vector(int i) {
+  if (!energy_summed) {
+    MPI_Allreduce(energy_local, energy_total, 2, MPI_DOUBLE, MPI_SUM, world);
+    energy_summed = 1;
+  }
+  return energy_total[i];
+}

@@ -1,0 +1,57 @@
+/* fix chain/kelvinvoigt: the soft core as a chain of particles.
+
+   fix ID group chain/kelvinvoigt kbond K cbond C [bend EI] [cbend C] [rest L0]
+
+   The group's atoms, in ascending atom-ID order, are joined by Kelvin-Voigt
+   axial bonds (K in N/m, C in N s/m); with `bend EI` (N m^2) every interior
+   node also carries discrete-elastic-rod bending, with optional bending
+   damping `cbend` (N m^2 s). Rest lengths: the initial spacing of each bond,
+   or L0 (m) for all with `rest`. Global scalar: elastic energy (J);
+   vector: [1] stretching, [2] bending energy (J).
+*/
+#ifdef FIX_CLASS
+
+FixStyle(chain/kelvinvoigt,FixChainKelvinVoigt)
+
+#else
+
+#ifndef LMP_FIX_CHAIN_KELVINVOIGT_H
+#define LMP_FIX_CHAIN_KELVINVOIGT_H
+
+#include <vector>
+
+#include "fix.h"
+
+namespace LAMMPS_NS {
+
+class FixChainKelvinVoigt : public Fix {
+ public:
+  FixChainKelvinVoigt(class LAMMPS *, int, char **);
+  int setmask();
+  void init();
+  void setup(int);
+  void min_setup(int);
+  void post_force(int);
+  void min_post_force(int);
+  double compute_scalar();
+  double compute_vector(int);
+  double extend_cut_ghost();
+
+ protected:
+  double kbond, cbond, bend_EI, cbend, rest_given;
+  std::vector<int> chain;          // atom IDs in chain order
+  std::vector<double> rest;        // rest length of bond k (chain[k], chain[k+1])
+  double energy_local[2], energy_total[2];
+  int energy_summed;
+
+  void build_chain();
+  void measure_rest_lengths();
+  void check_time_step();
+  int local_index(int k, int near);
+  void chain_broken(int k, int neighbour_k);
+};
+
+}  // namespace LAMMPS_NS
+
+#endif
+#endif
