@@ -1,0 +1,256 @@
+"""Read LIGGGHTS/LAMMPS ``dump custom`` files (plain, or gzip by the ``.gz`` suffix) into a Trajectory.
+
+How it reads (lammpsio-style, no per-line Python): the file is read once into
+memory, the frame headers (``ITEM: TIMESTEP`` ... ``ITEM: ATOMS <columns>``)
+are located with byte searches, and *all* atom lines of the file are then
+parsed by a single ``pandas.read_csv`` call (C parser) that skips the header
+lines. Every column of the ``ITEM: ATOMS`` header is kept, unknown ones
+(``radius``, ``f_vac``, ``c_*``...) included, and atoms are sorted by id in
+every frame. Throughput is ~150-200 MB/s on one core (bench/bench_postproc.py).
+
+Frames whose atom count or id set changes (atoms lost from the box, inserted
+later) are supported: the trajectory holds the union of all ids and an atom
+absent from a frame is NaN there (a warning says so). A final frame cut short
+(a run killed while writing) is dropped with a warning; any other malformed
+line is a `UserError` naming the file and the line.
+"""
+from __future__ import annotations
+
+import gzip
+import io
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .errors import UserError
+from .trajectory import Trajectory
+
+_POSITION_SETS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
+
+
+def _read_bytes(path: Path) -> bytes:
+    try:
+        if path.suffix == ".gz":
+            with gzip.open(path, "rb") as fh:
+                return fh.read()
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise UserError(f"{path}: no such dump file") from None
+    except IsADirectoryError:
+        raise UserError(f"{path}: is a folder, not a dump file") from None
+    except (OSError, EOFError, gzip.BadGzipFile) as exc:
+        raise UserError(f"{path}: cannot read dump ({exc})") from None
+
+
+class _Frame:
+    __slots__ = ("step", "n", "box", "columns", "start", "end", "line", "header_lines")
+
+
+def _scan_frames(buf: bytes, path: Path) -> list[_Frame]:
+    """Locate every frame: its header values and the byte/line span of its atom block."""
+    frames: list[_Frame] = []
+    pos = 0
+    line_no = 0  # 0-based line number of `pos`
+    size = len(buf)
+
+    def bad(lineno: int, what: str):
+        raise UserError(f"{path}: line {lineno + 1}: {what}")
+
+    def next_line(p: int):
+        e = buf.find(b"\n", p)
+        if e < 0:
+            e = size
+        return buf[p:e].strip(), e + 1
+
+    while pos < size:
+        if not buf.startswith(b"ITEM:", pos):
+            if not buf[pos:pos + 200].strip():
+                break  # trailing blank lines
+            line, _ = next_line(pos)
+            bad(line_no, f"expected an 'ITEM:' header line, found {line[:60]!r}")
+        fr = _Frame()
+        fr.step, fr.n, fr.box, fr.columns = None, None, None, None
+        frame_line0 = line_no
+        p, ln = pos, line_no
+        while True:
+            if p >= size:
+                bad(ln, "file ends inside a frame header")
+            line, p2 = next_line(p)
+            if not line.startswith(b"ITEM:"):
+                bad(ln, f"expected an 'ITEM:' header line, found {line[:60]!r}")
+            key = line[5:].strip()
+            p, ln = p2, ln + 1
+            if key.startswith(b"ATOMS"):
+                fr.columns = [c.decode() for c in key.split()[1:]]
+                break
+            try:
+                if key == b"TIMESTEP":
+                    val, p = next_line(p)
+                    fr.step = int(val.split()[0])
+                    ln += 1
+                elif key == b"NUMBER OF ATOMS":
+                    val, p = next_line(p)
+                    fr.n = int(val.split()[0])
+                    ln += 1
+                elif key.startswith(b"BOX BOUNDS"):
+                    rows = []
+                    for _ in range(3):
+                        val, p = next_line(p)
+                        rows.append([float(v) for v in val.split()[:2]])
+                        ln += 1
+                    fr.box = rows
+                else:  # ITEM: UNITS, ITEM: TIME ...: one value line each
+                    _, p = next_line(p)
+                    ln += 1
+            except (ValueError, IndexError):
+                bad(ln, f"cannot read the value of 'ITEM: {key.decode(errors='replace')}'")
+        if fr.step is None or fr.n is None:
+            bad(frame_line0, "frame header lacks 'ITEM: TIMESTEP' or 'ITEM: NUMBER OF ATOMS'")
+        if not fr.columns:
+            bad(ln - 1, "'ITEM: ATOMS' line names no columns")
+        fr.start, fr.line, fr.header_lines = p, ln, ln - frame_line0
+        nxt = buf.find(b"\nITEM:", p - 1)
+        end = size if nxt < 0 else nxt + 1
+        fr.end = end
+        n_lines = buf.count(b"\n", p, end)
+        if end > p and buf[end - 1:end] != b"\n":
+            n_lines += 1  # last line without newline
+        if n_lines != fr.n:
+            if nxt < 0 and n_lines < fr.n:
+                warnings.warn(f"{path}: last frame (step {fr.step}) is truncated ({n_lines} of {fr.n} atom lines): dropped")
+                break
+            bad(ln, f"frame at step {fr.step} declares {fr.n} atoms but has {n_lines} atom lines")
+        frames.append(fr)
+        pos, line_no = end, ln + n_lines
+    return frames
+
+
+def _locate_bad_line(buf: bytes, frames, ncol: int):
+    """Error path only: the first atom line that does not hold `ncol` numbers, as (line, text)."""
+    for fr in frames:
+        for k, raw in enumerate(buf[fr.start:fr.end].split(b"\n")[:fr.n]):
+            fields = raw.split()
+            try:
+                ok = len(fields) == ncol and len([float(f) for f in fields]) == ncol
+            except ValueError:
+                ok = False
+            if not ok:
+                return fr.line + k, raw.decode(errors="replace")[:80]
+    return None, None
+
+
+def _parse_atoms(buf: bytes, frames, ncol: int, path: Path) -> np.ndarray:
+    """All atom lines of all frames in one C-parser call, (sum n, ncol) float64."""
+    import pandas as pd
+
+    total = sum(fr.n for fr in frames)
+    if total == 0:
+        return np.empty((0, ncol))
+    skip = []
+    for fr in frames:
+        skip.extend(range(fr.line - fr.header_lines, fr.line))
+    # Fast path: single-space separators (what LAMMPS writes, trailing space included).
+    first = buf[frames[0].start:buf.find(b"\n", frames[0].start)]
+    simple = not first.startswith(b" ") and b"  " not in first.rstrip() and b"\t" not in first
+    for sep in ((" ", r"\s+") if simple else (r"\s+",)):
+        try:
+            df = pd.read_csv(io.BytesIO(buf), sep=sep, header=None, skiprows=set(skip), nrows=total,
+                             usecols=range(ncol), dtype=np.float64, engine="c", skip_blank_lines=False)
+        except (ValueError, pd.errors.ParserError, IndexError) as exc:
+            lineno, text = _locate_bad_line(buf, frames, ncol)
+            if lineno is not None:
+                raise UserError(f"{path}: line {lineno + 1}: expected {ncol} numbers, found {text!r}") from None
+            if sep == " ":
+                continue
+            raise UserError(f"{path}: unreadable atom lines ({exc})") from None
+        data = df.to_numpy()
+        if data.shape[0] != total:
+            raise UserError(f"{path}: read {data.shape[0]} atom lines, the headers declare {total}")
+        if sep == " " and np.isnan(data).any():
+            continue  # irregular spacing shifted fields: parse again splitting on any whitespace
+        return data
+    return data
+
+
+def read_dump(path, dt: float | None = None) -> Trajectory:
+    """Read a custom dump into a `Trajectory` (every column kept, atoms sorted by id).
+
+    Parameters
+    ----------
+    path : str or Path
+        Dump file; gzip-compressed when the name ends in ``.gz``.
+    dt : float, optional
+        Timestep in s, so that ``traj.times = traj.steps * dt``; a run folder's
+        ``params.json`` has it. Without it ``traj.times`` is None.
+
+    Raises
+    ------
+    UserError
+        Missing or unreadable file, malformed frame (file and line named),
+        no ``id`` column, or frames whose column headers differ.
+    """
+    path = Path(path)
+    buf = _read_bytes(path)
+    frames = _scan_frames(buf, path)
+    if not frames:
+        raise UserError(f"{path}: no frames (no complete 'ITEM: TIMESTEP' ... 'ITEM: ATOMS' block)")
+    columns = frames[0].columns
+    for fr in frames[1:]:
+        if fr.columns != columns:
+            raise UserError(f"{path}: line {fr.line}: columns change at step {fr.step} "
+                            f"({' '.join(fr.columns)} instead of {' '.join(columns)})")
+    if "id" not in columns:
+        raise UserError(f"{path}: dump has no column 'id' (columns: {' '.join(columns)})")
+    ncol = len(columns)
+    iid = columns.index("id")
+    data = _parse_atoms(buf, frames, ncol, path)
+    del buf
+
+    counts = np.array([fr.n for fr in frames])
+    steps = np.array([fr.step for fr in frames], dtype=np.int64)
+    box = np.array([fr.box if fr.box is not None else [[np.nan, np.nan]] * 3 for fr in frames], dtype=float)
+
+    if np.all(counts == counts[0]):
+        arr = data.reshape(len(frames), counts[0], ncol)
+        idcol = arr[:, :, iid]
+        if not np.all(idcol[:, 1:] > idcol[:, :-1]):
+            order = np.argsort(idcol, axis=1, kind="stable")
+            arr = np.take_along_axis(arr, order[:, :, None], axis=1)
+            idcol = arr[:, :, iid]
+        if counts[0] > 1 and np.any(idcol[:, 1:] == idcol[:, :-1]):
+            k = int(np.nonzero(np.any(idcol[:, 1:] == idcol[:, :-1], axis=1))[0][0])
+            raise UserError(f"{path}: duplicate atom ids in the frame at step {steps[k]}")
+        same = np.array_equal(idcol, np.broadcast_to(idcol[:1], idcol.shape))
+    else:
+        same = False
+    if same:
+        ids = idcol[0].astype(np.int64)
+    else:
+        # Changing atom set: union of ids, NaN where an atom is absent.
+        all_ids = np.unique(data[:, iid])
+        arr_out = np.full((len(frames), len(all_ids), ncol), np.nan)
+        offsets = np.concatenate([[0], np.cumsum(counts)])
+        for k in range(len(frames)):  # per frame, not per line
+            block = data[offsets[k]:offsets[k + 1]]
+            where = np.searchsorted(all_ids, block[:, iid])
+            if len(np.unique(where)) != len(where):
+                raise UserError(f"{path}: duplicate atom ids in the frame at step {steps[k]}")
+            arr_out[k, where] = block
+        arr, ids = arr_out, all_ids.astype(np.int64)
+        warnings.warn(f"{path}: the atom set changes between frames ({counts.min()}..{counts.max()} atoms); "
+                      "atoms absent from a frame are NaN there")
+
+    position_columns = ("x", "y", "z")
+    for names in _POSITION_SETS:
+        if all(n in columns for n in names):
+            position_columns = names
+            break
+    if position_columns[0] in ("xs", "xsu"):
+        # scaled coordinates of an orthogonal box: x = lo + s (hi - lo)
+        lo, hi = box[:, :, 0], box[:, :, 1]
+        xyz = lo[:, None, :] + arr[:, :, [columns.index(c) for c in position_columns]] * (hi - lo)[:, None, :]
+        arr = np.concatenate([arr, xyz], axis=2)
+        columns = columns + ["x", "y", "z"]
+        position_columns = ("x", "y", "z")
+    return Trajectory(steps, ids, columns, arr, dt=dt, box=box, source=path, position_columns=position_columns)
