@@ -1,15 +1,89 @@
+/* fix vacuum/contact: contact stiffness scaled by a vacuum level.
+
+   fix ID group vacuum/contact kbase K gain G level V [region REG level V]...
+       [mix max|mean|min] [tag static|dynamic] [safety S]
+
+   k(v) = kbase (1 + gain v) (N/m) for every contact involving an atom of the
+   group, on top of `pair_style gran model hooke/stiffness tangential
+   no_history absolute_damping on` (whose kn must equal kbase). V is a number
+   in [0,1] or v_name (an equal-style variable, evaluated every step).
+   Global scalar: elastic energy of the scaled contacts (J); vector: [1]
+   number of scaled contacts, [2] mean level of the group, [3] largest overlap
+   over the smaller radius. Per-atom vector: the atom's level.
+*/
 #ifdef FIX_CLASS
+
 FixStyle(vacuum/contact,FixVacuumContact)
+
 #else
+
 #ifndef LMP_FIX_VACUUM_CONTACT_H
 #define LMP_FIX_VACUUM_CONTACT_H
+
+#include <string>
+#include <vector>
+
 #include "fix.h"
+
 namespace LAMMPS_NS {
+
 class FixVacuumContact : public Fix {
  public:
-  FixVacuumContact(class LAMMPS *lmp, int narg, char **arg) : Fix(lmp, narg, arg) {}
-  int setmask() { return 0; }
+  FixVacuumContact(class LAMMPS *, int, char **);
+  ~FixVacuumContact();
+  int setmask();
+  void init();
+  void init_list(int, class NeighList *);
+  void setup(int);
+  void post_force(int);
+  double compute_scalar();
+  double compute_vector(int);
+
+  void grow_arrays(int);
+  void copy_arrays(int, int, int);
+  int pack_exchange(int, double *);
+  int unpack_exchange(int, double *);
+  int pack_comm(int, int *, double *, int, int *);
+  void unpack_comm(int, int, double *);
+  double memory_usage();
+
+ protected:
+  // A level source: a constant in [0,1] or an equal-style variable.
+  struct Level {
+    std::string text;  // as written, for messages
+    double value;
+    std::string variable;
+    int ivar;
+  };
+  enum Mix { MIX_MAX, MIX_MEAN, MIX_MIN };
+
+  double kbase, gain, safety;
+  Mix mix;
+  bool dynamic_tag, zones_assigned;
+  std::vector<Level> levels;  // [0]: default; [z]: region z-1
+  std::vector<int> iregion;   // domain region index of zone z (z >= 1)
+  std::vector<double> zone_level;
+
+  double *zone;   // per-atom zone index (double so it travels with comm buffers)
+  double *level;  // per-atom level (0 for atoms outside the group)
+
+  class NeighList *list;
+  double **kn, **gamman, **gammat, **mu;  // pair properties, per type pair
+  int ntypes_props;
+
+  double accum_local[4], accum_total[4];  // energy, contacts, level sum, max overlap ratio
+  int group_count;
+  int accum_summed;
+
+  Level parse_level(const char *text, const char *where);
+  void read_pair_properties();
+  void check_stability();
+  void update_levels();
+  int zone_of(int i);
+  double pair_level(int i, int j, int *mask) const;
 };
-}
+
+}  // namespace LAMMPS_NS
+
 #endif
 #endif

@@ -1,0 +1,518 @@
+/* fix vacuum/contact: vacuum-scaled normal stiffness of granular contacts.
+
+   Physics (MODEL.md "Vacuum level", "Contacts"): a contact involving the
+   group has normal stiffness k(v) = kbase (1 + gain v), a linear dashpot, and
+   a viscous tangential force capped by Coulomb friction on the FULL (scaled)
+   normal force -- the cap is what makes jamming stiffen.
+
+   How: LIGGGHTS 3.8 cannot take new contact models against Debian's headers,
+   so `pair gran model hooke/stiffness tangential no_history` computes every
+   contact with kn = kbase and this fix, in post_force, adds the exact
+   difference between the scaled and the base contact law for each contact
+   that involves the group:
+     normal      dF_n = kbase gain v_ij delta           (along n, on i; minus on j)
+     tangential  dF_t = -(g_full - g_base) v_tr,  g = min(gamma_t, mu |F_n| / |v_tr|)
+     torques     -c_i n x dF_t on i, -c_j n x dF_t on j  (c = r - delta/2, as the pair)
+   with the pair's own kinematics (surface_model_default.h, tangential_model_
+   no_history.h of LIGGGHTS 3.8), so pair + fix equals the scaled law to
+   round-off and Newton's third law holds pair by pair.
+
+   Levels: zone 0 is the default level; zone z >= 1 is the z-th `region`
+   keyword (the last matching region wins). Each owned group atom carries its
+   zone (decided once at the first setup for `tag static`, every step for
+   `tag dynamic`); its level is the zone's value, which may be a variable.
+   Ghost atoms receive levels by forward communication. */
+
+#include "fix_vacuum_contact.h"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "fix_property_global.h"
+#include "force.h"
+#include "input.h"
+#include "memory.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "neigh_request.h"
+#include "neighbor.h"
+#include "pair_gran.h"
+#include "region.h"
+#include "update.h"
+#include "variable.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+const char *STYLE = "Fix vacuum/contact";
+// Default fraction of the critical time step a run may use. The critical step
+// is that of one isolated contact; a bead with z contacts vibrates up to
+// ~sqrt(z) faster, so half the single-contact limit leaves room for a few.
+const double DEFAULT_SAFETY = 0.5;
+}  // namespace
+
+FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), kbase(-1.0), gain(-1.0), safety(DEFAULT_SAFETY), mix(MIX_MAX), dynamic_tag(false),
+      zones_assigned(false), zone(NULL), level(NULL), list(NULL), kn(NULL), gamman(NULL), gammat(NULL), mu(NULL),
+      ntypes_props(0), group_count(0), accum_summed(0) {
+  char msg[512];
+  bool have_level = false;
+  levels.resize(1);
+  for (int iarg = 3; iarg < narg;) {
+    const char *key = arg[iarg];
+    const bool is_region = strcmp(key, "region") == 0;
+    const int nvalues = is_region ? 3 : 1;
+    if (iarg + nvalues >= narg) {
+      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs %s", STYLE, key,
+               is_region ? "a region ID, 'level' and a value" : "a value");
+      error->all(FLERR, msg);
+    }
+    const char *value = arg[iarg + 1];
+    if (strcmp(key, "kbase") == 0 || strcmp(key, "gain") == 0 || strcmp(key, "safety") == 0) {
+      const double x = force->numeric(FLERR, value);
+      if (strcmp(key, "safety") == 0) {
+        if (x <= 0.0 || x > 1.0) {
+          snprintf(msg, sizeof(msg), "%s: safety must be in (0, 1], got %g", STYLE, x);
+          error->all(FLERR, msg);
+        }
+        safety = x;
+      } else {
+        if (x < 0.0) {
+          snprintf(msg, sizeof(msg), "%s: %s must be non-negative, got %g", STYLE, key, x);
+          error->all(FLERR, msg);
+        }
+        (strcmp(key, "kbase") == 0 ? kbase : gain) = x;
+      }
+    } else if (strcmp(key, "level") == 0) {
+      levels[0] = parse_level(value, "default level");
+      have_level = true;
+    } else if (is_region) {
+      const int ir = domain->find_region(arg[iarg + 1]);
+      if (ir < 0) {
+        snprintf(msg, sizeof(msg), "%s: region '%s' does not exist (define it before the fix)", STYLE,
+                 arg[iarg + 1]);
+        error->all(FLERR, msg);
+      }
+      if (strcmp(arg[iarg + 2], "level") != 0) {
+        snprintf(msg, sizeof(msg), "%s: expected 'level' after 'region %s', got '%s'", STYLE, arg[iarg + 1],
+                 arg[iarg + 2]);
+        error->all(FLERR, msg);
+      }
+      char where[128];
+      snprintf(where, sizeof(where), "level of region %s", arg[iarg + 1]);
+      levels.push_back(parse_level(arg[iarg + 3], where));
+      iregion.push_back(ir);
+    } else if (strcmp(key, "mix") == 0) {
+      if (strcmp(value, "max") == 0) mix = MIX_MAX;
+      else if (strcmp(value, "mean") == 0) mix = MIX_MEAN;
+      else if (strcmp(value, "min") == 0) mix = MIX_MIN;
+      else {
+        snprintf(msg, sizeof(msg), "%s: mix must be max, mean or min, got '%s'", STYLE, value);
+        error->all(FLERR, msg);
+      }
+    } else if (strcmp(key, "tag") == 0) {
+      if (strcmp(value, "static") == 0) dynamic_tag = false;
+      else if (strcmp(value, "dynamic") == 0) dynamic_tag = true;
+      else {
+        snprintf(msg, sizeof(msg), "%s: tag must be static or dynamic, got '%s'", STYLE, value);
+        error->all(FLERR, msg);
+      }
+    } else {
+      snprintf(msg, sizeof(msg),
+               "%s: unknown keyword '%s' (expected kbase, gain, level, region, mix, tag, safety)", STYLE, key);
+      error->all(FLERR, msg);
+    }
+    iarg += 1 + nvalues;
+  }
+  if (kbase < 0.0) error->all(FLERR, "Fix vacuum/contact: missing keyword 'kbase' (base normal stiffness, N/m)");
+  if (gain < 0.0) error->all(FLERR, "Fix vacuum/contact: missing keyword 'gain' (dimensionless vacuum gain)");
+  if (!have_level) error->all(FLERR, "Fix vacuum/contact: missing keyword 'level' (default vacuum level, 0..1)");
+  if (!atom->sphere_flag) error->all(FLERR, "Fix vacuum/contact: needs atom_style sphere");
+
+  zone_level.assign(levels.size(), 0.0);
+  scalar_flag = 1;
+  vector_flag = 1;
+  size_vector = 3;
+  global_freq = 1;
+  extscalar = 1;
+  extvector = -1;
+  extlist = new int[3];
+  extlist[0] = 1;
+  extlist[1] = extlist[2] = 0;
+  peratom_flag = 1;
+  size_peratom_cols = 0;
+  peratom_freq = 1;
+  comm_forward = 1;
+
+  grow_arrays(atom->nmax);
+  atom->add_callback(0);
+  for (int i = 0; i < atom->nmax; ++i) zone[i] = level[i] = 0.0;
+  vector_atom = level;
+  for (int m = 0; m < 4; ++m) accum_local[m] = accum_total[m] = 0.0;
+}
+
+FixVacuumContact::~FixVacuumContact() {
+  atom->delete_callback(id, 0);
+  memory->destroy(zone);
+  memory->destroy(level);
+  memory->destroy(kn);
+  memory->destroy(gamman);
+  memory->destroy(gammat);
+  memory->destroy(mu);
+}
+
+int FixVacuumContact::setmask() { return POST_FORCE; }
+
+FixVacuumContact::Level FixVacuumContact::parse_level(const char *text, const char *where) {
+  Level L;
+  L.text = text;
+  L.value = 0.0;
+  L.ivar = -1;
+  char msg[512];
+  if (strncmp(text, "v_", 2) == 0) {
+    L.variable = text + 2;
+    return L;  // resolved (and range-checked) in init(), when variables exist
+  }
+  L.value = force->numeric(FLERR, text);
+  if (L.value < 0.0 || L.value > 1.0) {
+    snprintf(msg, sizeof(msg), "%s: %s must be in [0, 1], got %s", STYLE, where, text);
+    error->all(FLERR, msg);
+  }
+  return L;
+}
+
+void FixVacuumContact::init() {
+  char msg[512];
+  if (force->newton_pair)
+    error->all(FLERR, "Fix vacuum/contact: needs 'newton off' (it adds forces to owned atoms only)");
+  if (!comm->ghost_velocity)
+    error->all(FLERR, "Fix vacuum/contact: needs ghost velocities ('communicate single vel yes')");
+  PairGran *pair = force->pair ? dynamic_cast<PairGran *>(force->pair) : NULL;
+  if (!pair)
+    error->all(FLERR, "Fix vacuum/contact: needs pair_style gran model hooke/stiffness tangential no_history "
+                      "absolute_damping on");
+  if (!pair->contact_match("normal", "hooke/stiffness") || !pair->contact_match("tangential", "no_history") ||
+      !pair->contact_match("cohesion", "off") || !pair->contact_match("rolling_friction", "off"))
+    error->all(FLERR, "Fix vacuum/contact: the pair must be 'pair_style gran model hooke/stiffness tangential "
+                      "no_history' (no cohesion, no rolling friction) with absolute_damping on");
+  for (size_t z = 0; z < levels.size(); ++z) {
+    Level &L = levels[z];
+    if (L.variable.empty()) continue;
+    L.ivar = input->variable->find(const_cast<char *>(L.variable.c_str()));
+    if (L.ivar < 0) {
+      snprintf(msg, sizeof(msg), "%s: variable '%s' (level %s) does not exist", STYLE, L.variable.c_str(),
+               L.text.c_str());
+      error->all(FLERR, msg);
+    }
+    if (!input->variable->equalstyle(L.ivar)) {
+      snprintf(msg, sizeof(msg), "%s: variable '%s' must be equal-style", STYLE, L.variable.c_str());
+      error->all(FLERR, msg);
+    }
+  }
+  read_pair_properties();
+  check_stability();
+
+  int irequest = neighbor->request((void *)this);
+  neighbor->requests[irequest]->pair = 0;
+  neighbor->requests[irequest]->fix = 1;
+  neighbor->requests[irequest]->half = 0;
+  neighbor->requests[irequest]->gran = 1;
+}
+
+void FixVacuumContact::init_list(int, NeighList *ptr) { list = ptr; }
+
+// The pair's coefficients, per type pair, read from the same property/global
+// fixes the pair reads: one source of truth. kn must equal kbase wherever a
+// group type is involved (else the "base" contact would not be k(0)).
+void FixVacuumContact::read_pair_properties() {
+  char msg[512];
+  const int nt = atom->ntypes;
+  const char *names[4] = {"kn", "gamman_abs", "gammat_abs", "coefficientFriction"};
+  double ***targets[4] = {&kn, &gamman, &gammat, &mu};
+  for (int p = 0; p < 4; ++p) {
+    FixPropertyGlobal *prop = static_cast<FixPropertyGlobal *>(
+        modify->find_fix_property(names[p], "property/global", "peratomtypepair", 0, 0, STYLE, false));
+    if (!prop) {
+      snprintf(msg, sizeof(msg),
+               "%s: no 'fix property/global %s peratomtypepair' found (hooke/stiffness with absolute_damping on "
+               "reads kn, kt, gamman_abs, gammat_abs, coefficientFriction)",
+               STYLE, names[p]);
+      error->all(FLERR, msg);
+    }
+    if (prop->size_array_rows < nt || prop->size_array_cols < nt) {
+      snprintf(msg, sizeof(msg), "%s: property %s has %d x %d values, %d atom types need %d x %d", STYLE,
+               names[p], prop->size_array_rows, prop->size_array_cols, nt, nt, nt);
+      error->all(FLERR, msg);
+    }
+    memory->destroy(*targets[p]);
+    memory->create(*targets[p], nt + 1, nt + 1, "vacuum/contact:property");
+    for (int i = 1; i <= nt; ++i)
+      for (int j = 1; j <= nt; ++j) (*targets[p])[i][j] = prop->compute_array(i - 1, j - 1);
+  }
+  ntypes_props = nt;
+  // kn is in pressure units in LIGGGHTS; convert like the pair does.
+  for (int i = 1; i <= nt; ++i)
+    for (int j = 1; j <= nt; ++j) kn[i][j] /= force->nktv2p;
+
+  std::vector<int> mine(nt + 1, 0), present(nt + 1, 0);
+  for (int i = 0; i < atom->nlocal; ++i)
+    if (atom->mask[i] & groupbit) mine[atom->type[i]] = 1;
+  MPI_Allreduce(&mine[0], &present[0], nt + 1, MPI_INT, MPI_MAX, world);
+  for (int ti = 1; ti <= nt; ++ti) {
+    if (!present[ti]) continue;
+    for (int tj = 1; tj <= nt; ++tj)
+      if (std::fabs(kn[ti][tj] - kbase) > 1e-12 * std::max(kbase, 1.0)) {
+        snprintf(msg, sizeof(msg),
+                 "%s: kbase is %g N/m but the pair's kn for types %d-%d is %g: set kn of the group's types to "
+                 "kbase (one source of truth)",
+                 STYLE, kbase, ti, tj, kn[ti][tj]);
+        error->all(FLERR, msg);
+      }
+  }
+}
+
+// Critical time step of the stiffest contact (VERIFICATION.md section 3):
+// omega = sqrt(k(v_max) / m*), m* of the two lightest group atoms, damping
+// ratio zeta = c / (2 sqrt(k m*)); velocity Verlet with the dashpot evaluated
+// at the half-step velocity is stable for dt omega < 2 (sqrt(1 + zeta^2) - zeta).
+// A level given by a variable may reach 1 during the run: it counts as 1.
+void FixVacuumContact::check_stability() {
+  double vmax = 0.0;
+  for (size_t z = 0; z < levels.size(); ++z) vmax = std::max(vmax, levels[z].variable.empty() ? levels[z].value : 1.0);
+  const double kmax = kbase * (1.0 + gain * vmax);
+  if (kmax <= 0.0 || !atom->rmass_flag) return;
+
+  // The two lightest masses of the group (all ranks).
+  double two[2] = {1e300, 1e300};
+  for (int i = 0; i < atom->nlocal; ++i) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    const double m = atom->rmass[i];
+    if (m < two[0]) { two[1] = two[0]; two[0] = m; }
+    else if (m < two[1]) two[1] = m;
+  }
+  std::vector<double> all(2 * comm->nprocs);
+  MPI_Allgather(two, 2, MPI_DOUBLE, &all[0], 2, MPI_DOUBLE, world);
+  std::sort(all.begin(), all.end());
+  if (all[0] >= 1e300) return;  // empty group: nothing to scale
+  // A lone group atom meets something else: at worst an equal partner.
+  const double m1 = all[0], m2 = all[1] < 1e300 ? all[1] : all[0];
+  const double meff = m1 * m2 / (m1 + m2);
+
+  double cmax = 0.0;
+  for (int i = 1; i <= ntypes_props; ++i)
+    for (int j = 1; j <= ntypes_props; ++j) cmax = std::max(cmax, gamman[i][j]);
+  const double omega = std::sqrt(kmax / meff);
+  const double zeta = cmax / (2.0 * std::sqrt(kmax * meff));
+  const double dt_crit = 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / omega;
+  if (update->dt > safety * dt_crit) {
+    char msg[512];
+    snprintf(msg, sizeof(msg),
+             "%s: time step %g s exceeds %g x the critical step %g s of the stiffest contact (k = %g N/m at level "
+             "%g, m* = %g kg, damping ratio %g): use dt <= %g s or raise 'safety'",
+             STYLE, update->dt, safety, dt_crit, kmax, vmax, meff, zeta, safety * dt_crit);
+    error->all(FLERR, msg);
+  }
+}
+
+void FixVacuumContact::setup(int vflag) {
+  if (!zones_assigned) {
+    for (int i = 0; i < atom->nlocal; ++i) zone[i] = (atom->mask[i] & groupbit) ? zone_of(i) : 0;
+    zones_assigned = true;
+  }
+  post_force(vflag);
+}
+
+// The last region containing atom i decides its zone; none: the default (0).
+int FixVacuumContact::zone_of(int i) {
+  for (int z = (int)iregion.size(); z >= 1; --z)
+    if (domain->regions[iregion[z - 1]]->match(atom->x[i])) return z;
+  return 0;
+}
+
+void FixVacuumContact::update_levels() {
+  char msg[512];
+  for (size_t z = 0; z < levels.size(); ++z) {
+    const Level &L = levels[z];
+    if (L.variable.empty()) { zone_level[z] = L.value; continue; }
+    const double v = input->variable->compute_equal(L.ivar);
+    if (!(v >= 0.0 && v <= 1.0)) {
+      snprintf(msg, sizeof(msg), "%s: variable '%s' gives level %g at step " BIGINT_FORMAT ", outside [0, 1]",
+               STYLE, L.variable.c_str(), v, update->ntimestep);
+      error->all(FLERR, msg);
+    }
+    zone_level[z] = v;
+  }
+  if (dynamic_tag)
+    for (size_t z = 0; z < iregion.size(); ++z) domain->regions[iregion[z]]->prematch();
+
+  const int nlocal = atom->nlocal;
+  int *mask = atom->mask;
+  double sum = 0.0;
+  int count = 0;
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) { level[i] = 0.0; continue; }
+    if (dynamic_tag) zone[i] = zone_of(i);
+    level[i] = zone_level[(int)zone[i]];
+    sum += level[i];
+    ++count;
+  }
+  accum_local[2] = sum;
+  group_count = count;
+  comm->forward_comm_fix(this);
+}
+
+// Level of a contact between atoms i and j, at least one in the group.
+inline double FixVacuumContact::pair_level(int i, int j, int *mask) const {
+  const bool gi = mask[i] & groupbit, gj = mask[j] & groupbit;
+  if (!gj) return level[i];
+  if (!gi) return level[j];
+  if (mix == MIX_MAX) return std::max(level[i], level[j]);
+  if (mix == MIX_MIN) return std::min(level[i], level[j]);
+  return 0.5 * (level[i] + level[j]);
+}
+
+void FixVacuumContact::post_force(int) {
+  update_levels();
+
+  double **x = atom->x, **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
+  double *radius = atom->radius;
+  int *type = atom->type, *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  double energy = 0.0, contacts = 0.0, max_ratio = 0.0;
+
+  const int inum = list->inum;
+  int *ilist = list->ilist, *numneigh = list->numneigh, **firstneigh = list->firstneigh;
+  for (int ii = 0; ii < inum; ++ii) {
+    const int i = ilist[ii];
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    for (int jj = 0; jj < jnum; ++jj) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (!((mask[i] | mask[j]) & groupbit)) continue;
+      const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+      const double rsq = dx * dx + dy * dy + dz * dz;
+      const double radsum = radius[i] + radius[j];
+      if (rsq >= radsum * radsum) continue;
+
+      // Pair kinematics exactly as LIGGGHTS' default surface model: n from j to i,
+      // v_r = v_i - v_j, overlap delta = r_i + r_j - |d|, lever arms c = r - delta/2.
+      const double r = std::sqrt(rsq), rinv = 1.0 / r;
+      const double en[3] = {dx * rinv, dy * rinv, dz * rinv};
+      const double deltan = radsum - r;
+      const double vr[3] = {v[i][0] - v[j][0], v[i][1] - v[j][1], v[i][2] - v[j][2]};
+      const double vn = vr[0] * en[0] + vr[1] * en[1] + vr[2] * en[2];
+      const int ti = type[i], tj = type[j];
+      const double vij = pair_level(i, j, mask);
+      const double dk = kbase * gain * vij;
+
+      const double fn_base = kn[ti][tj] * deltan - gamman[ti][tj] * vn;
+      const double dfn = dk * deltan;
+      const double fn_full = fn_base + dfn;
+      double df[3] = {dfn * en[0], dfn * en[1], dfn * en[2]};
+
+      const double cri = radius[i] - 0.5 * deltan, crj = radius[j] - 0.5 * deltan;
+      const double gt = gammat[ti][tj], xmu = mu[ti][tj];
+      double dft[3] = {0.0, 0.0, 0.0};
+      if (gt > 0.0 && xmu > 0.0 && dk > 0.0) {
+        const double wr[3] = {(cri * omega[i][0] + crj * omega[j][0]) * rinv,
+                              (cri * omega[i][1] + crj * omega[j][1]) * rinv,
+                              (cri * omega[i][2] + crj * omega[j][2]) * rinv};
+        const double vt[3] = {vr[0] - vn * en[0], vr[1] - vn * en[1], vr[2] - vn * en[2]};
+        const double vtr[3] = {vt[0] - (dz * wr[1] - dy * wr[2]), vt[1] - (dx * wr[2] - dz * wr[0]),
+                               vt[2] - (dy * wr[0] - dx * wr[1])};
+        const double vrel = std::sqrt(vtr[0] * vtr[0] + vtr[1] * vtr[1] + vtr[2] * vtr[2]);
+        // g = min(gamma_t, mu |F_n| / |v_tr|), written as the pair writes it (no division at vrel = 0).
+        const double cap_base = xmu * std::fabs(fn_base), cap_full = xmu * std::fabs(fn_full);
+        const double g_base = cap_base < gt * vrel ? cap_base / vrel : gt;
+        const double g_full = cap_full < gt * vrel ? cap_full / vrel : gt;
+        const double dg = g_full - g_base;
+        for (int m = 0; m < 3; ++m) dft[m] = -dg * vtr[m];
+      }
+      const double tor[3] = {en[1] * dft[2] - en[2] * dft[1], en[2] * dft[0] - en[0] * dft[2],
+                             en[0] * dft[1] - en[1] * dft[0]};
+      for (int m = 0; m < 3; ++m) {
+        f[i][m] += df[m] + dft[m];
+        torque[i][m] -= cri * tor[m];
+      }
+      if (j < nlocal)
+        for (int m = 0; m < 3; ++m) {
+          f[j][m] -= df[m] + dft[m];
+          torque[j][m] -= crj * tor[m];
+        }
+
+      // A pair with a ghost partner is seen by both ranks (newton off): count it half.
+      const double w = j < nlocal ? 1.0 : 0.5;
+      energy += w * 0.5 * (kn[ti][tj] + dk) * deltan * deltan;
+      contacts += w;
+      max_ratio = std::max(max_ratio, deltan / std::min(radius[i], radius[j]));
+    }
+  }
+  accum_local[0] = energy;
+  accum_local[1] = contacts;
+  accum_local[3] = max_ratio;
+  accum_summed = 0;
+}
+
+double FixVacuumContact::compute_scalar() { return compute_vector(-1); }
+
+// index -1: energy; 0: contacts; 1: mean level; 2: max overlap ratio.
+double FixVacuumContact::compute_vector(int n) {
+  if (!accum_summed) {
+    double sums[2] = {accum_local[0], accum_local[1]}, out[2];
+    MPI_Allreduce(sums, out, 2, MPI_DOUBLE, MPI_SUM, world);
+    accum_total[0] = out[0];
+    accum_total[1] = out[1];
+    double lsum = accum_local[2], ltot = 0.0;
+    int cnt = group_count, ctot = 0;
+    MPI_Allreduce(&lsum, &ltot, 1, MPI_DOUBLE, MPI_SUM, world);
+    MPI_Allreduce(&cnt, &ctot, 1, MPI_INT, MPI_SUM, world);
+    accum_total[2] = ctot ? ltot / ctot : 0.0;
+    MPI_Allreduce(&accum_local[3], &accum_total[3], 1, MPI_DOUBLE, MPI_MAX, world);
+    accum_summed = 1;
+  }
+  if (n < 0) return accum_total[0];
+  return accum_total[n + 1];
+}
+
+void FixVacuumContact::grow_arrays(int nmax) {
+  memory->grow(zone, nmax, "vacuum/contact:zone");
+  memory->grow(level, nmax, "vacuum/contact:level");
+  vector_atom = level;
+}
+
+void FixVacuumContact::copy_arrays(int i, int j, int) {
+  zone[j] = zone[i];
+  level[j] = level[i];
+}
+
+int FixVacuumContact::pack_exchange(int i, double *buf) {
+  buf[0] = zone[i];
+  buf[1] = level[i];
+  return 2;
+}
+
+int FixVacuumContact::unpack_exchange(int nlocal, double *buf) {
+  zone[nlocal] = buf[0];
+  level[nlocal] = buf[1];
+  return 2;
+}
+
+int FixVacuumContact::pack_comm(int n, int *list_, double *buf, int, int *) {
+  for (int k = 0; k < n; ++k) buf[k] = level[list_[k]];
+  return n;
+}
+
+void FixVacuumContact::unpack_comm(int n, int first, double *buf) {
+  for (int k = 0; k < n; ++k) level[first + k] = buf[k];
+}
+
+double FixVacuumContact::memory_usage() { return 2.0 * atom->nmax * sizeof(double); }
