@@ -1,0 +1,355 @@
+"""Analysis of a run folder: tip trajectory, curvature, bond and contact energy, bead spread, k_eff.
+
+A run folder (``runs/<case>/``) holds, from the deck renderer, ``params.json``;
+from the runner, ``run.json`` (optional: case, status, n_particles, dt, steps,
+wall_s, message); from LIGGGHTS, ``dump.atoms`` (or ``dump.atoms.gz``) and
+``log.liggghts``. `analyze_run` writes next to them:
+
+- ``summary.json``   scalars (schema in docs/postproc.md)
+- ``tip.csv``        time, x, y, z, step                       (one row per dump frame)
+- ``energy.csv``     time, stretch, bend, total, contact, step (J)
+- ``curvature.csv``  time, step, s_<s_i>... : curvature (1/m) at interior node i, whose
+                     arc position along the rest core is s_i (m) (column name ``s_0.0075``)
+- ``centreline.csv`` step, time, node, s, x, y, z              (core nodes, every frame)
+
+Definitions used throughout (see docs/postproc.md):
+
+- last quarter of the run: frames with step >= step_0 + 0.75 (step_last - step_0);
+- bead spread: distance of each bead centre from the nearest segment of the core
+  centreline (the polyline through the core nodes), m;
+- effective stiffness from two runs differing only in tip load:
+  k_eff = |F_y,high - F_y,low| / |tip_y_mean_last,high - tip_y_mean_last,low|, N/m.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .errors import UserError
+
+DUMP_NAMES = ("dump.atoms", "dump.atoms.gz")
+LOG_NAME = "log.liggghts"
+SUMMARY_NAME = "summary.json"
+
+REQUIRED_SUMMARY_KEYS = ("case", "status", "n_particles", "dt", "steps", "wall_s", "tip_final", "tip_y_min",
+                         "tip_y_mean_last", "bond_energy", "curvature_max", "bead_spread")
+
+
+# ---------------------------------------------------------------------------- run folder input
+def _read_json(path: Path, required: bool):
+    if not path.is_file():
+        if required:
+            raise UserError(f"{path}: no such file")
+        return {}
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise UserError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise UserError(f"{path}: expected a JSON object")
+    return data
+
+
+def _run_dir(run_dir) -> Path:
+    run_dir = Path(run_dir)
+    if not run_dir.exists():
+        raise UserError(f"{run_dir}: no such run folder")
+    if not run_dir.is_dir():
+        raise UserError(f"{run_dir}: not a folder")
+    return run_dir
+
+
+def load_params(run_dir) -> dict:
+    """params.json of a run folder (required), with defaults for the optional keys."""
+    run_dir = _run_dir(run_dir)
+    params = _read_json(run_dir / "params.json", required=True)
+    params.setdefault("core_type", 1)
+    params.setdefault("bead_type", 2)
+    params.setdefault("bend_EI", 0.0)
+    params.setdefault("case", run_dir.name)
+    return params
+
+
+def find_dump(run_dir) -> Path | None:
+    for name in DUMP_NAMES:
+        if (Path(run_dir) / name).is_file():
+            return Path(run_dir) / name
+    return None
+
+
+# ---------------------------------------------------------------------------- geometry helpers
+def distance_to_polyline(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Distance of each point (m, 3) from the polyline through ``nodes`` (n, 3), (m,) m.
+
+    Minimum over segments of the point-to-segment distance (a single node: point distance).
+    """
+    points = np.asarray(points, dtype=float)
+    nodes = np.asarray(nodes, dtype=float)
+    if len(nodes) == 1:
+        return np.linalg.norm(points - nodes[0], axis=-1)
+    a, b = nodes[:-1], nodes[1:]  # (s, 3)
+    ab = b - a
+    ab2 = np.einsum("sk,sk->s", ab, ab)
+    ap = points[:, None, :] - a[None, :, :]  # (m, s, 3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(ab2 > 0, np.einsum("msk,sk->ms", ap, ab) / ab2, 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    closest = a[None] + t[..., None] * ab[None]
+    d = np.linalg.norm(points[:, None, :] - closest, axis=-1)
+    return np.nanmin(d, axis=1) if d.size else np.zeros(len(points))
+
+
+def last_quarter_mask(steps: np.ndarray) -> np.ndarray:
+    """Frames of the last quarter of the run: step >= step_0 + 0.75 (step_last - step_0)."""
+    steps = np.asarray(steps, dtype=float)
+    if steps.size == 0:
+        return np.zeros(0, dtype=bool)
+    return steps >= steps[0] + 0.75 * (steps[-1] - steps[0])
+
+
+def _finite(x):
+    """JSON-safe scalar: None for NaN/inf."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _vec(v):
+    return [_finite(c) for c in np.asarray(v, dtype=float).ravel()]
+
+
+def _nanstat(fn, a):
+    a = np.asarray(a, dtype=float)
+    a = a[np.isfinite(a)]
+    return _finite(fn(a)) if a.size else None
+
+
+# ---------------------------------------------------------------------------- thermo
+def thermo_table(log_path: Path):
+    """All thermo rows of a log as one DataFrame, one row per step (a repeated step keeps its last row)."""
+    import pandas as pd
+
+    from .log import read_log
+
+    tables = read_log(log_path)
+    if not tables:
+        return pd.DataFrame()
+    df = pd.concat(tables, ignore_index=True, sort=False)
+    if "Step" in df.columns:
+        df = df.drop_duplicates("Step", keep="last").sort_values("Step").reset_index(drop=True)
+    return df
+
+
+def _on_steps(df, keyword: str, steps: np.ndarray) -> np.ndarray:
+    """Thermo column ``keyword`` at the dump steps (exact step, else linear in step; NaN outside)."""
+    from .log import column
+
+    out = np.full(len(steps), np.nan)
+    if df is None or len(df) == 0 or "Step" not in df.columns:
+        return out
+    col = column(df, keyword)
+    if col is None:
+        return out
+    s = df["Step"].to_numpy(dtype=float)
+    v = col.to_numpy(dtype=float)
+    inside = (steps >= s[0]) & (steps <= s[-1])
+    out[inside] = np.interp(np.asarray(steps, dtype=float)[inside], s, v)
+    return out
+
+
+# ---------------------------------------------------------------------------- the analysis
+def analyze_run(run_dir, *, write: bool = True) -> dict:
+    """Analyse one run folder; writes summary.json and the CSV tables (unless write=False).
+
+    Returns the summary dict. A failed run (run.json status != "ok") is analysed
+    as far as its files go, and keeps its status and message.
+    """
+    import pandas as pd
+
+    from .dump import read_dump
+
+    run_dir = _run_dir(run_dir)
+    params = load_params(run_dir)
+    run = _read_json(run_dir / "run.json", required=False)
+    status = run.get("status", "unknown")
+    dt = run.get("dt", params.get("dt"))
+    summary = {
+        "case": run.get("case", params.get("case")),
+        "status": status,
+        "message": run.get("message", ""),
+        "n_particles": run.get("n_particles"),
+        "dt": _finite(dt),
+        "steps": run.get("steps", params.get("steps")),
+        "wall_s": _finite(run.get("wall_s")),
+        "tip_force": params.get("tip_force"),
+        "vacuum": params.get("vacuum"),
+        "dim": params.get("dim"),
+        "notes": [],
+    }
+    for key in ("n_frames", "t_final", "n_core", "n_beads", "tip_initial", "tip_final", "tip_y_min",
+                "tip_y_mean_last", "tip_y_std_last", "tip_mean_last", "bond_energy", "bond_energy_fix",
+                "contact_energy_final", "curvature_max", "curvature_max_s", "curvature_max_all", "bead_spread"):
+        summary[key] = None
+
+    dump_path = find_dump(run_dir)
+    if dump_path is None:
+        if status == "ok":
+            raise UserError(f"{run_dir}: no {' or '.join(DUMP_NAMES)} (the run reports status ok)")
+        summary["notes"].append("no dump: nothing to analyse beyond run.json")
+        if write:
+            _write_json(run_dir / SUMMARY_NAME, summary)
+        return summary
+
+    traj = read_dump(dump_path, dt=dt)
+    if "type" not in traj:
+        raise UserError(f"{dump_path}: dump has no column 'type' (columns: {' '.join(traj.columns)})")
+    traj.positions  # raises a UserError naming the file and column 'x' when positions are missing
+    core_type, bead_type = int(params["core_type"]), int(params["bead_type"])
+    core = traj.select(type=core_type)
+    if core.n_atoms == 0:
+        raise UserError(f"{dump_path}: no atoms of core_type {core_type} (types present: "
+                        f"{sorted(set(traj.types.tolist()))})")
+    beads = traj.select(type=bead_type)
+    if params.get("n_core") is not None and int(params["n_core"]) != core.n_atoms:
+        summary["notes"].append(f"params.json n_core = {params['n_core']} but the dump has {core.n_atoms} core atoms")
+
+    steps = traj.steps
+    times = traj.times if traj.times is not None else steps.astype(float)
+    if traj.times is None:
+        summary["notes"].append("no dt in run.json or params.json: 'time' columns hold step numbers")
+    x = core.positions  # (F, n, 3)
+    n_core = core.n_atoms
+    if params.get("rest_length") is not None and n_core >= 2:
+        rest = np.full(n_core - 1, float(params["rest_length"]))
+    else:
+        rest = core.rest_lengths() if n_core >= 2 else np.zeros(0)
+    s_nodes = np.concatenate([[0.0], np.cumsum(rest)])
+
+    tip = core.tip()
+    last = last_quarter_mask(steps)
+    summary.update({
+        "n_particles": summary["n_particles"] if summary["n_particles"] is not None else traj.n_atoms,
+        "n_frames": traj.n_frames,
+        "t_final": _finite(times[-1]),
+        "n_core": n_core,
+        "n_beads": beads.n_atoms,
+        "tip_initial": _vec(tip[0]),
+        "tip_final": _vec(tip[-1]),
+        "tip_y_min": _nanstat(np.min, tip[:, 1]),
+        "tip_y_mean_last": _nanstat(np.mean, tip[last, 1]),
+        "tip_y_std_last": _nanstat(np.std, tip[last, 1]),
+        "tip_mean_last": [_nanstat(np.mean, tip[last, k]) for k in range(3)],
+    })
+
+    # core energies (same formulas as fix chain/kelvinvoigt, from postproc.geometry)
+    if params.get("kbond") is not None and n_core >= 2:
+        energy = core.bond_energy(kbond=float(params["kbond"]), bend=float(params.get("bend_EI") or 0.0),
+                                  rest_lengths=rest)
+        stretch, bend, total = energy.stretch, energy.bend, energy.total
+        summary["bond_energy"] = {"stretch": _finite(stretch[-1]), "bend": _finite(bend[-1]),
+                                  "total": _finite(total[-1])}
+    else:
+        stretch = bend = total = np.full(traj.n_frames, np.nan)
+        summary["notes"].append("no kbond in params.json (or fewer than 2 core nodes): no bond energy")
+
+    thermo = None
+    log_path = run_dir / LOG_NAME
+    if log_path.is_file():
+        thermo = thermo_table(log_path)
+        from .log import column
+
+        fix = {}
+        for key, kw in (("stretch", "f_core[1]"), ("bend", "f_core[2]"), ("total", "f_core")):
+            c = column(thermo, kw) if len(thermo) else None
+            fix[key] = _finite(c.iloc[-1]) if c is not None and len(c) else None
+        if any(v is not None for v in fix.values()):
+            fix["step"] = int(thermo["Step"].iloc[-1])
+            summary["bond_energy_fix"] = fix
+    else:
+        summary["notes"].append(f"no {LOG_NAME}: no contact energy")
+    contact = _on_steps(thermo, "f_vac", steps)
+    summary["contact_energy_final"] = _finite(contact[-1])
+
+    if n_core >= 3:
+        kappa = core.curvature(rest_lengths=rest)  # (F, n-2)
+        s_int = s_nodes[1:-1]
+        final = kappa[-1]
+        if np.isfinite(final).any():
+            i = int(np.nanargmax(np.where(np.isfinite(final), final, -np.inf)))
+            summary["curvature_max"] = _finite(final[i])
+            summary["curvature_max_s"] = _finite(s_int[i])
+        summary["curvature_max_all"] = _nanstat(np.max, kappa)
+    else:
+        kappa, s_int = np.zeros((traj.n_frames, 0)), np.zeros(0)
+
+    if beads.n_atoms:
+        def spread(k):
+            d = distance_to_polyline(beads.positions[k], x[k][np.isfinite(x[k]).all(axis=1)])
+            return {"mean": _nanstat(np.mean, d), "max": _nanstat(np.max, d)}
+        fin, ini = spread(-1), spread(0)
+        summary["bead_spread"] = {"mean": fin["mean"], "max": fin["max"],
+                                  "initial_mean": ini["mean"], "initial_max": ini["max"]}
+
+    if status != "ok" and not np.isfinite(x[-1]).all():
+        summary["notes"].append("non-finite core positions in the last frame (the run blew up)")
+
+    if write:
+        pd.DataFrame({"time": times, "x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2], "step": steps}) \
+            .to_csv(run_dir / "tip.csv", index=False)
+        pd.DataFrame({"time": times, "stretch": stretch, "bend": bend, "total": total, "contact": contact,
+                      "step": steps}).to_csv(run_dir / "energy.csv", index=False)
+        curv = pd.DataFrame(kappa, columns=[f"s_{s:.6g}" for s in s_int])
+        curv.insert(0, "step", steps)
+        curv.insert(0, "time", times)
+        curv.to_csv(run_dir / "curvature.csv", index=False)
+        F, n = x.shape[:2]
+        pd.DataFrame({"step": np.repeat(steps, n), "time": np.repeat(times, n), "node": np.tile(np.arange(n), F),
+                      "s": np.tile(s_nodes, F), "x": x[..., 0].ravel(), "y": x[..., 1].ravel(),
+                      "z": x[..., 2].ravel()}).to_csv(run_dir / "centreline.csv", index=False)
+        summary["files"] = ["summary.json", "tip.csv", "energy.csv", "curvature.csv", "centreline.csv"]
+        _write_json(run_dir / SUMMARY_NAME, summary)
+    return summary
+
+
+def _write_json(path: Path, data: dict) -> None:
+    path.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+def load_summary(run_dir, *, refresh: bool = False) -> dict:
+    """summary.json of a run folder, running `analyze_run` first if it is missing (or refresh)."""
+    run_dir = _run_dir(run_dir)
+    path = run_dir / SUMMARY_NAME
+    if refresh or not path.is_file():
+        return analyze_run(run_dir)
+    return _read_json(path, required=True)
+
+
+def effective_stiffness(run_dir_low, run_dir_high) -> float:
+    """k_eff = |F_y,high - F_y,low| / |tip_y_mean_last,high - tip_y_mean_last,low|, N/m.
+
+    Two runs of the same segment under two tip loads (params.json ``tip_force``,
+    component y, N); the deflections are the mean tip y over the last quarter of
+    each run (summary.json ``tip_y_mean_last``, analysed if missing). A secant
+    stiffness: the tip load increment per unit tip deflection increment.
+    """
+    forces, ys = [], []
+    for d in (run_dir_low, run_dir_high):
+        params = load_params(d)
+        tf = params.get("tip_force")
+        if not isinstance(tf, (list, tuple)) or len(tf) < 2:
+            raise UserError(f"{Path(d) / 'params.json'}: no tip_force [fx, fy, fz]")
+        y = load_summary(d).get("tip_y_mean_last")
+        if y is None:
+            raise UserError(f"{d}: no finite tip_y_mean_last (no dump, or the run blew up)")
+        forces.append(float(tf[1]))
+        ys.append(float(y))
+    dF, dy = abs(forces[1] - forces[0]), abs(ys[1] - ys[0])
+    if dF == 0:
+        raise UserError(f"{run_dir_low} and {run_dir_high} have the same tip force {forces[0]} N: no stiffness")
+    if dy == 0:
+        raise UserError(f"{run_dir_low} and {run_dir_high} have the same mean tip y: infinite stiffness")
+    return dF / dy
