@@ -1,0 +1,202 @@
+"""solve a case's core quasi-statically with the Newton solver
+
+    jamrod newton CASE [--set key=value]... [--nodes N] [--law law.json] [--json]
+                       [--run RUN_DIR] [-o OUT_DIR]
+
+CASE is a case name (decks/<case>.toml) or a path. The core is the case's rod
+(same nodes and spacing as the DEM, clamp at the midpoint of the held first edge),
+loaded by gravity, the tip force and, with a sleeve, the beads' weight; its
+stiffness follows the effective-stiffness law at the case's vacuum levels
+(default gain = the case's vacuum_gain; `jamrod calibrate` fits one). Writes
+OUT_DIR/newton.json and OUT_DIR/newton.png (default OUT_DIR: RUN_DIR, else
+runs/<case>). With --run, the DEM core's final frame (RUN_DIR/dump.atoms, core
+atoms of type 1) is overlaid and compared node by node. See docs/newton.md.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def add_arguments(parser):
+    parser.add_argument("case", metavar="CASE", help="case name (decks/<case>.toml) or path to a case file")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a case key (TOML value syntax), repeatable")
+    parser.add_argument("--nodes", type=int, default=None, help="node count of the Newton rod (default: n_core)")
+    parser.add_argument("--law", default=None, metavar="LAW_JSON", help="stiffness law from `jamrod calibrate -o`")
+    parser.add_argument("--no-sleeve-mass", action="store_true", help="do not load the core with the beads' weight")
+    parser.add_argument("--json", action="store_true", help="print newton.json to stdout")
+    parser.add_argument("--run", default=None, metavar="RUN_DIR", help="DEM run folder to overlay (dump.atoms)")
+    parser.add_argument("-o", "--out", default=None, metavar="OUT_DIR", help="output folder")
+
+
+def load_case_params(case: str, overrides: dict) -> dict:
+    """Resolved case parameters: ``postproc.cases.load_case`` when present, else the TOML itself.
+
+    The fallback reads decks/<case>.toml (and its ``base`` chain) with tomllib and
+    merges the overrides; no schema check.
+    """
+    try:
+        from ..cases import load_case
+    except ImportError:  # pragma: no cover - the cases module exists in this tree
+        return _read_case_toml(case, overrides)
+    return load_case(case, overrides)
+
+
+def _read_case_toml(case: str, overrides: dict) -> dict:
+    import tomllib
+
+    from ..errors import UserError
+
+    decks = Path(__file__).resolve().parents[2] / "decks"
+    path = Path(case) if case.endswith(".toml") else decks / f"{case}.toml"
+
+    def chain(p: Path, depth=0) -> dict:
+        if not p.is_file():
+            raise UserError(f"case file {p} not found")
+        data = tomllib.loads(p.read_text())
+        base = data.pop("base", None if p.stem == "defaults" else "defaults")
+        out = chain(p.parent / f"{base}.toml", depth + 1) if base and depth < 20 and (p.parent / f"{base}.toml").is_file() else {}
+        out.update(data)
+        return out
+
+    p = chain(path)
+    p.update(overrides)
+    p["case"] = path.stem
+    if not p.get("ground", True):
+        p["ground_y"] = None
+    return p
+
+
+def _parse_sets(items) -> dict:
+    import tomllib
+
+    from ..errors import UserError
+
+    out = {}
+    for text in items:
+        if "=" not in text:
+            raise UserError(f"--set {text!r}: expected key=value")
+        key, raw = (s.strip() for s in text.split("=", 1))
+        try:
+            out[key] = tomllib.loads(f"v = {raw}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key] = raw
+    return out
+
+
+def _dem_core(run_dir: Path):
+    """Final-frame DEM core positions ``(n, 3)`` and first-frame ones, or (None, None, message)."""
+    from ..errors import UserError
+
+    dump = next((run_dir / n for n in ("dump.atoms", "dump.atoms.gz") if (run_dir / n).is_file()), None)
+    if dump is None:
+        return None, None, f"no dump.atoms in {run_dir}: overlay skipped"
+    try:
+        from .. import read_dump
+    except ImportError:
+        return None, None, "postproc.read_dump is not available: overlay skipped"
+    try:
+        core = read_dump(dump).select(type=1)
+    except UserError as exc:
+        return None, None, f"cannot read {dump}: {exc}; overlay skipped"
+    x = core.positions
+    return x[-1], x[0], None
+
+
+def _plot(path: Path, x_newton, x_dem, title: str, ground_y):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 5))
+    ax.plot(x_newton[:, 0], x_newton[:, 1], "o-", ms=3, label="Newton (quasi-static)")
+    if x_dem is not None:
+        ax.plot(x_dem[:, 0], x_dem[:, 1], "s--", ms=3, label="DEM core, final frame")
+    ax.plot(x_newton[:2, 0], x_newton[:2, 1], "ks", ms=6, label="held nodes")
+    if ground_y is not None:
+        ax.axhline(ground_y, color="0.4", lw=1, label="ground")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(title)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run(args) -> int:
+    import json
+    import time
+
+    import numpy as np
+
+    from ..errors import UserError
+    from ..newton import ConvergenceError, StiffnessLaw, solve
+    from ..newton.case import problem_from_case
+
+    params = load_case_params(args.case, _parse_sets(args.set))
+    law = None
+    if args.law:
+        try:
+            law = StiffnessLaw.load(args.law)
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise UserError(f"--law {args.law}: not a stiffness-law JSON ({exc})") from None
+    if args.nodes is not None and args.nodes < 4:
+        raise UserError(f"--nodes {args.nodes}: the rod needs at least 4 nodes")
+    try:
+        prob = problem_from_case(params, law=law, n_nodes=args.nodes, sleeve_mass=not args.no_sleeve_mass)
+    except (KeyError, ValueError) as exc:
+        raise UserError(f"case {args.case}: cannot build the Newton rod: {exc}") from None
+    case = params.get("case", Path(args.case).stem)
+    out = Path(args.out) if args.out else Path(args.run) if args.run else Path("runs") / case
+    out.mkdir(parents=True, exist_ok=True)
+
+    t0 = time.perf_counter()
+    result = {"case": case, "model": prob.info}
+    status = 0
+    try:
+        sol = solve(prob.rod, **prob.kwargs)
+        x = sol.positions + prob.offset
+        result.update(sol.to_dict())
+        result["tip"] = x[-1].tolist()
+        result["tip_y"] = float(x[-1, 1])
+    except ConvergenceError as exc:
+        sol, x = None, exc.positions + prob.offset
+        result.update(status="not converged", message=str(exc), load_factor=exc.load_factor,
+                      residual_history=exc.residual_history[-20:])
+        status = 1
+    result["wall_time_s"] = time.perf_counter() - t0
+    result["frame"] = "DEM frame: node k of the undeformed core at x = k * dx_dem; clamp at x = dx_dem / 2"
+
+    x_dem = None
+    if args.run:
+        x_dem, x_dem0, msg = _dem_core(Path(args.run))
+        if msg:
+            print(f"jamrod newton: {msg}")
+            result["dem"] = {"overlay": msg}
+        else:
+            dem = {"source": str(Path(args.run) / "dump.atoms"), "tip": x_dem[-1].tolist()}
+            if len(x_dem) == len(x) and sol is not None:
+                d = np.linalg.norm(x_dem - x, axis=1)
+                dem.update(tip_distance=float(d[-1]), max_node_distance=float(d.max()),
+                           tip_y_difference=float(x[-1, 1] - x_dem[-1, 1]))
+            else:
+                dem["note"] = f"DEM core has {len(x_dem)} nodes, Newton rod {len(x)}: no node-by-node comparison"
+            result["dem"] = dem
+
+    (out / "newton.json").write_text(json.dumps(result, indent=2) + "\n")
+    title = f"{case}: Newton" + (" (NOT converged)" if status else f", tip y = {x[-1, 1]:.4g} m")
+    _plot(out / "newton.png", x, x_dem, title, prob.info["ground_y"])
+    if args.json:
+        print(json.dumps(result, indent=2))
+    elif status:
+        print(f"jamrod newton: {case}: not converged: {result['message']} -> {out}/newton.json")
+    else:
+        extra = ""
+        if "tip_distance" in result.get("dem", {}):
+            extra = f", DEM tip {result['dem']['tip'][1]:.4g} m (distance {result['dem']['tip_distance']:.3g} m)"
+        print(f"{case}: tip ({x[-1, 0]:.4g}, {x[-1, 1]:.4g}, {x[-1, 2]:.4g}) m, {sol.iterations} iterations, "
+              f"residual {sol.residual:.2g}, energy {sol.energy:.4g} J{extra} -> {out}/newton.json")
+    return status
