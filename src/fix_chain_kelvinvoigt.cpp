@@ -25,6 +25,7 @@
 #include "error.h"
 #include "force.h"
 #include "group.h"
+#include "neighbor.h"
 #include "update.h"
 #include "rod_kernels.h"
 
@@ -228,13 +229,50 @@ int FixChainKelvinVoigt::local_index(int k, int near) {
   return i;
 }
 
-void FixChainKelvinVoigt::chain_broken(int k, int neighbour_k) {
+std::string FixChainKelvinVoigt::broken_message(int k, int neighbour_k) {
   char msg[320];
   snprintf(msg, sizeof(msg),
            "Fix chain/kelvinvoigt: chain broken at step " BIGINT_FORMAT ": atom ID %d, bonded to atom ID %d, is "
            "missing (lost from the box, deleted, or beyond the ghost cutoff: raise 'comm_modify cutoff')",
            update->ntimestep, chain[k], chain[neighbour_k]);
-  error->one(FLERR, msg);
+  return msg;
+}
+
+// Atoms only leave a rank (or its ghost shell) when it re-neighbours, so the
+// chain is checked on those steps, collectively, and the message reaches the
+// log on every rank count.
+void FixChainKelvinVoigt::check_chain_complete() {
+  const int n = (int)chain.size(), nlocal = atom->nlocal;
+  const int span = bend_EI > 0.0 ? 2 : 1;  // a triple reaches two bonds away
+  long long first = (long long)n * n;      // encoded k * n + neighbour_k, min over ranks
+  for (int k = 0; k < n; ++k) {
+    const int i = atom->map(chain[k]);
+    if (i < 0 || i >= nlocal) continue;
+    for (int d = -span; d <= span; ++d) {
+      const int kk = k + d;
+      if (d == 0 || kk < 0 || kk >= n) continue;
+      if (atom->map(chain[kk]) < 0) {
+        // name the missing atom and its bonded neighbour on the missing side
+        const int nb = d < 0 ? kk + 1 : kk - 1;
+        first = std::min(first, (long long)kk * n + nb);
+      }
+    }
+  }
+  long long all = 0;
+  MPI_Allreduce(&first, &all, 1, MPI_LONG_LONG, MPI_MIN, world);
+  if (all < (long long)n * n) error->all(FLERR, broken_message((int)(all / n), (int)(all % n)).c_str());
+}
+
+// Safety net between checks (should not trigger): error->one does not reach
+// the log file in LIGGGHTS 3.8, so write the message there and to stderr first.
+void FixChainKelvinVoigt::chain_broken(int k, int neighbour_k) {
+  const std::string msg = broken_message(k, neighbour_k);
+  fprintf(stderr, "ERROR: %s\n", msg.c_str());
+  if (logfile) {
+    fprintf(logfile, "ERROR: %s\n", msg.c_str());
+    fflush(logfile);
+  }
+  error->one(FLERR, msg.c_str());
 }
 
 void FixChainKelvinVoigt::post_force(int) {
@@ -243,6 +281,7 @@ void FixChainKelvinVoigt::post_force(int) {
   const int n = (int)chain.size();
   energy_local[0] = energy_local[1] = 0.0;
   energy_summed = 0;
+  if (neighbor->ago == 0) check_chain_complete();
 
   for (int k = 0; k + 1 < n; ++k) {
     int a = atom->map(chain[k]), b = atom->map(chain[k + 1]);

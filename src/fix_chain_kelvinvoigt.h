@@ -18,6 +18,7 @@ FixStyle(chain/kelvinvoigt,FixChainKelvinVoigt)
 #ifndef LMP_FIX_CHAIN_KELVINVOIGT_H
 #define LMP_FIX_CHAIN_KELVINVOIGT_H
 
+#include <string>
 #include <vector>
 
 #include "fix.h"
@@ -48,6 +49,8 @@ class FixChainKelvinVoigt : public Fix {
   void measure_rest_lengths();
   void check_time_step();
   int local_index(int k, int near);
+  void check_chain_complete();
+  std::string broken_message(int k, int neighbour_k);
   void chain_broken(int k, int neighbour_k);
 };
 
