@@ -1,0 +1,354 @@
+"""Case files: the parameters of one scene, read, checked and resolved to SI units.
+
+A case file is TOML in ``decks/`` (``decks/<name>.toml``) with flat keys, one per
+parameter, every one with its unit in a comment. ``base = "other_case"`` inherits
+another case's values (``decks/defaults.toml`` is the root of every case), so a
+case file states only what makes its scene different.
+
+``load_case(name_or_path, overrides)`` returns a flat dict of resolved parameters
+(SI units) that the templates, the runner, the stability check and the Newton
+solver all read. The schema below is the single list of allowed keys: a
+misspelt key, a wrong type or a value out of range raises ``UserError`` naming
+the file, the key and the problem.
+
+Resolved keys added on top of the file's (derived, never set in a file):
+``case``, ``source`` (path), ``rest_length`` (m), ``core_area`` (m^2),
+``kbond`` (N/m), ``bend_EI`` (N m^2, 0 when ``bend`` is false), ``core_node_mass``
+(kg), ``bead_mass`` (kg), ``n_beads``, ``sleeve_inner_radius``,
+``sleeve_outer_radius`` (m), ``vacuum_boundary_x`` (m), ``vacuum_level_max``,
+``steps``, ``dump_every``, ``thermo_every``, ``clamped_ids``, ``tip_id``.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .errors import UserError
+
+DECKS_DIR = Path(__file__).resolve().parent.parent / "decks"
+DEFAULTS = "defaults"
+
+CORE_TYPE = 1
+BEAD_TYPE = 2
+GROUND_TYPE = 3
+
+
+@dataclass(frozen=True)
+class Key:
+    """One case-file key: its type, unit, allowed range or choices and meaning."""
+
+    type: str                    # "int" "float" "bool" "str" "vec3"
+    unit: str
+    doc: str
+    min: float | None = None
+    max: float | None = None
+    choices: tuple = ()
+    min_open: bool = False       # min is exclusive
+
+
+SCHEMA: dict[str, Key] = {
+    # identity
+    "description": Key("str", "-", "what the scene shows"),
+    "dim": Key("int", "-", "2 (x-y plane) or 3", choices=(2, 3)),
+    # core
+    "n_core": Key("int", "-", "number of core nodes", min=3, max=100000),
+    "core_length": Key("float", "m", "core length L", min=0, min_open=True),
+    "core_radius": Key("float", "m", "core radius r_c", min=0, min_open=True),
+    "core_density": Key("float", "kg/m^3", "core density", min=0, min_open=True),
+    "core_youngs_modulus": Key("float", "Pa", "core Young's modulus E", min=0, min_open=True),
+    "bend": Key("bool", "-", "core has bending stiffness EI = E pi r^4 / 4 (false: the seed's pure chain)"),
+    "bond_damping": Key("float", "N s/m", "axial dashpot c_bond of each bond", min=0),
+    "bend_damping": Key("float", "N m^2 s", "bending dashpot cbend", min=0),
+    "viscous_damping": Key("float", "N s/m", "global viscous drag on every free particle (fix viscous); 0 = none", min=0),
+    # sleeve
+    "sleeve": Key("bool", "-", "the scene has a bead sleeve"),
+    "bead_radius": Key("float", "m", "bead radius", min=0, min_open=True),
+    "bead_density": Key("float", "kg/m^3", "bead density", min=0, min_open=True),
+    "beads_per_node": Key("int", "-", "beads placed around each core node", min=1, max=64),
+    "sleeve_gap": Key("float", "m", "clearance between core surface and innermost bead surface", min=0),
+    "sleeve_outer_beads": Key("float", "bead radii", "outer radius of the sleeve = r_c + this x r_bead", min=2),
+    "packing_seed": Key("int", "-", "seed of the bead packing's random jitter", min=0),
+    "packing_jitter": Key("float", "-", "jitter of bead positions around their nominal ring sites (0 = exact rings, 1 = full cell)", min=0, max=1),
+    # contacts
+    "contact_k_base": Key("float", "N/m", "normal contact stiffness at v = 0 (bead-bead and bead-core)", min=0, min_open=True),
+    "contact_damping_normal": Key("float", "N s/m", "normal dashpot (absolute)", min=0),
+    "contact_damping_tangential": Key("float", "N s/m", "tangential dashpot (absolute), capped by Coulomb", min=0),
+    "friction": Key("float", "-", "Coulomb friction coefficient", min=0),
+    # ground
+    "ground": Key("bool", "-", "the scene has a ground plane y = ground_y"),
+    "ground_y": Key("float", "m", "ground plane height"),
+    "ground_k": Key("float", "N/m", "ground normal stiffness (not vacuum-scaled)", min=0, min_open=True),
+    "ground_damping_normal": Key("float", "N s/m", "ground normal dashpot (absolute)", min=0),
+    "ground_damping_tangential": Key("float", "N s/m", "ground tangential dashpot (absolute)", min=0),
+    "ground_friction": Key("float", "-", "ground Coulomb friction coefficient", min=0),
+    # loads
+    "gravity": Key("vec3", "m/s^2", "gravitational acceleration"),
+    "tip_force": Key("vec3", "N", "constant force on the tip node"),
+    "tip_force_delta": Key("vec3", "N", "extra tip force of the second run of a k_eff pair (sweeps)"),
+    # vacuum
+    "vacuum_model": Key("str", "-", "contact: fix vacuum/contact; none: no vacuum fix", choices=("contact", "none")),
+    "vacuum_gain": Key("float", "-", "gamma in k(v) = k_base (1 + gamma v)", min=0),
+    "vacuum_profile": Key("str", "-", "uniform: one level; half: proximal/distal levels", choices=("uniform", "half")),
+    "vacuum_level": Key("float", "-", "uniform vacuum level v", min=0, max=1),
+    "vacuum_level_proximal": Key("float", "-", "level of beads with x < boundary (half profile)", min=0, max=1),
+    "vacuum_level_distal": Key("float", "-", "level of beads with x >= boundary (half profile)", min=0, max=1),
+    "vacuum_boundary_fraction": Key("float", "-", "proximal/distal boundary as a fraction of L", min=0, max=1),
+    "vacuum_mix": Key("str", "-", "level of a contact from its pair's levels", choices=("max", "mean", "min")),
+    "vacuum_tag": Key("str", "-", "static: a bead keeps the level of its start position; dynamic: of its current one", choices=("static", "dynamic")),
+    "vacuum_ramp_time": Key("float", "s", "levels ramp linearly from 0 over this time; 0 = applied at t = 0", min=0),
+    "vacuum_safety": Key("float", "-", "fix vacuum/contact refuses dt above this fraction of the contact's critical step", min=0, max=1, min_open=True),
+    # run
+    "dt": Key("float", "s", "time step", min=0, min_open=True),
+    "duration": Key("float", "s", "simulated time T", min=0, min_open=True),
+    "dump_interval": Key("float", "s", "simulated time between dump frames", min=0, min_open=True),
+    "thermo_count": Key("int", "-", "number of thermo lines over the run (progress and energies)", min=1, max=100000),
+    "vtk": Key("bool", "-", "also write ParaView VTK files (dump custom/vtk)"),
+    "stability_safety": Key("float", "-", "jamrod refuses dt above this fraction of the estimated critical step", min=0, max=1, min_open=True),
+    "keff_window": Key("float", "-", "fraction of the run at its end averaged for tip_y_mean_last", min=0, max=1, min_open=True),
+}
+
+META_KEYS = {"base"}
+
+
+def case_path(name_or_path: str | Path) -> Path:
+    """decks/<name>.toml for a bare name, else the path itself; UserError if missing."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.parent != Path("."):
+        path = p
+    else:
+        path = DECKS_DIR / f"{p}.toml"
+    if not path.is_file():
+        known = ", ".join(sorted(list_cases())) or "none"
+        raise UserError(f"case file {path} not found (cases in {DECKS_DIR}: {known})")
+    return path
+
+
+def list_cases(decks_dir: Path = DECKS_DIR) -> list[str]:
+    """Names of the case files in decks/ (sweep files and defaults excluded)."""
+    names = []
+    for p in sorted(Path(decks_dir).glob("*.toml")):
+        if p.stem == DEFAULTS:
+            continue
+        try:
+            data = tomllib.loads(p.read_text())
+        except (tomllib.TOMLDecodeError, OSError):
+            names.append(p.stem)
+            continue
+        if "sweep" not in data:
+            names.append(p.stem)
+    return names
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(f"{path}: not valid TOML: {exc}") from None
+
+
+def _check(path: Path | str, key: str, value: Any) -> Any:
+    """The value converted to its schema type; UserError naming file and key otherwise."""
+    if key not in SCHEMA:
+        close = [k for k in SCHEMA if k.split("_")[0] == key.split("_")[0]][:6]
+        hint = f" (similar keys: {', '.join(close)})" if close else ""
+        raise UserError(f"{path}: unknown key '{key}'{hint}")
+    spec = SCHEMA[key]
+    where = f"{path}: key '{key}'"
+    t = spec.type
+    if t == "bool":
+        if not isinstance(value, bool):
+            raise UserError(f"{where} must be true or false, got {value!r}")
+        return value
+    if t == "str":
+        if not isinstance(value, str):
+            raise UserError(f"{where} must be a string, got {value!r}")
+    elif t == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)
+            else:
+                raise UserError(f"{where} must be an integer, got {value!r}")
+    elif t == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise UserError(f"{where} must be a number ({spec.unit}), got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise UserError(f"{where} must be finite, got {value!r}")
+    elif t == "vec3":
+        if (not isinstance(value, (list, tuple)) or len(value) != 3
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
+            raise UserError(f"{where} must be a list of 3 numbers ({spec.unit}), got {value!r}")
+        return [float(v) for v in value]
+    if spec.choices and value not in spec.choices:
+        raise UserError(f"{where} must be one of {', '.join(map(str, spec.choices))}, got {value!r}")
+    if spec.min is not None and (value < spec.min or (spec.min_open and value == spec.min)):
+        op = ">" if spec.min_open else ">="
+        raise UserError(f"{where} = {value!r} out of range: must be {op} {spec.min} ({spec.unit})")
+    if spec.max is not None and value > spec.max:
+        raise UserError(f"{where} = {value!r} out of range: must be <= {spec.max} ({spec.unit})")
+    return value
+
+
+def _load_chain(path: Path, seen: tuple = ()) -> dict:
+    """The file's values over its base's (recursively), checked key by key."""
+    if path.resolve() in seen:
+        raise UserError(f"{path}: 'base' chain loops back onto itself")
+    data = _read_toml(path)
+    base = data.pop("base", None if path.stem == DEFAULTS else DEFAULTS)
+    if "sweep" in data:
+        raise UserError(f"{path} is a sweep file, not a case: run it with `jamrod sweep {path.stem}`")
+    values = {}
+    if base is not None:
+        if not isinstance(base, str):
+            raise UserError(f"{path}: key 'base' must be a case name, got {base!r}")
+        base_path = path.parent / f"{base}.toml"
+        if not base_path.is_file():
+            raise UserError(f"{path}: key 'base' names {base_path}, which does not exist")
+        values.update(_load_chain(base_path, seen + (path.resolve(),)))
+    for key, value in data.items():
+        if isinstance(value, dict):
+            raise UserError(f"{path}: table [{key}] not allowed: case files use flat keys")
+        values[key] = _check(path, key, value)
+    return values
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """'key=value' (value in TOML syntax, bare words taken as strings) -> (key, value)."""
+    if "=" not in text:
+        raise UserError(f"--set {text!r}: expected key=value")
+    key, raw = (s.strip() for s in text.split("=", 1))
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def load_case(name_or_path: str | Path, overrides: dict | None = None) -> dict:
+    """Read, check and resolve a case: a flat dict of parameters in SI units.
+
+    ``overrides`` ({key: value}, e.g. from ``--set``) are checked like file values
+    and win over them. Raises UserError naming the file and key for an unknown
+    key, a wrong type, a value out of range or an inconsistent combination.
+    """
+    path = case_path(name_or_path)
+    values = _load_chain(path)
+    for key, value in (overrides or {}).items():
+        values[key] = _check("--set", key, value)
+    missing = [k for k in SCHEMA if k not in values]
+    if missing:
+        raise UserError(f"{path}: missing keys {', '.join(missing)} (and not in {DEFAULTS}.toml)")
+    p = dict(values)
+    p["case"] = path.stem
+    p["source"] = str(path)
+    p["overrides"] = dict(overrides or {})
+    _derive(p, path)
+    return p
+
+
+def _derive(p: dict, path: Path) -> None:
+    """Add the derived quantities (see module docstring); check cross-key consistency."""
+    n = p["n_core"]
+    L = p["core_length"]
+    rc = p["core_radius"]
+    dx = L / (n - 1)
+    area = math.pi * rc ** 2
+    p["rest_length"] = dx
+    p["core_area"] = area
+    p["kbond"] = p["core_youngs_modulus"] * area / dx
+    p["bend_EI"] = p["core_youngs_modulus"] * math.pi * rc ** 4 / 4 if p["bend"] else 0.0
+    # Lumped node mass: the rod's mass per node spacing (the seed's m_i = rho A dx).
+    p["core_node_mass"] = p["core_density"] * area * dx
+    rb = p["bead_radius"]
+    # A bead has its physical (sphere) mass in 2-D as well as in 3-D.
+    p["bead_mass"] = p["bead_density"] * 4.0 / 3.0 * math.pi * rb ** 3
+    if p["sleeve"]:
+        p["n_beads"] = n * p["beads_per_node"]
+        p["sleeve_inner_radius"] = rc + p["sleeve_gap"]
+        p["sleeve_outer_radius"] = rc + p["sleeve_outer_beads"] * rb
+        if p["sleeve_outer_radius"] - p["sleeve_inner_radius"] < 2 * rb:
+            raise UserError(f"{path}: keys 'sleeve_gap'/'sleeve_outer_beads': the annulus "
+                            f"({p['sleeve_inner_radius']:.4g} to {p['sleeve_outer_radius']:.4g} m) "
+                            f"is thinner than a bead diameter {2 * rb:.4g} m")
+    else:
+        p["n_beads"] = 0
+        p["sleeve_inner_radius"] = p["sleeve_outer_radius"] = None
+        if p["vacuum_model"] != "none":
+            raise UserError(f"{path}: key 'vacuum_model' = {p['vacuum_model']!r} needs a sleeve "
+                            f"(sleeve = false): set vacuum_model = \"none\"")
+    if p["vacuum_model"] == "none":
+        levels = [0.0]
+    elif p["vacuum_profile"] == "uniform":
+        levels = [p["vacuum_level"]]
+    else:
+        levels = [p["vacuum_level_proximal"], p["vacuum_level_distal"]]
+    p["vacuum_level_max"] = max(levels)
+    p["vacuum_boundary_x"] = p["vacuum_boundary_fraction"] * L
+    steps = round(p["duration"] / p["dt"])
+    if steps < 1:
+        raise UserError(f"{path}: keys 'duration'/'dt': duration {p['duration']} s is shorter than one step")
+    p["steps"] = steps
+    p["dump_every"] = max(1, round(p["dump_interval"] / p["dt"]))
+    p["thermo_every"] = max(1, steps // p["thermo_count"])
+    p["clamped_ids"] = [1, 2] if p["bend"] else [1]
+    p["tip_id"] = n
+    if p["dim"] == 2:
+        for key in ("gravity", "tip_force", "tip_force_delta"):
+            if p[key][2] != 0.0:
+                raise UserError(f"{path}: key '{key}' has a z component {p[key][2]} in a 2-D case")
+    if p["ground"] and p["vacuum_model"] == "contact" and p["ground_k"] != p["contact_k_base"]:
+        raise UserError(f"{path}: key 'ground_k' = {p['ground_k']} must equal contact_k_base = "
+                        f"{p['contact_k_base']} N/m: fix vacuum/contact requires kn = kbase for every type "
+                        f"pair of the beads, the ground material included")
+    if not p["ground"]:
+        p["ground_y"] = None
+
+
+def resolved_params_json(p: dict) -> dict:
+    """The params.json the analysis reads: its fixed keys first, then everything resolved."""
+    vac = {
+        "model": p["vacuum_model"],
+        "level": p["vacuum_level"] if p["vacuum_profile"] == "uniform" else None,
+        "profile": p["vacuum_profile"],
+        "level_proximal": p["vacuum_level_proximal"] if p["vacuum_profile"] == "half" else p["vacuum_level"],
+        "level_distal": p["vacuum_level_distal"] if p["vacuum_profile"] == "half" else p["vacuum_level"],
+        "boundary_x": p["vacuum_boundary_x"],
+        "gain": p["vacuum_gain"],
+        "k_base": p["contact_k_base"],
+        "ramp_time": p["vacuum_ramp_time"],
+    }
+    if p["vacuum_model"] == "none":
+        vac.update(level=0.0, level_proximal=0.0, level_distal=0.0)
+    out = {
+        "case": p["case"],
+        "dim": p["dim"],
+        "n_core": p["n_core"],
+        "core_type": CORE_TYPE,
+        "bead_type": BEAD_TYPE,
+        "kbond": p["kbond"],
+        "cbond": p["bond_damping"],
+        "bend_EI": p["bend_EI"],
+        "rest_length": p["rest_length"],
+        "core_length": p["core_length"],
+        "core_radius": p["core_radius"],
+        "bead_radius": p["bead_radius"],
+        "dt": p["dt"],
+        "steps": p["steps"],
+        "dump_every": p["dump_every"],
+        "tip_force": p["tip_force"],
+        "vacuum": vac,
+        "ground_y": p["ground_y"],
+        "n_beads": p["n_beads"],
+        "clamped_ids": p["clamped_ids"],
+        "tip_id": p["tip_id"],
+        "core_node_mass": p["core_node_mass"],
+        "bead_mass": p["bead_mass"],
+        "gravity": p["gravity"],
+        "bend": p["bend"],
+        "duration": p["duration"],
+        "parameters": {k: p[k] for k in sorted(p) if k not in ("source",)},
+    }
+    return out

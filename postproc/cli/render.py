@@ -1,0 +1,51 @@
+"""Render a case file into a LIGGGHTS deck (in.deck + params.json).
+
+    jamrod render CASE [--set key=value]... [-o DIR]
+    jamrod render --all            re-render every checked-in deck in decks/<case>/
+
+CASE is a name in decks/ (decks/CASE.toml) or a path to a case file; a sweep
+file renders one deck per sweep run under DIR. Without -o, a case renders into
+decks/<case>/ when there are no --set overrides, else into ./<case>/.
+"""
+from __future__ import annotations
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("case", nargs="?", help="case name (decks/NAME.toml), case file or sweep file")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a case key (TOML value syntax), repeatable")
+    parser.add_argument("-o", "--output", metavar="DIR", help="folder to write in.deck and params.json into")
+    parser.add_argument("--all", action="store_true", help="re-render every case into decks/<case>/")
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from .. import cases, decks, sweeps
+    from ..errors import UserError
+
+    if args.all:
+        if args.case or args.overrides or args.output:
+            raise UserError("--all re-renders the checked-in decks: give no CASE, --set or -o with it")
+        for path in decks.render_all():
+            print(f"wrote {path}")
+        return 0
+    if not args.case:
+        raise UserError("give a CASE (or --all)")
+    overrides = dict(cases.parse_override(s) for s in args.overrides)
+    if sweeps.is_sweep_file(args.case):
+        out = Path(args.output or sweeps.sweep_name(args.case))
+        for point in sweeps.sweep_points(args.case, overrides):
+            deck = decks.write_case(point.params, out / point.name)
+            print(f"wrote {deck}")
+        return 0
+    p = cases.load_case(args.case, overrides)
+    if args.output:
+        out = Path(args.output)
+    elif overrides:
+        out = Path(p["case"])
+    else:
+        out = decks.checked_in_dir(p["case"])
+    deck = decks.write_case(p, out)
+    print(f"wrote {deck} and {deck.parent / 'params.json'}")
+    return 0

@@ -1,0 +1,318 @@
+"""Run one case into its run folder: render, check stability, run LIGGGHTS, analyse.
+
+``run_case(case, overrides, np=1, force=False, run_dir=None)`` writes into
+``runs/<case>/`` (or ``run_dir``):
+
+    in.deck, params.json    the rendered deck and its resolved parameters
+    log.liggghts            LIGGGHTS' log (thermo: energies of f_core and f_vac, tip position)
+    dump.atoms              id type x y z vx vy vz radius [f_vac] every dump_every steps
+    run.json                {case, status, n_particles, dt, steps, wall_s, returncode, message, ...}
+    summary.json            postproc.analysis.analyze_run's (merging run.json), or run.json's
+                            status alone when the analysis is missing or fails
+
+status: ``ok``; ``refused`` (dt above the stability limit: by jamrod's check, or
+by fix vacuum/contact's own); ``unstable`` (NaN/inf or a blown-up state in the
+thermo output, lost atoms); ``failed`` (any other LIGGGHTS error). An existing
+run folder is never overwritten: it is renamed ``<folder>.<timestamp>`` first.
+Long runs print progress (step, simulated time, ETA) from the thermo lines
+LIGGGHTS flushes to its log.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+import threading
+import time
+from datetime import datetime
+from pathlib import Path
+
+from . import cases, decks, engine, stability
+from .errors import UserError
+
+RUNS_DIR = engine.REPO_ROOT / "runs"
+LOG = "log.liggghts"
+
+
+def default_run_dir(p: dict) -> Path:
+    """runs/<case>, or runs/<case>__key-value... when overrides were given."""
+    name = p["case"]
+    if p["overrides"]:
+        tag = "__".join(f"{k}-{_slug(v)}" for k, v in sorted(p["overrides"].items()))
+        name = f"{name}__{tag}"
+    return RUNS_DIR / name
+
+
+def _slug(v) -> str:
+    if isinstance(v, (list, tuple)):
+        return "_".join(_slug(x) for x in v)
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v).replace("/", "_").replace(" ", "")
+
+
+def _archive(run_dir: Path) -> Path | None:
+    """Move an existing, non-empty run folder aside (never lose results); returns its new path."""
+    if not run_dir.exists() or not any(run_dir.iterdir()):
+        return None
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    target = run_dir.with_name(f"{run_dir.name}.{stamp}")
+    n = 1
+    while target.exists():
+        n += 1
+        target = run_dir.with_name(f"{run_dir.name}.{stamp}-{n}")
+    run_dir.rename(target)
+    return target
+
+
+def read_thermo(log_path: Path) -> tuple[list[str], list[list[float]]]:
+    """Columns and rows of every thermo block of a LIGGGHTS log (rows of floats; 'nan' kept)."""
+    cols: list[str] = []
+    rows: list[list[float]] = []
+    if not log_path.is_file():
+        return cols, rows
+    in_block = False
+    for line in log_path.read_text(errors="replace").splitlines():
+        parts = line.split()
+        if parts[:2] == ["Step", "Time"]:
+            cols, in_block = parts, True
+            continue
+        if in_block:
+            if len(parts) == len(cols):
+                try:
+                    rows.append([float(x) for x in parts])
+                    continue
+                except ValueError:
+                    pass
+            if line.startswith("Loop time") or (parts and not _is_number(parts[0])):
+                in_block = False
+    return cols, rows
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
+
+
+def thermo_figures(log_path: Path, p: dict) -> dict:
+    """Tip position and energies at the end of the run, and over its last keff_window."""
+    cols, rows = read_thermo(log_path)
+    if not rows:
+        return {}
+    col = {c: i for i, c in enumerate(cols)}
+    t_end = rows[-1][col["Time"]]
+    t0 = t_end - p["keff_window"] * p["duration"]
+    last = [r for r in rows if r[col["Time"]] >= t0 - 1e-12] or rows[-1:]
+    out = {"thermo_rows": len(rows), "time_final": t_end}
+
+    def mean(name):
+        vals = [r[col[name]] for r in last]
+        return sum(vals) / len(vals)
+
+    for name, key in (("tip_y", "tip_y"), ("tip_x", "tip_x"), ("core", "bond_energy"),
+                      ("KinEng", "kinetic_energy"), ("vac", "contact_energy")):
+        if name in col:
+            out[f"{key}_final"] = rows[-1][col[name]]
+            out[f"{key}_mean_last"] = mean(name)
+    finite = all(math.isfinite(x) for r in rows for x in r)
+    out["finite"] = finite
+    return out
+
+
+def _classify(returncode: int, message: str, figures: dict, p: dict) -> str:
+    if returncode != 0:
+        low = message.lower()
+        if "time step" in low and ("exceeds" in low or "critical" in low):
+            return "refused"
+        if "lost atoms" in low or "nan" in low or "out of range" in low or "inf" in low.split():
+            return "unstable"
+        return "failed"
+    if figures and not figures.get("finite", True):
+        return "unstable"
+    tip = figures.get("tip_y_final")
+    if tip is not None and abs(tip) > 20 * p["core_length"]:
+        return "unstable"
+    return "ok"
+
+
+class _Progress:
+    """Prints step / simulated time / ETA from the log's thermo lines while a run goes."""
+
+    def __init__(self, log_path: Path, p: dict, label: str, stream=sys.stdout, every: float = 2.0):
+        self.log_path, self.p, self.label, self.stream, self.every = log_path, p, label, stream, every
+        self.start = time.time()
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+
+    def poll(self) -> None:
+        cols, rows = read_thermo(self.log_path)
+        if not rows or "Step" not in cols:
+            return
+        step = int(rows[-1][0])
+        total = self.p["steps"]
+        frac = min(1.0, step / total) if total else 1.0
+        el = time.time() - self.start
+        eta = el * (1 - frac) / frac if frac > 0 else float("nan")
+        msg = (f"  {self.label}: step {step}/{total}  t = {step * self.p['dt']:.4g} s "
+               f"({100 * frac:.0f} %)  elapsed {el:.1f} s  ETA {eta:.1f} s")
+        if self.tty:
+            self.stream.write("\r" + msg + "   ")
+        else:
+            self.stream.write(msg + "\n")
+        self.stream.flush()
+
+    def done(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _write_json(path: Path, data: dict) -> None:
+    path.write_text(json.dumps(data, indent=2, default=_json_default) + "\n")
+
+
+def _json_default(o):
+    if hasattr(o, "tolist"):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def run_case(case: str | Path | dict, overrides: dict | None = None, np: int = 1, force: bool = False,
+             run_dir: Path | str | None = None, analyze: bool = True, plot: bool = True,
+             quiet: bool = False, variables: dict | None = None, timeout: float | None = None) -> dict:
+    """Render, check, run and analyse one case; returns the run.json dict.
+
+    ``case`` is a name/path (loaded with ``overrides``) or an already resolved
+    dict. ``variables`` are passed to LIGGGHTS as ``-var NAME VALUE`` (recorded
+    in run.json). Raises UserError only for problems before a run folder exists
+    (a broken case file); everything after is reported through ``status``.
+    """
+    p = case if isinstance(case, dict) else cases.load_case(case, overrides)
+    run_dir = Path(run_dir) if run_dir else default_run_dir(p)
+    archived = _archive(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    deck = decks.write_case(p, run_dir)
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    if archived:
+        say(f"{p['case']}: previous results kept in {archived}")
+    n_particles = p["n_core"] + p["n_beads"]
+    info = {"case": p["case"], "status": None, "n_particles": n_particles, "dt": p["dt"],
+            "steps": p["steps"], "wall_s": 0.0, "returncode": None, "message": "",
+            "np": np, "overrides": p["overrides"], "variables": dict(variables or {}),
+            "run_dir": str(run_dir), "forced": bool(force)}
+    if variables and "steps" in variables:
+        info["steps"] = int(variables["steps"])
+    rep = stability.assess(p)
+    info["stability"] = rep.as_dict()
+    if not rep.ok and not force:
+        info.update(status="refused", message=rep.message())
+        _finish(run_dir, info, analyze=False, plot=False, say=say)
+        return info
+    say(f"{p['case']}: {n_particles} particles, dt = {p['dt']:g} s "
+        f"({rep.fraction:.2f} of dt_crit {rep.dt_crit:.3g} s, {rep.limiting.name}), {info['steps']} steps"
+        + (f", {np} MPI ranks" if np > 1 else ""))
+    result: dict = {}
+
+    def target():
+        try:
+            result["proc"] = engine.run_liggghts(deck.name, run_dir, np=np, variables=variables, log=LOG,
+                                                 timeout=timeout)
+        except Exception as exc:  # launcher missing, timeout: reported as a failed run
+            result["error"] = exc
+
+    t0 = time.time()
+    worker = threading.Thread(target=target, daemon=True)
+    worker.start()
+    progress = None if quiet else _Progress(run_dir / LOG, dict(p, steps=info["steps"]), p["case"])
+    next_poll = time.time() + (progress.every if progress else 0)
+    while worker.is_alive():
+        worker.join(0.2)
+        if progress and time.time() >= next_poll and worker.is_alive():
+            progress.poll()
+            next_poll = time.time() + (progress.every if progress.tty else 10.0)
+    if progress and progress.tty:
+        progress.done()
+    info["wall_s"] = time.time() - t0
+    if "error" in result:
+        exc = result["error"]
+        info.update(status="failed", returncode=None, message=str(exc))
+    else:
+        proc = result["proc"]
+        (run_dir / "liggghts.stdout").write_text((proc.stdout or "") + (proc.stderr or ""))
+        info["returncode"] = proc.returncode
+        figures = thermo_figures(run_dir / LOG, p)
+        info["figures"] = figures
+        info["liggghts_loop_s"] = _loop_time(run_dir / LOG)
+        message = engine.error_message(run_dir, proc, LOG) if proc.returncode else ""
+        status = _classify(proc.returncode, message, figures, p)
+        if status == "unstable" and not message:
+            message = "thermo output has NaN/inf or the tip left the scene: the run blew up"
+        info.update(status=status, message=message)
+    _finish(run_dir, info, analyze=analyze, plot=plot, say=say)
+    return info
+
+
+def _loop_time(log_path: Path) -> float | None:
+    if not log_path.is_file():
+        return None
+    total = None
+    for line in log_path.read_text(errors="replace").splitlines():
+        if line.startswith("Loop time of "):
+            try:
+                total = (total or 0.0) + float(line.split()[3])
+            except (IndexError, ValueError):
+                pass
+    return total
+
+
+def _finish(run_dir: Path, info: dict, analyze: bool, plot: bool, say) -> None:
+    """Write run.json, then the analysis (or a fallback summary.json), then the figures."""
+    _write_json(run_dir / "run.json", info)
+    summary_done = False
+    if analyze and info["status"] == "ok":
+        try:
+            from . import analysis  # written by the analysis engineer
+        except ImportError as exc:
+            info["analysis"] = f"unavailable: {exc}"
+        else:
+            try:
+                analysis.analyze_run(run_dir)
+                summary_done = (run_dir / "summary.json").is_file()
+            except Exception as exc:  # the run's results stay; the failure is recorded
+                info["analysis"] = f"failed: {type(exc).__name__}: {exc}"
+    if not summary_done:
+        _write_json(run_dir / "summary.json", info)
+    if "analysis" in info:
+        _write_json(run_dir / "run.json", info)
+    figures_note = ""
+    if plot and info["status"] == "ok":
+        try:
+            from . import plots
+        except ImportError:
+            figures_note = f"figures: not drawn (postproc.plots missing); later: jamrod plot {run_dir}"
+        else:
+            try:
+                plots.plot_run(run_dir)
+                figures_note = f"figures: {run_dir}/*.png"
+            except Exception as exc:
+                figures_note = f"figures: plotting failed ({type(exc).__name__}: {exc}); retry: jamrod plot {run_dir}"
+    elif info["status"] == "ok":
+        figures_note = f"figures: jamrod plot {run_dir}"
+    fig = info.get("figures") or {}
+    line = f"{info['case']}: {info['status']}"
+    if info["status"] == "ok":
+        line += f" in {info['wall_s']:.1f} s"
+        if "tip_y_final" in fig:
+            line += f"; tip y = {fig['tip_y_final']:.5g} m (mean of last part {fig['tip_y_mean_last']:.5g} m)"
+        if "bond_energy_final" in fig:
+            line += f", core elastic energy {fig['bond_energy_final']:.4g} J"
+    else:
+        line += f": {info['message']}"
+    say(line)
+    say(f"  files: {run_dir}/ (in.deck, params.json, {LOG}, dump.atoms, run.json, summary.json)")
+    if figures_note:
+        say(f"  {figures_note}")

@@ -1,0 +1,123 @@
+"""Critical time step of a scene, estimated before it runs (VERIFICATION.md section 3).
+
+Explicit integration (velocity Verlet, dashpots at the half-step velocity) of a
+mode of angular frequency omega and damping ratio zeta is stable for
+
+    dt * omega < 2 (sqrt(1 + zeta^2) - zeta)
+
+The scene's modes, each against its lightest mass:
+
+- contact: the stiffest bead contact, k(v_max) = k_base (1 + gain v_max), against
+  the lightest pair it can join (bead-bead m/2 or bead-core m_b m_n / (m_b + m_n)),
+  zeta from the largest normal dashpot of the pair matrices (as fix vacuum/contact);
+- ground: k_ground against the lightest particle (a wall has infinite mass);
+- chain: the core's zig-zag mode, omega^2 = (4 k_bond + 16 EI / dx^3) / m_node
+  (axial and bending zig-zag stiffness of a node, as fix chain/kelvinvoigt),
+  zeta = (4 c_bond + 16 c_bend / dx^3 + gamma_viscous) / (2 m_node omega).
+
+The limit is the smallest of them. Each contact is that of an isolated pair; a
+bead with z contacts vibrates up to ~sqrt(z) faster, which is why runs use a
+safety fraction (0.5 by default) of the limit. ``check(p)`` raises
+``StabilityError`` (a UserError) when dt exceeds it, giving both numbers.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from .errors import UserError
+
+
+class StabilityError(UserError):
+    """The case's time step is above its safety fraction of the critical step."""
+
+
+@dataclass
+class Mode:
+    name: str
+    stiffness: float       # N/m (effective)
+    mass: float            # kg (effective)
+    omega: float           # rad/s
+    zeta: float            # damping ratio
+    dt_crit: float         # s
+    detail: str
+
+
+def critical_step_of(omega: float, zeta: float) -> float:
+    """2 (sqrt(1 + zeta^2) - zeta) / omega: the explicit stability limit of a damped mode (s)."""
+    return 2.0 * (math.sqrt(1.0 + zeta * zeta) - zeta) / omega
+
+
+def _mode(name: str, k: float, m: float, c: float, detail: str) -> Mode:
+    omega = math.sqrt(k / m)
+    zeta = c / (2.0 * math.sqrt(k * m))
+    return Mode(name, k, m, omega, zeta, critical_step_of(omega, zeta), detail)
+
+
+def modes(p: dict) -> list[Mode]:
+    """The scene's fastest modes (see module docstring), for a resolved case dict."""
+    out = []
+    m_n = p["core_node_mass"]
+    m_b = p["bead_mass"]
+    dx = p["rest_length"]
+    if p["sleeve"]:
+        v = p["vacuum_level_max"] if p["vacuum_model"] == "contact" else 0.0
+        k = p["contact_k_base"] * (1.0 + (p["vacuum_gain"] * v if p["vacuum_model"] == "contact" else 0.0))
+        pairs = {"bead-bead": m_b / 2.0, "bead-core": m_b * m_n / (m_b + m_n)}
+        pair, m_eff = min(pairs.items(), key=lambda kv: kv[1])
+        c = p["contact_damping_normal"]
+        if p["ground"]:
+            c = max(c, p["ground_damping_normal"])
+        out.append(_mode("contact", k, m_eff, c, f"{pair} contact at v = {v:g}: k = {k:.4g} N/m, m* = {m_eff:.4g} kg"))
+    if p["ground"]:
+        m_min = min(m_n, m_b) if p["sleeve"] else m_n
+        out.append(_mode("ground", p["ground_k"], m_min, p["ground_damping_normal"],
+                         f"ground contact: k = {p['ground_k']:.4g} N/m, m = {m_min:.4g} kg"))
+    k_chain = 4.0 * p["kbond"] + 16.0 * p["bend_EI"] / dx ** 3
+    c_chain = 4.0 * p["bond_damping"] + (16.0 * p["bend_damping"] / dx ** 3 if p["bend"] else 0.0) \
+        + p["viscous_damping"]
+    out.append(_mode("chain", k_chain, m_n, c_chain,
+                     f"core zig-zag: 4 k_bond + 16 EI/dx^3 = {k_chain:.4g} N/m on a node of {m_n:.4g} kg"))
+    return out
+
+
+@dataclass
+class Report:
+    dt: float
+    dt_crit: float
+    safety: float
+    limiting: Mode
+    modes: list
+
+    @property
+    def ok(self) -> bool:
+        return self.dt <= self.safety * self.dt_crit
+
+    @property
+    def fraction(self) -> float:
+        return self.dt / self.dt_crit
+
+    def as_dict(self) -> dict:
+        return {"dt": self.dt, "dt_crit": self.dt_crit, "safety": self.safety,
+                "dt_max": self.safety * self.dt_crit, "fraction": self.fraction,
+                "limiting": self.limiting.name, "modes": [asdict(m) for m in self.modes]}
+
+    def message(self) -> str:
+        return (f"time step {self.dt:.4g} s exceeds {self.safety:g} x the critical step "
+                f"{self.dt_crit:.4g} s (limit {self.safety * self.dt_crit:.4g} s) of the {self.limiting.detail}, "
+                f"damping ratio {self.limiting.zeta:.3g}: lower dt, or --force to run anyway")
+
+
+def assess(p: dict) -> Report:
+    """Stability report for a resolved case dict."""
+    ms = modes(p)
+    lim = min(ms, key=lambda m: m.dt_crit)
+    return Report(p["dt"], lim.dt_crit, p["stability_safety"], lim, ms)
+
+
+def check(p: dict, force: bool = False) -> Report:
+    """The report; raises StabilityError when dt > safety x dt_crit (unless force)."""
+    rep = assess(p)
+    if not rep.ok and not force:
+        raise StabilityError(f"{p['case']}: {rep.message()}")
+    return rep
