@@ -3,10 +3,10 @@
 How it reads (lammpsio-style, no per-line Python): the file is read once into
 memory, the frame headers (``ITEM: TIMESTEP`` ... ``ITEM: ATOMS <columns>``)
 are located with byte searches, and *all* atom lines of the file are then
-parsed by a single ``pandas.read_csv`` call (C parser) that skips the header
-lines. Every column of the ``ITEM: ATOMS`` header is kept, unknown ones
+parsed by ``pandas.read_csv`` (C parser) skipping the header lines: one call
+per chunk of frames, chunks parsed in threads (one call for small files). Every column of the ``ITEM: ATOMS`` header is kept, unknown ones
 (``radius``, ``f_vac``, ``c_*``...) included, and atoms are sorted by id in
-every frame. Throughput is ~150-200 MB/s on one core (bench/bench_postproc.py).
+every frame. Throughput ~175 MB/s on 2 cores, ~120 MB/s on one (bench/bench_postproc.py).
 
 Frames whose atom count or id set changes (atoms lost from the box, inserted
 later) are supported: the trajectory holds the union of all ids and an atom
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import gzip
 import io
+import os
 import warnings
 from pathlib import Path
 
@@ -25,6 +26,8 @@ import numpy as np
 
 from .errors import UserError
 from .trajectory import Trajectory
+
+CHUNK_BYTES = 8e6  # at least this many bytes of atom lines per parser call (and thread)
 
 _POSITION_SETS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
 
@@ -140,23 +143,66 @@ def _locate_bad_line(buf: bytes, frames, ncol: int):
     return None, None
 
 
-def _parse_atoms(buf: bytes, frames, ncol: int, path: Path) -> np.ndarray:
-    """All atom lines of all frames in one C-parser call, (sum n, ncol) float64."""
+def _parse_chunk(buf: bytes, frames, ncol: int, path: Path, sep: str) -> np.ndarray:
+    """Atom lines of consecutive frames, from the slice of `buf` they span, in one C-parser call."""
     import pandas as pd
 
     total = sum(fr.n for fr in frames)
-    if total == 0:
+    lo, hi = frames[0].start, frames[-1].end
+    line0 = frames[0].line
+    skip = set()
+    for fr in frames[1:]:
+        skip.update(range(fr.line - fr.header_lines - line0, fr.line - line0))
+    df = pd.read_csv(io.BytesIO(buf[lo:hi]), sep=sep, header=None, skiprows=skip, nrows=total,
+                     usecols=range(ncol), dtype=np.float64, engine="c", skip_blank_lines=False)
+    data = df.to_numpy()
+    if data.shape[0] != total:
+        raise UserError(f"{path}: read {data.shape[0]} atom lines, the headers declare {total}")
+    return data
+
+
+def _chunks(frames, n_chunks: int):
+    """Split frames into up to n_chunks runs of consecutive frames of similar byte size."""
+    sizes = np.array([fr.end - fr.start for fr in frames], dtype=float)
+    edges = np.searchsorted(np.cumsum(sizes), np.linspace(0, sizes.sum(), n_chunks + 1)[1:-1], side="right")
+    bounds = [0, *sorted(set(int(e) for e in edges if 0 < e < len(frames))), len(frames)]
+    return [frames[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def _threads() -> int:
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        n = os.cpu_count() or 1
+    return max(1, min(n, 8))
+
+
+def _parse_atoms(buf: bytes, frames, ncol: int, path: Path) -> np.ndarray:
+    """All atom lines of all frames, (sum n, ncol) float64.
+
+    One C-parser call per chunk of frames, the chunks parsed in threads (the
+    parser releases the GIL): one call in all for files under ~16 MB.
+    """
+    import pandas as pd
+
+    frames = [fr for fr in frames if fr.n > 0]
+    if not frames:
         return np.empty((0, ncol))
-    skip = []
-    for fr in frames:
-        skip.extend(range(fr.line - fr.header_lines, fr.line))
     # Fast path: single-space separators (what LAMMPS writes, trailing space included).
     first = buf[frames[0].start:buf.find(b"\n", frames[0].start)]
     simple = not first.startswith(b" ") and b"  " not in first.rstrip() and b"\t" not in first
+    size = frames[-1].end - frames[0].start
+    n_chunks = min(_threads(), max(1, int(size // CHUNK_BYTES)), len(frames))
+    chunks = _chunks(frames, n_chunks)
     for sep in ((" ", r"\s+") if simple else (r"\s+",)):
         try:
-            df = pd.read_csv(io.BytesIO(buf), sep=sep, header=None, skiprows=set(skip), nrows=total,
-                             usecols=range(ncol), dtype=np.float64, engine="c", skip_blank_lines=False)
+            if len(chunks) == 1:
+                parts = [_parse_chunk(buf, chunks[0], ncol, path, sep)]
+            else:
+                from concurrent.futures import ThreadPoolExecutor
+
+                with ThreadPoolExecutor(len(chunks)) as pool:
+                    parts = list(pool.map(lambda c: _parse_chunk(buf, c, ncol, path, sep), chunks))
         except (ValueError, pd.errors.ParserError, IndexError) as exc:
             lineno, text = _locate_bad_line(buf, frames, ncol)
             if lineno is not None:
@@ -164,9 +210,7 @@ def _parse_atoms(buf: bytes, frames, ncol: int, path: Path) -> np.ndarray:
             if sep == " ":
                 continue
             raise UserError(f"{path}: unreadable atom lines ({exc})") from None
-        data = df.to_numpy()
-        if data.shape[0] != total:
-            raise UserError(f"{path}: read {data.shape[0]} atom lines, the headers declare {total}")
+        data = parts[0] if len(parts) == 1 else np.concatenate(parts)
         if sep == " " and np.isnan(data).any():
             continue  # irregular spacing shifted fields: parse again splitting on any whitespace
         return data
@@ -216,7 +260,8 @@ def read_dump(path, dt: float | None = None) -> Trajectory:
         idcol = arr[:, :, iid]
         if not np.all(idcol[:, 1:] > idcol[:, :-1]):
             order = np.argsort(idcol, axis=1, kind="stable")
-            arr = np.take_along_axis(arr, order[:, :, None], axis=1)
+            order += (np.arange(len(frames)) * counts[0])[:, None]
+            arr = data[order.ravel()].reshape(arr.shape)  # row gather: memcpy of whole rows
             idcol = arr[:, :, iid]
         if counts[0] > 1 and np.any(idcol[:, 1:] == idcol[:, :-1]):
             k = int(np.nonzero(np.any(idcol[:, 1:] == idcol[:, :-1], axis=1))[0][0])

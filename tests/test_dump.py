@@ -57,6 +57,22 @@ def test_round_trip_keeps_every_column_sorted_by_id(tmp_path, suffix, shuffle):
     assert traj.positions.shape == (4, 7, 3) and traj["vx"].shape == (4, 7)
 
 
+@pytest.mark.parametrize("chunk_bytes", [1, 700])
+@pytest.mark.parametrize("sep", [" ", "  "])
+def test_chunked_threaded_parse_matches(tmp_path, monkeypatch, chunk_bytes, sep):
+    from postproc import dump
+
+    steps, ids, data = make_data(n_frames=9, n_atoms=11, seed=4)
+    path = tmp_path / "dump.chunks"
+    write_dump(path, steps, ids, data, shuffle=5, sep=sep)
+    monkeypatch.setattr(dump, "CHUNK_BYTES", chunk_bytes)
+    monkeypatch.setattr(dump, "_threads", lambda: 4)
+    traj = read_dump(path)
+    np.testing.assert_array_equal(traj.ids, ids)
+    np.testing.assert_array_equal(traj.positions, data[..., 1:4])
+    np.testing.assert_array_equal(traj["c_stress[2]"], data[..., 9])
+
+
 def test_irregular_whitespace_is_parsed(tmp_path):
     steps, ids, data = make_data(n_frames=2, n_atoms=3)
     path = tmp_path / "dump.ws"
