@@ -82,3 +82,22 @@ def test_clamp_convention_rod_starts_at_origin_along_x():
     m = rod.node_masses()
     assert m[2:].sum() == pytest.approx(rod.line_density * (0.3 - rod.dx))
     assert m.sum() == pytest.approx(rod.line_density * (rod.n_nodes - 1) * rod.dx)
+
+
+@pytest.mark.parametrize("alpha", [3.0, 5.0])
+def test_post_buckled_cantilever_matches_euler_elastica(alpha):
+    # Axial compression past the Euler load alpha_cr = pi^2/4: the straight state is a saddle,
+    # so Newton meets an indefinite Hessian (Levenberg-Marquardt path). A 0.1 % lateral
+    # imperfection selects the branch. Reference: Euler's elastica for a clamped-free column,
+    # alpha = K(m)^2, lateral tip deflection 2 p L / K, axial tip position (2 E(m)/K - 1) L,
+    # p^2 = m (elliptic integrals). Tolerance 0.5 % of L (x_tip is only 0.06 L at alpha = 5).
+    from scipy.optimize import brentq
+    from scipy.special import ellipe, ellipk
+
+    m = brentq(lambda m: ellipk(m) - np.sqrt(alpha), 1e-9, 1 - 1e-12)
+    K, E = ellipk(m), ellipe(m)
+    P = alpha * EI / L**2
+    rod = Rod(n_nodes=41, length=L, EA=1e3, EI=EI, line_density=0.0)
+    sol = solve(rod, gravity=(0, 0, 0), tip_force=(-P, -1e-3 * P, 0))
+    assert -sol.tip[1] / L == pytest.approx(2 * np.sqrt(m) / K, abs=5e-3)
+    assert sol.tip[0] / L == pytest.approx(2 * E / K - 1, abs=5e-3)

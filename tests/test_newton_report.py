@@ -57,6 +57,12 @@ def test_vacuum_levels_stiffen_monotonically(profile):
         assert deflection[-1] > np.linalg.norm(uniform_1.tip - [L, 0, 0])
 
 
+def test_sleeve_loaded_rod_converges_at_every_level():
+    for v in np.linspace(0.0, 1.0, 6):
+        for vp in (v, half_jammed(0.0, v, L)):
+            assert solve(core(), sleeve_line_density=SLEEVE, v_profile=vp).converged
+
+
 def test_vacuum_law_scales_stiffness_as_documented():
     law = StiffnessLaw(gain=20.0, exponent=2.0, axial_gain=1.0)
     rod = core(n=11).with_vacuum(0.5, law)
