@@ -54,6 +54,17 @@ def test_fit_recovers_the_law_of_a_newton_sweep():
     assert fit.rms_relative_error < 1e-3
 
 
+def test_fit_leaves_out_failed_and_undefined_rows(tmp_path):
+    # the format `jamrod sweep` writes: failed runs and tips resting on the floor (k_eff inf)
+    path = tmp_path / "sweep.csv"
+    path.write_text("v,tip_y_mean_last,k_eff,bond_energy_total,status\n"
+                    "0,-0.1,0.5,1e-3,ok\n0.25,-0.05,1.0,1e-3,ok\n0.5,nan,nan,nan,failed\n"
+                    "0.75,-0.03,inf,1e-3,ok\n1,-0.025,2.5,1e-3,ok\n0.9,-0.02,99.0,1e-3,unstable\n")
+    fit = fit_law(path, fit_exponent=False)
+    assert fit.n_points == 3 and fit.n_dropped == 3
+    assert fit.law.gain == pytest.approx(4.0, rel=1e-6)  # 0.5 (1 + 4 v) through the ok rows
+
+
 def test_fit_rejects_bad_tables(tmp_path):
     with pytest.raises(ValueError, match="k_eff"):
         fit_law(pd.DataFrame({"v": [0, 1], "tip_y_mean_last": [-0.1, -0.05]}))

@@ -40,7 +40,7 @@ def run(args) -> int:
     unit = "N/m" if fit.quantity == "k_eff" else "m"
     print(f"EI(v) = EI_core (1 + {fit.law.gain:.4g} v^{fit.law.exponent:.3g}); scale {fit.scale:.4g} {unit}; "
           f"RMS relative fit error {fit.rms_relative_error:.3%} (max {fit.max_relative_error:.3%}, "
-          f"{fit.n_points} points)")
+          f"{fit.n_points} points" + (f", {fit.n_dropped} rows left out: failed, nan or inf" if fit.n_dropped else "") + ")")
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(result, indent=2) + "\n")

@@ -107,11 +107,13 @@ class LawFit:
     rms_relative_error: float
     max_relative_error: float
     n_points: int
+    n_dropped: int = 0
 
     def to_dict(self) -> dict:
         return {"law": self.law.to_dict(), "scale": self.scale, "quantity": self.quantity,
                 "rms_relative_error": self.rms_relative_error,
-                "max_relative_error": self.max_relative_error, "n_points": self.n_points}
+                "max_relative_error": self.max_relative_error, "n_points": self.n_points,
+                "n_dropped": self.n_dropped}
 
 
 def fit_law(table, quantity: str = "k_eff", base_y: float = 0.0, fit_exponent: bool | None = None) -> LawFit:
@@ -126,6 +128,8 @@ def fit_law(table, quantity: str = "k_eff", base_y: float = 0.0, fit_exponent: b
     base_y : y of the clamp, m (for ``"tip_y"``).
     fit_exponent : fit p too (default: when there are at least 4 distinct levels); else p = 1.
 
+    Rows with a ``status`` other than ``ok`` and rows whose value is nan or inf (a tip
+    that did not move) are left out and counted in ``n_dropped``.
     Returns a ``LawFit``; its ``rms_relative_error`` is sqrt(mean((model/data - 1)^2)).
     Raises ``ValueError`` on a table the law cannot be fitted to.
     """
@@ -139,11 +143,16 @@ def fit_law(table, quantity: str = "k_eff", base_y: float = 0.0, fit_exponent: b
     for c in ("v", column):
         if c not in df.columns:
             raise ValueError(f"sweep table has no column {c!r} (columns: {', '.join(map(str, df.columns))})")
-    v = df["v"].to_numpy(dtype=float)
-    y = df[column].to_numpy(dtype=float)
+    v = pd.to_numeric(df["v"], errors="coerce").to_numpy(dtype=float)
+    y = pd.to_numeric(df[column], errors="coerce").to_numpy(dtype=float)
     if quantity == "tip_y":
         y = base_y - y
+    # rows of failed runs (status != "ok") and undefined values (nan; inf = the tip did not
+    # move, e.g. resting on the ground) carry no stiffness information
     ok = np.isfinite(v) & np.isfinite(y)
+    if "status" in df.columns:
+        ok &= (df["status"].astype(str).str.strip() == "ok").to_numpy()
+    n_dropped = int(np.sum(~ok))
     v, y = v[ok], y[ok]
     _check_v(v)
     if np.any(y <= 0):
@@ -173,4 +182,5 @@ def fit_law(table, quantity: str = "k_eff", base_y: float = 0.0, fit_exponent: b
     law = StiffnessLaw(gain=float(res.x[1]), exponent=float(res.x[2]) if fit_exponent else 1.0)
     return LawFit(law=law, scale=float(np.exp(res.x[0])), quantity=quantity,
                   rms_relative_error=float(np.sqrt(np.mean(r**2))),
-                  max_relative_error=float(np.max(np.abs(r))), n_points=int(len(v)))
+                  max_relative_error=float(np.max(np.abs(r))), n_points=int(len(v)),
+                  n_dropped=n_dropped)
