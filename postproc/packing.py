@@ -132,6 +132,10 @@ def pack_sleeve(n_core: int, length: float, core_radius: float, bead_radius: flo
             if dim == 2:
                 u[2] = 0.0
             u *= jitter * margin * rng.uniform() / max(np.linalg.norm(u), 1e-300)
+            radial = np.array([0.0, p0[1], p0[2]]) / math.hypot(p0[1], p0[2])
+            rho = math.hypot((p0 + u)[1], (p0 + u)[2])
+            if rho < rho_lo or rho > rho_hi:  # keep inside the band: mirror the radial part
+                u -= 2.0 * np.dot(u, radial) * radial
             placed.append(p0 + u)
     beads = np.asarray(placed)
     check_no_overlaps(core, core_radius, beads, bead_radius)

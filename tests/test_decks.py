@@ -1,0 +1,122 @@
+"""Rendered decks: every case renders, matches the checked-in deck, and runs in the launcher."""
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from postproc import cases, decks, engine
+from postproc.cli import main as cli_main
+
+SCENES = ["2d_unjammed", "2d_jammed", "3d_unjammed", "3d_jammed", "3d_half_jammed", "core_only"]
+PARAMS_KEYS = {"case", "dim", "n_core", "core_type", "bead_type", "kbond", "cbond", "bend_EI", "rest_length",
+               "core_length", "core_radius", "bead_radius", "dt", "steps", "dump_every", "tip_force", "vacuum",
+               "ground_y"}
+VACUUM_KEYS = {"model", "level", "profile", "level_proximal", "level_distal", "boundary_x"}
+
+
+def _launcher_or_skip():
+    try:
+        return engine.find_launcher()
+    except Exception as exc:  # not built yet
+        pytest.skip(str(exc))
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_checked_in_deck_matches_template_and_case(name):
+    p = cases.load_case(name)
+    folder = decks.checked_in_dir(name)
+    assert (folder / "in.deck").read_text() == decks.render_case(p), \
+        f"decks/{name}/in.deck drifted from its case file/templates: run `make decks`"
+    assert (folder / "params.json").read_text() == decks.params_json_text(p)
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_deck_structure(name):
+    p = cases.load_case(name)
+    text = decks.render_case(p)
+    params = json.loads(decks.params_json_text(p))
+    assert PARAMS_KEYS <= set(params) and VACUUM_KEYS <= set(params["vacuum"])
+    assert text.count("create_atoms 1 single") == p["n_core"]
+    assert text.count("create_atoms 2 single") == p["n_beads"]
+    # inputs are index variables, nothing numeric hides in a fix line
+    assert re.search(r"^variable dt index ", text, re.M) and re.search(r"^variable steps index ", text, re.M)
+    assert "chain/kelvinvoigt" in text and "fix nve/sphere" not in text
+    assert ("vacuum/contact" in text) == (p["vacuum_model"] == "contact")
+    assert ("pair_style gran" in text) == p["sleeve"]
+    assert ("neigh_modify" in text) == p["sleeve"]
+    assert ("wall/gran" in text) == p["ground"]
+    if p["dim"] == 2:
+        assert "dimension 2" in text
+        fixes = [ln for ln in text.splitlines() if ln.startswith("fix ")]
+        assert fixes[-1].split()[3] == "enforce2d", "enforce2d must be the last fix"
+        assert "gravity_z" not in text and "tip_force_z" not in text
+    assert ("cbend" in text) == p["bend"]
+    assert re.search(r"^group clamp id 1 2\b" if p["bend"] else r"^group clamp id 1\b", text, re.M)
+
+
+def test_bend_false_is_the_seed_chain():
+    text = decks.render_case(cases.load_case("3d_unjammed", {"bend": False}))
+    assert "variable bend_EI equal 0" in text and "cbend" not in text
+    assert re.search(r"^group clamp id 1\s", text, re.M)
+
+
+def test_set_override_reaches_the_deck(tmp_path):
+    assert cli_main(["render", "3d_half_jammed", "--set", "vacuum_level_distal=0.7",
+                     "--set", "contact_k_base=400", "--set", "ground_k=400", "-o", str(tmp_path)]) == 0
+    text = (tmp_path / "in.deck").read_text()
+    assert re.search(r"^variable vacuum_level_distal index 0.7\s", text, re.M)
+    assert re.search(r"^variable contact_k_base index 400\s", text, re.M)
+    params = json.loads((tmp_path / "params.json").read_text())
+    assert params["vacuum"]["level_distal"] == 0.7
+
+
+def test_vacuum_ramp_renders_a_variable_level():
+    text = decks.render_case(cases.load_case("3d_jammed", {"vacuum_ramp_time": 0.1}))
+    assert "variable vacuum_now equal v_vacuum_level*v_vacuum_ramp" in text
+    assert "level v_vacuum_now" in text
+
+
+@pytest.mark.liggghts
+@pytest.mark.parametrize("name", SCENES)
+def test_rendered_deck_runs_a_few_hundred_steps(name, run_deck):
+    _launcher_or_skip()
+    p = cases.load_case(name)
+    run = run_deck(decks.render_case(p), variables={"steps": 300, "thermo_every": 100})
+    assert "Loop time" in run.log
+    dump = run.path("dump.atoms").read_text()
+    assert dump.count("ITEM: TIMESTEP") == 300 // p["dump_every"] + 1
+    header = re.search(r"ITEM: ATOMS (.*)", dump).group(1).split()
+    assert header[:9] == ["id", "type", "x", "y", "z", "vx", "vy", "vz", "radius"]
+    assert ("f_vac" in header) == (p["vacuum_model"] == "contact")
+    last = dump.split("ITEM: ATOMS")[-1].strip().splitlines()[1:]
+    assert len(last) == p["n_core"] + p["n_beads"]
+    rows = [list(map(float, ln.split())) for ln in last]
+    clamp = [r for r in rows if int(r[0]) in p["clamped_ids"]]
+    assert all(r[2:5] == [0.0, 0.0, 0.0] or r[2] == pytest.approx((int(r[0]) - 1) * p["rest_length"])
+               for r in clamp)
+    if p["dim"] == 2:
+        assert all(r[4] == 0.0 and r[7] == 0.0 for r in rows), "2-D: z and vz stay zero"
+
+
+@pytest.mark.liggghts
+def test_var_override_reaches_the_run(run_deck):
+    _launcher_or_skip()
+    text = decks.render_case(cases.load_case("core_only"))
+    run = run_deck(text, variables={"steps": 120, "dump_every": 40, "tip_force_y": -0.05})
+    assert run.path("dump.atoms").read_text().count("ITEM: TIMESTEP") == 4
+    assert re.search(r"fix tip_load tip addforce 0 -0.05 ", run.log)
+    # geometry is baked: overriding it must fail loudly, not mismatch the positions
+    bad = run_deck(text, variables={"steps": 10, "core_length": 0.3}, expect_ok=False)
+    assert bad.returncode != 0 and "variable" in bad.error.lower()
+
+
+@pytest.mark.liggghts
+def test_vtk_option_writes_paraview_files(run_deck):
+    _launcher_or_skip()
+    text = decks.render_case(cases.load_case("3d_unjammed", {"vtk": True}))
+    run = run_deck(text, variables={"steps": 200})
+    vtk = sorted(f for f in run.cwd.glob("atoms_*.vtk") if "boundingBox" not in f.name)
+    assert len(vtk) == 200 // 100 + 1
+    assert "POINTS 147" in vtk[-1].read_text(errors="replace")
