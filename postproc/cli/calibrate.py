@@ -41,6 +41,9 @@ def run(args) -> int:
     print(f"EI(v) = EI_core (1 + {fit.law.gain:.4g} v^{fit.law.exponent:.3g}); scale {fit.scale:.4g} {unit}; "
           f"RMS relative fit error {fit.rms_relative_error:.3%} (max {fit.max_relative_error:.3%}, "
           f"{fit.n_points} points" + (f", {fit.n_dropped} rows left out: failed, nan or inf" if fit.n_dropped else "") + ")")
+    if fit.rms_relative_error > 0.2:
+        print(f"warning: the table does not follow the law (RMS error {fit.rms_relative_error:.0%}). "
+              "A tip resting on the ground makes k_eff noise: calibrate from a sweep whose tip hangs free.")
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
