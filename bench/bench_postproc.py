@@ -71,18 +71,24 @@ def bench_read(path: Path, repeat: int = 2) -> dict:
     return out
 
 
-def time_analyze(run_dir, repeat: int = 1) -> dict:
-    """Time `analyze_run(run_dir)`; with the LIGGGHTS wall time of the run (run.json wall_s) when known."""
+def time_analyze(run_dir, repeat: int = 3) -> dict:
+    """Time `analyze_run(run_dir)`: first call (imports included) and best of `repeat`.
+
+    With the LIGGGHTS wall time of the same run (run.json ``wall_s``) and the ratio best / wall.
+    """
+    t = time.perf_counter()
     from postproc.analysis import analyze_run
 
-    best = float("inf")
-    for _ in range(repeat):
+    analyze_run(run_dir)
+    first = time.perf_counter() - t
+    best = first
+    for _ in range(max(0, repeat - 1)):
         t = time.perf_counter()
         analyze_run(run_dir)
         best = min(best, time.perf_counter() - t)
     run_json = Path(run_dir) / "run.json"
     wall = json.loads(run_json.read_text()).get("wall_s") if run_json.is_file() else None
-    return {"run_dir": str(run_dir), "analyze_s": best, "liggghts_wall_s": wall,
+    return {"run_dir": str(run_dir), "analyze_s": best, "first_call_s": first, "liggghts_wall_s": wall,
             "ratio": (best / wall) if wall else None}
 
 
@@ -120,7 +126,8 @@ def main(argv=None) -> int:
     for d in args.run_dir:
         r = time_analyze(d)
         results.append(r)
-        print(f"analyze_run {d}: {r['analyze_s']:.3f} s (LIGGGHTS wall {r['liggghts_wall_s']} s)")
+        print(f"analyze_run {d}: {r['analyze_s']:.3f} s warm, {r['first_call_s']:.2f} s first call with imports "
+              f"(LIGGGHTS wall {r['liggghts_wall_s']} s)")
     ok = all(r.get("MB_per_s", 1e9) >= 100 for r in results if "MB_per_s" in r and not r["file"].endswith(".gz"))
     print("target >= 100 MB/s:", "met" if ok else "NOT met")
     return 0

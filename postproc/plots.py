@@ -213,8 +213,9 @@ def plot_final_3d(runs, fig=None):
             allx = xc
         allx = allx[np.isfinite(allx).all(axis=1)]
         if len(allx):
-            span = np.ptp(allx, axis=0)
-            ax.set_box_aspect((max(span[0], 1e-6), max(span[2], 1e-6), max(span[1], 1e-6)))
+            # true proportions, but no axis flatter than 30 % of the longest so its ticks stay readable
+            span = np.maximum(np.ptp(allx, axis=0), 0.3 * max(np.ptp(allx, axis=0).max(), 1e-9))
+            ax.set_box_aspect((span[0], span[2], span[1]))
         # y (gravity) drawn upward: the plotted axes are x, z, y
         ax.set_xlabel("x (m)")
         ax.set_ylabel("z (m)")
