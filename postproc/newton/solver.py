@@ -298,8 +298,10 @@ def solve(rod: Rod, gravity=(0.0, -9.81, 0.0), tip_force=(0.0, 0.0, 0.0), *,
         raise ValueError("ground_stiffness must be positive")
     if ground is not None and ground + contact_radius > 0:
         raise ValueError(f"the ground (y = {ground} m, contact radius {contact_radius} m) cuts the clamped base at y = 0")
-    if not (0 < 1.0 / n_load_steps <= 1):
-        raise ValueError("n_load_steps must be >= 1")
+    if not (int(n_load_steps) == n_load_steps and n_load_steps >= 1):
+        raise ValueError(f"n_load_steps must be an integer >= 1, got {n_load_steps!r}")
+    if not (tol > 0 and max_iter >= 1 and 0 < min_load_step < 1):
+        raise ValueError("need tol > 0, max_iter >= 1 and 0 < min_load_step < 1")
     f_ext = rod.node_masses(sleeve_line_density)[:, None] * g[None, :]
     f_ext[-1] += p
     system = _System(rod, f_ext, ground, ground_stiffness, contact_radius)
