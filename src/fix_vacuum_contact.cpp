@@ -506,9 +506,11 @@ int FixVacuumContact::unpack_exchange(int nlocal, double *buf) {
   return 2;
 }
 
+// LIGGGHTS 3.8's Comm::forward_comm_fix sizes messages as (return value) x
+// (atom count): pack_comm returns values per atom, not the buffer length.
 int FixVacuumContact::pack_comm(int n, int *list_, double *buf, int, int *) {
   for (int k = 0; k < n; ++k) buf[k] = level[list_[k]];
-  return n;
+  return 1;
 }
 
 void FixVacuumContact::unpack_comm(int n, int first, double *buf) {
