@@ -178,12 +178,12 @@ def run_sweep(name_or_path, jobs: int = 1, overrides: dict | None = None, force:
     return csv_path
 
 
-def _tip_mean(run_dir: Path, info: dict) -> float:
+def _tip_mean(info: dict) -> float:
     """tip_y_mean_last of a run: from the analysis' summary.json if it has it, else the thermo figures."""
     import json
 
-    summ = run_dir / "summary.json"
-    if summ.is_file():
+    summ = Path(info["run_dir"]) / "summary.json" if info.get("run_dir") else None
+    if summ is not None and summ.is_file():
         try:
             data = json.loads(summ.read_text())
             if isinstance(data.get("tip_y_mean_last"), (int, float)):
@@ -204,7 +204,7 @@ def aggregate(sw: dict, points: list[SweepPoint], results: dict[str, dict]) -> l
         info = results.get(base.name, {"status": "missing"})
         statuses = [results.get(pt.name, {"status": "missing"}).get("status") or "failed" for pt in pts]
         status = max(statuses, key=lambda s: STATUS_ORDER.index(s) if s in STATUS_ORDER else len(STATUS_ORDER))
-        tip = _tip_mean(Path(info.get("run_dir", "")), info) if info.get("status") == "ok" else math.nan
+        tip = _tip_mean(info) if info.get("status") == "ok" else math.nan
         energy = float((info.get("figures") or {}).get("bond_energy_mean_last", math.nan)) \
             if info.get("status") == "ok" else math.nan
         k_eff = math.nan
@@ -212,7 +212,7 @@ def aggregate(sw: dict, points: list[SweepPoint], results: dict[str, dict]) -> l
         if twin is not None:
             tinfo = results.get(twin.name, {})
             if info.get("status") == "ok" and tinfo.get("status") == "ok":
-                tip2 = _tip_mean(Path(tinfo["run_dir"]), tinfo)
+                tip2 = _tip_mean(tinfo)
                 dF = math.sqrt(sum(d * d for d in base.params["tip_force_delta"]))
                 dy = abs(tip2 - tip)
                 k_eff = dF / dy if dy > 0 else math.inf

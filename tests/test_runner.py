@@ -1,0 +1,119 @@
+"""jamrod run / sweep: run folders, statuses, stability refusal, archives, sweeps surviving failures."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import pytest
+
+from postproc import cases, engine, runner, sweeps
+from postproc.cli import main as cli_main
+
+
+@pytest.fixture
+def launcher_or_skip():
+    try:
+        return engine.find_launcher()
+    except Exception as exc:
+        pytest.skip(str(exc))
+
+
+@pytest.mark.liggghts
+def test_run_case_writes_the_run_folder(tmp_path, launcher_or_skip):
+    run_dir = tmp_path / "r"
+    info = runner.run_case("3d_half_jammed", run_dir=run_dir, variables={"steps": 300}, plot=False, quiet=True)
+    assert info["status"] == "ok", info["message"]
+    for name in ("in.deck", "params.json", "log.liggghts", "dump.atoms", "run.json", "summary.json"):
+        assert (run_dir / name).is_file(), name
+    run = json.loads((run_dir / "run.json").read_text())
+    assert {"case", "status", "n_particles", "dt", "steps", "wall_s", "returncode", "message"} <= set(run)
+    assert run["n_particles"] == 147 and run["steps"] == 300 and run["returncode"] == 0
+    assert math.isfinite(run["figures"]["tip_y_final"])
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "ok"
+
+
+@pytest.mark.liggghts
+def test_existing_results_are_archived_not_lost(tmp_path, launcher_or_skip):
+    run_dir = tmp_path / "r"
+    runner.run_case("core_only", run_dir=run_dir, variables={"steps": 50}, analyze=False, plot=False, quiet=True)
+    (run_dir / "mine.txt").write_text("keep me")
+    runner.run_case("core_only", run_dir=run_dir, variables={"steps": 50}, analyze=False, plot=False, quiet=True)
+    kept = [p for p in tmp_path.iterdir() if p.name.startswith("r.")]
+    assert len(kept) == 1 and (kept[0] / "mine.txt").read_text() == "keep me"
+    assert (run_dir / "run.json").is_file() and not (run_dir / "mine.txt").exists()
+
+
+def test_stability_refusal_writes_refused_and_does_not_run(tmp_path):
+    p = cases.load_case("3d_jammed", {"dt": 2e-4})
+    info = runner.run_case(p, run_dir=tmp_path / "r", quiet=True)
+    assert info["status"] == "refused"
+    assert "exceeds 0.5 x the critical step" in info["message"] and "--force" in info["message"]
+    assert not (tmp_path / "r" / "log.liggghts").exists()
+    assert json.loads((tmp_path / "r" / "summary.json").read_text())["status"] == "refused"
+
+
+@pytest.mark.liggghts
+def test_force_passes_jamrod_check_then_engine_refuses(tmp_path, launcher_or_skip):
+    # 2e-4 s is above jamrod's limit and above fix vacuum/contact's own: with --force LIGGGHTS refuses.
+    p = cases.load_case("3d_jammed", {"dt": 2e-4})
+    info = runner.run_case(p, run_dir=tmp_path / "r", force=True, quiet=True, variables={"steps": 20})
+    assert info["status"] == "refused" and "vacuum/contact" in info["message"]
+
+
+def test_cli_broken_case_is_one_clear_line(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('base = "3d_jammed"\nfriction = "high"\n')
+    (tmp_path / "3d_jammed.toml").write_text((cases.DECKS_DIR / "3d_jammed.toml").read_text())
+    (tmp_path / "defaults.toml").write_text((cases.DECKS_DIR / "defaults.toml").read_text())
+    assert cli_main(["run", str(bad), "-o", str(tmp_path / "r")]) == 1
+    err = capsys.readouterr().err
+    assert "bad.toml" in err and "'friction'" in err and "must be a number" in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_cli_run_refused_exit_code(tmp_path, capsys):
+    assert cli_main(["run", "2d_jammed", "--set", "dt=3e-4", "-o", str(tmp_path / "r")]) == 1
+    assert "refused" in capsys.readouterr().out
+
+
+def test_sweep_points_of_the_seed_sweep():
+    pts = sweeps.sweep_points("3d_vacuum_sweep")
+    assert len(pts) == 22
+    values = sorted({pt.value for pt in pts})
+    assert values == pytest.approx([0.1 * i for i in range(11)])
+    twin = next(pt for pt in pts if pt.twin and pt.value == 0.5)
+    assert twin.params["tip_force"][1] == pytest.approx(-0.011)
+    assert twin.params["vacuum_level"] == 0.5
+
+
+@pytest.mark.liggghts
+def test_sweep_with_one_impossible_case_completes_the_others(tmp_path, launcher_or_skip):
+    sweep_file = tmp_path / "mini_sweep.toml"
+    # dt = 5e-4 s is beyond fix vacuum/contact's limit at v = 1: that point fails, the other runs.
+    sweep_file.write_text('sweep = "dt"\nbase = "3d_jammed"\nvalues = [5e-5, 5e-4]\nkeff = true\n')
+    csv_path = sweeps.run_sweep(sweep_file, jobs=2, out_root=tmp_path / "out", force=True,
+                                variables={"steps": 200}, analyze=False, quiet=True)
+    rows = list(csv.DictReader(open(csv_path)))
+    assert [r["status"] for r in rows] == ["ok", "refused"]
+    assert math.isfinite(float(rows[0]["tip_y_mean_last"])) and float(rows[0]["k_eff"]) > 0
+    assert rows[1]["tip_y_mean_last"] == "nan"
+    assert (tmp_path / "out" / "sweep.png").is_file()
+    assert (tmp_path / "out" / "dt-5e-05_dF" / "run.json").is_file()
+
+
+def test_k_eff_from_twin_runs():
+    sw = {"key": "vacuum_level"}
+    p = {"tip_force_delta": [0.0, -0.001, 0.0]}
+    pts = [sweeps.SweepPoint("vacuum_level-0.5", 0.5, False, {}, p),
+           sweeps.SweepPoint("vacuum_level-0.5_dF", 0.5, True, {}, p)]
+    results = {"vacuum_level-0.5": {"status": "ok", "figures": {"tip_y_mean_last": -0.0200,
+                                                                "bond_energy_mean_last": 1e-4}},
+               "vacuum_level-0.5_dF": {"status": "ok", "figures": {"tip_y_mean_last": -0.0204}}}
+    rows = sweeps.aggregate(sw, pts, results)
+    assert rows[0]["k_eff"] == pytest.approx(0.001 / 0.0004)
+    assert rows[0]["status"] == "ok" and rows[0]["bond_energy_total"] == 1e-4
+    results["vacuum_level-0.5_dF"]["status"] = "unstable"
+    rows = sweeps.aggregate(sw, pts, results)
+    assert rows[0]["status"] == "unstable" and math.isnan(rows[0]["k_eff"])
