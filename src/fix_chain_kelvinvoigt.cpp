@@ -42,7 +42,7 @@ const double CHAIN_ORDER_RATIO = 3.0;
 
 FixChainKelvinVoigt::FixChainKelvinVoigt(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), kbond(-1.0), cbond(-1.0), bend_EI(0.0), cbend(0.0), rest_given(-1.0),
-      energy_summed(0) {
+      energy_summed(0), stencils_stale(1) {
   bool have_kbond = false, have_cbond = false;
   for (int iarg = 3; iarg < narg; iarg += 2) {
     const char *key = arg[iarg];
@@ -116,6 +116,7 @@ void FixChainKelvinVoigt::init() {
     }
   }
   check_time_step();
+  stencils_stale = 1;
 }
 
 // The group's atom IDs, gathered from all ranks and sorted: the chain order.
@@ -275,14 +276,14 @@ void FixChainKelvinVoigt::chain_broken(int k, int neighbour_k) {
   error->one(FLERR, msg.c_str());
 }
 
-void FixChainKelvinVoigt::post_force(int) {
-  double **x = atom->x, **v = atom->v, **f = atom->f;
-  const int nlocal = atom->nlocal;
-  const int n = (int)chain.size();
-  energy_local[0] = energy_local[1] = 0.0;
-  energy_summed = 0;
-  if (neighbor->ago == 0) check_chain_complete();
-
+// Local indices of every bond and bending triple that touches an owned atom,
+// with the nearest images. They stay valid until the next re-neighbouring,
+// so the hot loop below does no ID lookups.
+void FixChainKelvinVoigt::build_stencils() {
+  check_chain_complete();
+  const int nlocal = atom->nlocal, n = (int)chain.size();
+  bonds.clear();
+  triples.clear();
   for (int k = 0; k + 1 < n; ++k) {
     int a = atom->map(chain[k]), b = atom->map(chain[k + 1]);
     const bool own_a = a >= 0 && a < nlocal, own_b = b >= 0 && b < nlocal;
@@ -291,39 +292,60 @@ void FixChainKelvinVoigt::post_force(int) {
     if (b < 0) chain_broken(k + 1, k);
     if (own_a) b = domain->closest_image(a, b);
     else a = domain->closest_image(b, a);
+    Stencil st = {k, {a, b, -1}, {own_a, own_b, false}};
+    bonds.push_back(st);
+  }
+  if (bend_EI <= 0.0) return;
+  for (int k = 1; k + 1 < n; ++k) {
+    const int b = atom->map(chain[k]);
+    int a = atom->map(chain[k - 1]), c = atom->map(chain[k + 1]);
+    const bool own_a = a >= 0 && a < nlocal, own_b = b >= 0 && b < nlocal, own_c = c >= 0 && c < nlocal;
+    if (!own_a && !own_b && !own_c) continue;
+    if (b < 0) chain_broken(k, own_a ? k - 1 : k + 1);
+    if (a < 0) chain_broken(k - 1, k);
+    if (c < 0) chain_broken(k + 1, k);
+    a = domain->closest_image(b, a);
+    c = domain->closest_image(b, c);
+    Stencil st = {k, {a, b, c}, {own_a, own_b, own_c}};
+    triples.push_back(st);
+  }
+}
+
+void FixChainKelvinVoigt::post_force(int) {
+  double **x = atom->x, **v = atom->v, **f = atom->f;
+  energy_local[0] = energy_local[1] = 0.0;
+  energy_summed = 0;
+  if (neighbor->ago == 0 || stencils_stale) {
+    build_stencils();
+    stencils_stale = 0;
+  }
+
+  for (size_t s = 0; s < bonds.size(); ++s) {
+    const Stencil &st = bonds[s];
+    const int a = st.idx[0], b = st.idx[1];
     double fa[3] = {0, 0, 0}, fb[3] = {0, 0, 0};
-    const double e = jamrod::kelvin_voigt_bond(x[a], x[b], v[a], v[b], kbond, cbond, rest[k], fa, fb);
-    if (own_a) {
+    const double e = jamrod::kelvin_voigt_bond(x[a], x[b], v[a], v[b], kbond, cbond, rest[st.k], fa, fb);
+    if (st.own[0]) {
       for (int m = 0; m < 3; ++m) f[a][m] += fa[m];
       energy_local[0] += e;
     }
-    if (own_b)
+    if (st.own[1])
       for (int m = 0; m < 3; ++m) f[b][m] += fb[m];
   }
 
-  if (bend_EI > 0.0) {
-    for (int k = 1; k + 1 < n; ++k) {
-      const int b = atom->map(chain[k]);
-      int a = atom->map(chain[k - 1]), c = atom->map(chain[k + 1]);
-      const bool own_a = a >= 0 && a < nlocal, own_b = b >= 0 && b < nlocal, own_c = c >= 0 && c < nlocal;
-      if (!own_a && !own_b && !own_c) continue;
-      if (b < 0) chain_broken(k, own_a ? k - 1 : k + 1);
-      if (a < 0) chain_broken(k - 1, k);
-      if (c < 0) chain_broken(k + 1, k);
-      a = domain->closest_image(b, a);
-      c = domain->closest_image(b, c);
-      jamrod::Binormal B;
-      jamrod::binormal(x[a], x[b], x[c], B);
-      const double lsum = rest[k - 1] + rest[k];
-      double fa[3] = {0, 0, 0}, fb[3] = {0, 0, 0}, fc[3] = {0, 0, 0};
-      const double e = jamrod::der_bending(B, bend_EI, lsum, fa, fb, fc);
-      if (cbend > 0.0) jamrod::der_bending_damping(B, v[a], v[b], v[c], cbend, lsum, fa, fb, fc);
-      if (own_b) energy_local[1] += e;
-      for (int m = 0; m < 3; ++m) {
-        if (own_a) f[a][m] += fa[m];
-        if (own_b) f[b][m] += fb[m];
-        if (own_c) f[c][m] += fc[m];
-      }
+  for (size_t s = 0; s < triples.size(); ++s) {
+    const Stencil &st = triples[s];
+    const int a = st.idx[0], b = st.idx[1], c = st.idx[2];
+    jamrod::Binormal B;
+    jamrod::binormal(x[a], x[b], x[c], B);
+    const double lsum = rest[st.k - 1] + rest[st.k];
+    double fa[3] = {0, 0, 0}, fb[3] = {0, 0, 0}, fc[3] = {0, 0, 0};
+    const double e = jamrod::der_bending(B, bend_EI, cbend, lsum, v[a], v[b], v[c], fa, fb, fc);
+    if (st.own[1]) energy_local[1] += e;
+    for (int m = 0; m < 3; ++m) {
+      if (st.own[0]) f[a][m] += fa[m];
+      if (st.own[1]) f[b][m] += fb[m];
+      if (st.own[2]) f[c][m] += fc[m];
     }
   }
 }

@@ -45,6 +45,17 @@ class FixChainKelvinVoigt : public Fix {
   double energy_local[2], energy_total[2];
   int energy_summed;
 
+  // A bond (2 atoms) or bending triple (3) touching an owned atom: chain index
+  // k (of its first bond / middle node), local indices, ownership.
+  struct Stencil {
+    int k;
+    int idx[3];
+    bool own[3];
+  };
+  std::vector<Stencil> bonds, triples;
+  int stencils_stale;
+  void build_stencils();
+
   void build_chain();
   void measure_rest_lengths();
   void check_time_step();

@@ -60,6 +60,8 @@ class FixVacuumContact : public Fix {
   double kbase, gain, safety;
   Mix mix;
   bool dynamic_tag, zones_assigned;
+  bool levels_vary;  // a variable level or dynamic tagging: re-evaluate every step
+  int levels_stale;
   std::vector<Level> levels;  // [0]: default; [z]: region z-1
   std::vector<int> iregion;   // domain region index of zone z (z >= 1)
   std::vector<double> zone_level;
@@ -80,7 +82,7 @@ class FixVacuumContact : public Fix {
   void check_stability();
   void update_levels();
   int zone_of(int i);
-  double pair_level(int i, int j, int *mask) const;
+  double mixed(double li, double lj) const;
 };
 
 }  // namespace LAMMPS_NS

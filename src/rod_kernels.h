@@ -47,9 +47,9 @@ inline double kelvin_voigt_bond(const double *xa, const double *xb, const double
 
 // Discrete-elastic-rod curvature binormal at node b (Bergou et al., ACM TOG 2008, eq. 1):
 //   (kappa b) = 2 e x f / chi,  chi = |e||f| + e.f,  |kappa b| = 2 tan(phi/2).
-// Also returns chi and the gradients of chi, g_e = |f| e/|e| + f and g_f = |e| f/|f| + e.
+// Also returns 1/chi and the gradients of chi, g_e = |f| e/|e| + f and g_f = |e| f/|f| + e.
 struct Binormal {
-  double e[3], f[3], kb[3], ge[3], gf[3], chi;
+  double e[3], f[3], kb[3], ge[3], gf[3], inv_chi;
 };
 
 inline void binormal(const double *xa, const double *xb, const double *xc, Binormal &B) {
@@ -57,13 +57,14 @@ inline void binormal(const double *xa, const double *xb, const double *xc, Binor
   sub3(xc, xb, B.f);
   const double le = std::sqrt(dot3(B.e, B.e));
   const double lf = std::sqrt(dot3(B.f, B.f));
-  B.chi = le * lf + dot3(B.e, B.f);
+  B.inv_chi = 1.0 / (le * lf + dot3(B.e, B.f));
+  const double lf_le = lf / le, le_lf = le / lf;
   double c[3];
   cross3(B.e, B.f, c);
   for (int m = 0; m < 3; ++m) {
-    B.kb[m] = 2.0 * c[m] / B.chi;
-    B.ge[m] = lf * B.e[m] / le + B.f[m];
-    B.gf[m] = le * B.f[m] / lf + B.e[m];
+    B.kb[m] = 2.0 * c[m] * B.inv_chi;
+    B.ge[m] = lf_le * B.e[m] + B.f[m];
+    B.gf[m] = le_lf * B.f[m] + B.e[m];
   }
 }
 
@@ -76,46 +77,49 @@ inline void binormal_jacobian_t(const Binormal &B, const double *w, double *out_
   cross3(w, B.e, we);
   const double kbw = dot3(B.kb, w);
   for (int m = 0; m < 3; ++m) {
-    out_e[m] = (2.0 * fw[m] - B.ge[m] * kbw) / B.chi;
-    out_f[m] = (2.0 * we[m] - B.gf[m] * kbw) / B.chi;
+    out_e[m] = (2.0 * fw[m] - B.ge[m] * kbw) * B.inv_chi;
+    out_f[m] = (2.0 * we[m] - B.gf[m] * kbw) * B.inv_chi;
   }
 }
 
-// Distributes s * (dQ/de, dQ/df) as forces -dQ/dx on the three nodes:
-// dx_a = -de, dx_b = de - df, dx_c = df.
-inline void scatter_edge_gradient(double s, const double *ge, const double *gf, double *fa, double *fb,
-                                  double *fc) {
-  for (int m = 0; m < 3; ++m) {
-    fa[m] += s * ge[m];
-    fb[m] -= s * (ge[m] - gf[m]);
-    fc[m] -= s * gf[m];
-  }
-}
-
-// Bending energy of node b, E = EI |kb|^2 / lsum, lsum = |e_bar| + |f_bar| (rest lengths),
-// and its exact forces: dE/de = (2 EI / lsum) J_e^T kb, dE/df = (2 EI / lsum) J_f^T kb.
-// Same formula as postproc/geometry.py bend_energy_per_node. Returns E.
-inline double der_bending(const Binormal &B, double EI, double lsum, double *fa, double *fb, double *fc) {
-  double ge[3], gf[3];
-  binormal_jacobian_t(B, B.kb, ge, gf);
-  scatter_edge_gradient(2.0 * EI / lsum, ge, gf, fa, fb, fc);
-  return EI * dot3(B.kb, B.kb) / lsum;
-}
-
-// Bending damping from the Rayleigh function R = (c / lsum) |d(kb)/dt|^2:
-// forces -dR/dv, dissipated power 2R >= 0. Units of c: N m^2 s.
-inline void der_bending_damping(const Binormal &B, const double *va, const double *vb, const double *vc,
-                                double c, double lsum, double *fa, double *fb, double *fc) {
-  double de[3], df[3], t1[3], t2[3], kbdot[3];
+// Rate of change of kb from the node velocities: J_e (v_b - v_a) + J_f (v_c - v_b).
+inline void binormal_rate(const Binormal &B, const double *va, const double *vb, const double *vc, double *kbdot) {
+  double de[3], df[3], t1[3], t2[3];
   sub3(vb, va, de);
   sub3(vc, vb, df);
   cross3(de, B.f, t1);
   cross3(B.e, df, t2);
   const double dchi = dot3(B.ge, de) + dot3(B.gf, df);
-  for (int m = 0; m < 3; ++m) kbdot[m] = (2.0 * (t1[m] + t2[m]) - B.kb[m] * dchi) / B.chi;
+  for (int m = 0; m < 3; ++m) kbdot[m] = (2.0 * (t1[m] + t2[m]) - B.kb[m] * dchi) * B.inv_chi;
+}
+
+// Bending of node b, energy E = EI |kb|^2 / lsum (lsum = |e_bar| + |f_bar|, rest
+// lengths; same formula as postproc/geometry.py bend_energy_per_node), with
+// optional damping from the Rayleigh function R = (c / lsum) |d(kb)/dt|^2
+// (c in N m^2 s; dissipated power 2R >= 0). Both forces are J^T applied to a
+// multiple of a curvature vector,
+//   -dE/dx from (2 EI / lsum) kb,   -dR/dv from (2 c / lsum) d(kb)/dt,
+// so they share one application of J^T. Returns E.
+inline double der_bending(const Binormal &B, double EI, double c, double lsum, const double *va,
+                          const double *vb, const double *vc, double *fa, double *fb, double *fc) {
+  double w[3];
+  const double se = 2.0 * EI / lsum;
+  for (int m = 0; m < 3; ++m) w[m] = se * B.kb[m];
+  if (c > 0.0) {
+    double kbdot[3];
+    binormal_rate(B, va, vb, vc, kbdot);
+    const double sc = 2.0 * c / lsum;
+    for (int m = 0; m < 3; ++m) w[m] += sc * kbdot[m];
+  }
   double ge[3], gf[3];
-  binormal_jacobian_t(B, kbdot, ge, gf);
-  scatter_edge_gradient(2.0 * c / lsum, ge, gf, fa, fb, fc);
+  binormal_jacobian_t(B, w, ge, gf);
+  // dQ/de, dQ/df -> forces -dQ/dx with dx_a = -de, dx_b = de - df, dx_c = df.
+  for (int m = 0; m < 3; ++m) {
+    fa[m] += ge[m];
+    fb[m] -= ge[m] - gf[m];
+    fc[m] -= gf[m];
+  }
+  return EI * dot3(B.kb, B.kb) / lsum;
 }
 
 }  // namespace jamrod
