@@ -299,10 +299,6 @@ def _derive(p: dict, path: Path) -> None:
         for key in ("gravity", "tip_force", "tip_force_delta"):
             if p[key][2] != 0.0:
                 raise UserError(f"{path}: key '{key}' has a z component {p[key][2]} in a 2-D case")
-    if p["ground"] and p["vacuum_model"] == "contact" and p["ground_k"] != p["contact_k_base"]:
-        raise UserError(f"{path}: key 'ground_k' = {p['ground_k']} must equal contact_k_base = "
-                        f"{p['contact_k_base']} N/m: fix vacuum/contact requires kn = kbase for every type "
-                        f"pair of the beads, the ground material included")
     if not p["ground"]:
         p["ground_y"] = None
 

@@ -266,14 +266,21 @@ void FixVacuumContact::read_pair_properties() {
   for (int i = 1; i <= nt; ++i)
     for (int j = 1; j <= nt; ++j) kn[i][j] /= force->nktv2p;
 
-  std::vector<int> mine(nt + 1, 0), present(nt + 1, 0);
-  for (int i = 0; i < atom->nlocal; ++i)
-    if (atom->mask[i] & groupbit) mine[atom->type[i]] = 1;
-  MPI_Allreduce(&mine[0], &present[0], nt + 1, MPI_INT, MPI_MAX, world);
+  // Types the group holds, and types any atom holds: kn is checked (and the
+  // damping for the stability limit taken) over contacts that can exist, so
+  // a wall-only material type may have its own stiffness.
+  std::vector<int> mine(2 * (nt + 1), 0), seen(2 * (nt + 1), 0);
+  for (int i = 0; i < atom->nlocal; ++i) {
+    mine[atom->type[i]] = 1;
+    if (atom->mask[i] & groupbit) mine[nt + 1 + atom->type[i]] = 1;
+  }
+  MPI_Allreduce(&mine[0], &seen[0], 2 * (nt + 1), MPI_INT, MPI_MAX, world);
+  type_present.assign(seen.begin(), seen.begin() + nt + 1);
+  group_type.assign(seen.begin() + nt + 1, seen.end());
   for (int ti = 1; ti <= nt; ++ti) {
-    if (!present[ti]) continue;
+    if (!group_type[ti]) continue;
     for (int tj = 1; tj <= nt; ++tj)
-      if (std::fabs(kn[ti][tj] - kbase) > 1e-12 * std::max(kbase, 1.0)) {
+      if (type_present[tj] && std::fabs(kn[ti][tj] - kbase) > 1e-12 * std::max(kbase, 1.0)) {
         snprintf(msg, sizeof(msg),
                  "%s: kbase is %g N/m but the pair's kn for types %d-%d is %g: set kn of the group's types to "
                  "kbase (one source of truth)",
@@ -312,7 +319,8 @@ void FixVacuumContact::check_stability() {
 
   double cmax = 0.0;
   for (int i = 1; i <= ntypes_props; ++i)
-    for (int j = 1; j <= ntypes_props; ++j) cmax = std::max(cmax, gamman[i][j]);
+    for (int j = 1; j <= ntypes_props; ++j)
+      if (group_type[i] && type_present[j]) cmax = std::max(cmax, gamman[i][j]);
   const double omega = std::sqrt(kmax / meff);
   const double zeta = cmax / (2.0 * std::sqrt(kmax * meff));
   const double dt_crit = 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / omega;

@@ -72,6 +72,7 @@ class FixVacuumContact : public Fix {
   class NeighList *list;
   double **kn, **gamman, **gammat, **mu;  // pair properties, per type pair
   int ntypes_props;
+  std::vector<int> type_present, group_type;  // per type: any atom / a group atom has it
 
   double accum_local[4], accum_total[4];  // energy, contacts, level sum, max overlap ratio
   int group_count;

@@ -64,7 +64,7 @@ def test_parse_override():
     ('base = "defaults"\ngravity = [0, -9.81]\n', r"key 'gravity' must be a list of 3 numbers"),
     ('base = "nosuchcase"\n', r"key 'base' names"),
     ('base = "defaults"\nbend = 1\n', r"key 'bend' must be true or false"),
-    ('base = "defaults"\nground_k = 900.0\n', r"key 'ground_k'"),
+    ('base = "defaults"\nground_k = -900.0\n', r"key 'ground_k' = -900.0 out of range"),
     ('base = "defaults"\ncore_length = \n', r"not valid TOML"),
 ])
 def test_broken_case_file_names_file_and_key(tmp_path, text, match):

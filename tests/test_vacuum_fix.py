@@ -324,3 +324,25 @@ def test_one_and_two_ranks_give_the_same_trajectory(run_deck):
     assert np.abs(a.positions - b.positions).max() < 1e-10
     assert np.abs(a["f_vac"] - b["f_vac"]).max() == 0.0
     assert np.abs(a.positions[-1] - a.positions[0]).max() > 1e-3
+
+
+def test_wall_only_material_may_have_its_own_stiffness(run_deck):
+    # Type 2 is the ground's material and no atom has it: its kn (5000) is not a bead
+    # contact, so it need not equal kbase. The bead's ground contact then lasts
+    # pi sqrt(m / 5000) (unscaled): 0.5%.
+    props = ("fix m1 all property/global kn peratomtypepair 2 1000 5000 5000 5000\n"
+             "fix m2 all property/global kt peratomtypepair 2 1000 1000 1000 1000\n"
+             "fix m3 all property/global gamman_abs peratomtypepair 2 0 0 0 0\n"
+             "fix m4 all property/global gammat_abs peratomtypepair 2 0 0 0 0\n"
+             "fix m5 all property/global coefficientFriction peratomtypepair 2 0 0 0 0\n"
+             "pair_style gran model hooke/stiffness tangential no_history absolute_damping on\npair_coeff * *\n")
+    body = (atom(1, 0.0, R + 1e-4) + f"set group all diameter {2 * R} density {RHO}\nset atom 1 vy -0.1\n"
+            + "fix ground all wall/gran model hooke/stiffness tangential no_history primitive type 2 yplane 0.0 "
+              "absolute_damping on\n"
+            + f"fix vac all vacuum/contact kbase {KBASE} gain {GAIN} level 1\n"
+            + "fix integ all nve/sphere\ntimestep 1e-6\n"
+            + "variable h equal y[1]\n" + thermo("time", "v_h") + "run 3000\n")
+    run = run_deck(header(box=(-0.05, 0.05) * 3, ntypes=2) + props + body)
+    t = read_log(run.log_path)[-1]
+    on_off = crossings(t["Time"].to_numpy(), column(t, "v_h").to_numpy() - R)
+    assert on_off[1] - on_off[0] == pytest.approx(math.pi * math.sqrt(M / 5000.0), rel=5e-3)
