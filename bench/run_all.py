@@ -1,0 +1,62 @@
+"""`make bench`: every benchmark of the project, one after the other (not tests).
+
+Each prints its own ratios measured side by side in one run:
+  bench_fixes.py          cost of fix chain/kelvinvoigt and fix vacuum/contact in a step
+  bench_postproc.py       dump read throughput (MB/s) on a generated ~1 GB dump
+  bench_newton.py         Newton solve time for N = 21, 201, 2001
+  bench_newton_vs_dem.py  Newton against the DEM core_only run to the same equilibrium
+  bench_seed_set.py       the whole seed set (5 scenes + the vacuum sweep) end to end
+and finally the analysis of the default 3-D case against its LIGGGHTS run time.
+
+    .venv/bin/python bench/run_all.py [--quick]   (--quick: a 100 MB dump, fewer repeats)
+"""
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parent
+sys.path.insert(0, str(BENCH.parent))
+sys.path.insert(0, str(BENCH))
+
+
+def run(script: str, *args: str) -> None:
+    print(f"\n===== {script} {' '.join(args)}", flush=True)
+    proc = subprocess.run([sys.executable, str(BENCH / script), *args])
+    if proc.returncode:
+        print(f"({script} exited with {proc.returncode})")
+
+
+def analysis_vs_simulation(out: Path) -> None:
+    """jamrod analyze on the default 3-D case's run against that run's LIGGGHTS time."""
+    from bench_postproc import time_analyze
+    from postproc import runner
+
+    print("\n===== analysis of 3d_half_jammed against its simulation", flush=True)
+    run_dir = out / "3d_half_jammed"
+    info = runner.run_case("3d_half_jammed", run_dir=run_dir, analyze=False, plot=False, quiet=True)
+    timing = time_analyze(run_dir)
+    print(f"  LIGGGHTS run {info['wall_s']:.3f} s; analysis {timing['analyze_s']:.3f} s warm, "
+          f"{timing['first_call_s']:.3f} s first call (imports) -> analysis / simulation = "
+          f"{timing['analyze_s'] / info['wall_s']:.2f} warm, {timing['first_call_s'] / info['wall_s']:.2f} "
+          "first call (target <= 1)")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    quick = ["--repeat", "2"] if args.quick else []
+    run("bench_fixes.py", *(["--steps", "5000", "--repeat", "2"] if args.quick else []))
+    run("bench_postproc.py", *(["--size-mb", "100"] if args.quick else []))
+    run("bench_newton.py", *quick)
+    run("bench_newton_vs_dem.py", *quick)
+    run("bench_seed_set.py")
+    analysis_vs_simulation(BENCH / "out" / "analysis")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
