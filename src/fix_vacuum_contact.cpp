@@ -61,7 +61,7 @@ const double DEFAULT_SAFETY = 0.5;
 }  // namespace
 
 FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), kbase(-1.0), gain(-1.0), safety(DEFAULT_SAFETY), mix(MIX_MAX), dynamic_tag(false),
+    : Fix(lmp, narg, arg), kbase(-1.0), gain(-1.0), safety(DEFAULT_SAFETY), refuse(true), mix(MIX_MAX), dynamic_tag(false),
       zones_assigned(false), levels_vary(false), levels_stale(1), zone(NULL), level(NULL), list(NULL), kn(NULL), gamman(NULL), gammat(NULL), mu(NULL),
       ntypes_props(0), group_count(0), accum_summed(0) {
   char msg[512];
@@ -119,6 +119,15 @@ FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
         snprintf(msg, sizeof(msg), "%s: mix must be max, mean or min, got '%s'", STYLE, value);
         error->all(FLERR, msg);
       }
+    } else if (strcmp(key, "check") == 0) {
+      // check no: stability experiments only (tests/test_stability.py) -- the
+      // critical step is still computed and written to the log, not enforced.
+      if (strcmp(value, "yes") == 0) refuse = true;
+      else if (strcmp(value, "no") == 0) refuse = false;
+      else {
+        snprintf(msg, sizeof(msg), "%s: check must be yes or no, got '%s'", STYLE, value);
+        error->all(FLERR, msg);
+      }
     } else if (strcmp(key, "tag") == 0) {
       if (strcmp(value, "static") == 0) dynamic_tag = false;
       else if (strcmp(value, "dynamic") == 0) dynamic_tag = true;
@@ -128,7 +137,7 @@ FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
       }
     } else {
       snprintf(msg, sizeof(msg),
-               "%s: unknown keyword '%s' (expected kbase, gain, level, region, mix, tag, safety)", STYLE, key);
+               "%s: unknown keyword '%s' (expected kbase, gain, level, region, mix, tag, safety, check)", STYLE, key);
       error->all(FLERR, msg);
     }
     iarg += 1 + nvalues;
@@ -324,8 +333,19 @@ void FixVacuumContact::check_stability() {
   const double omega = std::sqrt(kmax / meff);
   const double zeta = cmax / (2.0 * std::sqrt(kmax * meff));
   const double dt_crit = 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / omega;
+  char msg[512];
+  if (!refuse) {
+    snprintf(msg, sizeof(msg),
+             "%s: check no: critical step %g s of the stiffest contact (k = %g N/m at level %g, m* = %g kg, "
+             "damping ratio %g), time step %g s = %g of it, not refused\n",
+             STYLE, dt_crit, kmax, vmax, meff, zeta, update->dt, update->dt / dt_crit);
+    if (comm->me == 0) {
+      if (screen) fputs(msg, screen);
+      if (logfile) fputs(msg, logfile);
+    }
+    return;
+  }
   if (update->dt > safety * dt_crit) {
-    char msg[512];
     snprintf(msg, sizeof(msg),
              "%s: time step %g s exceeds %g x the critical step %g s of the stiffest contact (k = %g N/m at level "
              "%g, m* = %g kg, damping ratio %g): use dt <= %g s or raise 'safety'",

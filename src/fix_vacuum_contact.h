@@ -1,7 +1,7 @@
 /* fix vacuum/contact: contact stiffness scaled by a vacuum level.
 
    fix ID group vacuum/contact kbase K gain G level V [region REG level V]...
-       [mix max|mean|min] [tag static|dynamic] [safety S]
+       [mix max|mean|min] [tag static|dynamic] [safety S] [check yes|no]
 
    k(v) = kbase (1 + gain v) (N/m) for every contact involving an atom of the
    group, on top of `pair_style gran model hooke/stiffness tangential
@@ -58,6 +58,7 @@ class FixVacuumContact : public Fix {
   enum Mix { MIX_MAX, MIX_MEAN, MIX_MIN };
 
   double kbase, gain, safety;
+  bool refuse;  // check yes (default): refuse dt > safety x dt_crit; no: only log dt_crit
   Mix mix;
   bool dynamic_tag, zones_assigned;
   bool levels_vary;  // a variable level or dynamic tagging: re-evaluate every step

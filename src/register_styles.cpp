@@ -16,6 +16,7 @@
 
 #include "lammps.h"
 #include "register_styles.h"
+#include "fix_blowup_guard.h"
 #include "fix_chain_kelvinvoigt.h"
 #include "fix_vacuum_contact.h"
 
@@ -32,6 +33,7 @@ void register_styles(LAMMPS_NS::LAMMPS *lmp) {
   std::map<std::string, LAMMPS_NS::Modify::FixCreator> &fixes = *lmp->modify->fix_map;
   fixes["chain/kelvinvoigt"] = &create_fix<LAMMPS_NS::FixChainKelvinVoigt>;
   fixes["vacuum/contact"] = &create_fix<LAMMPS_NS::FixVacuumContact>;
+  fixes["guard/blowup"] = &create_fix<LAMMPS_NS::FixBlowupGuard>;
 }
 
 }  // namespace jamrod

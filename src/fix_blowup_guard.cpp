@@ -1,0 +1,199 @@
+/* fix guard/blowup: a run that blows up stops at once, with a message naming
+   the step, the atom and the quantity, instead of writing NaN or an exploded
+   state silently (issue 7).
+
+   Checks, over the group's owned atoms, every `every` steps at end_of_step
+   (after the final integration, before thermo output of that step):
+     finite   x and v components are finite                      (always)
+     ke       sum m |v|^2 / 2 <= ke_max                           (ke_max > 0)
+     overlap  max over pairs (i or j in the group) of
+              delta / min(r_i, r_j) <= overlap_max,
+              delta = r_i + r_j - |x_i - x_j|                     (overlap_max > 0)
+   The values are reduced over all ranks and every rank calls error->all with
+   the same message, so it reaches the log (error->one would not). */
+
+#include "fix_blowup_guard.h"
+
+#include <mpi.h>
+
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "group.h"
+#include "neigh_list.h"
+#include "neigh_request.h"
+#include "neighbor.h"
+#include "update.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+const char *STYLE = "Fix guard/blowup";
+struct DoubleInt {
+  double value;
+  int rank;
+};
+}  // namespace
+
+FixBlowupGuard::FixBlowupGuard(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), every(1), ke_max(0.0), overlap_max(0.0), list(NULL), use_list(false) {
+  char msg[512];
+  for (int iarg = 3; iarg < narg; iarg += 2) {
+    const char *key = arg[iarg];
+    if (iarg + 1 >= narg) {
+      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs a value", STYLE, key);
+      error->all(FLERR, msg);
+    }
+    const double x = force->numeric(FLERR, arg[iarg + 1]);
+    if (strcmp(key, "every") == 0) {
+      if (x < 1.0 || x != std::floor(x)) {
+        snprintf(msg, sizeof(msg), "%s: every must be a positive integer, got %s", STYLE, arg[iarg + 1]);
+        error->all(FLERR, msg);
+      }
+      every = (int)x;
+    } else if (strcmp(key, "ke_max") == 0 || strcmp(key, "overlap_max") == 0) {
+      if (!(x >= 0.0) || !std::isfinite(x)) {
+        snprintf(msg, sizeof(msg), "%s: %s must be a finite number >= 0 (0 = no bound), got %s", STYLE, key,
+                 arg[iarg + 1]);
+        error->all(FLERR, msg);
+      }
+      (strcmp(key, "ke_max") == 0 ? ke_max : overlap_max) = x;
+    } else {
+      snprintf(msg, sizeof(msg), "%s: unknown keyword '%s' (expected every, ke_max, overlap_max)", STYLE, key);
+      error->all(FLERR, msg);
+    }
+  }
+  if (!atom->rmass_flag || !atom->radius_flag) error->all(FLERR, "Fix guard/blowup: needs atom_style sphere");
+  vector_flag = 1;
+  size_vector = 3;
+  global_freq = every;
+  extvector = 0;
+  last[0] = last[1] = last[2] = 0.0;
+}
+
+int FixBlowupGuard::setmask() { return END_OF_STEP; }
+
+void FixBlowupGuard::init() {
+  use_list = overlap_max > 0.0 && force->pair != NULL;
+  if (overlap_max > 0.0 && !force->pair && comm->me == 0)
+    error->warning(FLERR, "Fix guard/blowup: no pair style, so no contacts: overlap_max is not checked");
+  if (use_list) {
+    int irequest = neighbor->request((void *)this);
+    neighbor->requests[irequest]->pair = 0;
+    neighbor->requests[irequest]->fix = 1;
+    neighbor->requests[irequest]->half = 0;
+    neighbor->requests[irequest]->gran = 1;
+  }
+}
+
+void FixBlowupGuard::init_list(int, NeighList *ptr) { list = ptr; }
+
+void FixBlowupGuard::setup(int) { check(); }
+
+void FixBlowupGuard::end_of_step() {
+  if (update->ntimestep % every) return;
+  check();
+}
+
+void FixBlowupGuard::stop(const char *msg) {
+  // error->all: every rank calls it with the same text; rank 0 writes it to the log.
+  error->all(FLERR, msg);
+}
+
+void FixBlowupGuard::check() {
+  char msg[640];
+  const int nlocal = atom->nlocal;
+  const int *mask = atom->mask, *tag = atom->tag;
+  double **x = atom->x, **v = atom->v;
+  const double *rmass = atom->rmass, *radius = atom->radius;
+  const bigint step = update->ntimestep;
+
+  // 1. Non-finite state: the smallest atom ID with a bad component, on all ranks.
+  int bad_local = INT_MAX, bad_what = 0;
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    for (int m = 0; m < 3; ++m) {
+      const int what = !std::isfinite(x[i][m]) ? 1 + m : !std::isfinite(v[i][m]) ? 4 + m : 0;
+      if (what && tag[i] < bad_local) { bad_local = tag[i]; bad_what = what; }
+    }
+  }
+  int bad = INT_MAX;
+  MPI_Allreduce(&bad_local, &bad, 1, MPI_INT, MPI_MIN, world);
+  if (bad != INT_MAX) {
+    int what = bad_local == bad ? bad_what : 0, what_all = 0;
+    MPI_Allreduce(&what, &what_all, 1, MPI_INT, MPI_MAX, world);
+    const char *names[7] = {"", "x", "y", "z", "vx", "vy", "vz"};
+    snprintf(msg, sizeof(msg),
+             "%s: run blew up at step " BIGINT_FORMAT ": atom ID %d has a non-finite %s (%s); "
+             "lower the time step (dumps written so far are kept)",
+             STYLE, step, bad, what_all <= 3 ? "position" : "velocity", names[what_all]);
+    stop(msg);
+  }
+
+  // 2. Kinetic energy of the group and the atom carrying the most of it.
+  double ke_local = 0.0;
+  DoubleInt top_local = {-1.0, comm->me}, top = {0.0, 0};
+  int top_tag = 0;
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    const double e = 0.5 * rmass[i] * (v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+    ke_local += e;
+    if (e > top_local.value) { top_local.value = e; top_tag = tag[i]; }
+  }
+  double ke = 0.0;
+  MPI_Allreduce(&ke_local, &ke, 1, MPI_DOUBLE, MPI_SUM, world);
+  last[0] = ke;
+  if (ke_max > 0.0 && !(ke <= ke_max)) {
+    MPI_Allreduce(&top_local, &top, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
+    MPI_Bcast(&top_tag, 1, MPI_INT, top.rank, world);
+    snprintf(msg, sizeof(msg),
+             "%s: run blew up at step " BIGINT_FORMAT ": kinetic energy of group '%s' %g J exceeds ke_max %g J "
+             "(fastest: atom ID %d with %g J); lower the time step (dumps written so far are kept)",
+             STYLE, step, group->names[igroup], ke, ke_max, top_tag, top.value);
+    stop(msg);
+  }
+
+  // 3. Largest overlap over the smaller radius, over pairs involving the group.
+  if (use_list && list) {
+    DoubleInt worst_local = {0.0, comm->me}, worst = {0.0, 0};
+    int pair_tags[2] = {0, 0};
+    for (int ii = 0; ii < list->inum; ++ii) {
+      const int i = list->ilist[ii];
+      const int *jlist = list->firstneigh[i];
+      for (int jj = 0; jj < list->numneigh[i]; ++jj) {
+        const int j = jlist[jj] & NEIGHMASK;
+        if (!(mask[i] & groupbit) && !(mask[j] & groupbit)) continue;
+        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+        const double radsum = radius[i] + radius[j];
+        const double rsq = dx * dx + dy * dy + dz * dz;
+        if (rsq >= radsum * radsum) continue;
+        const double ratio = (radsum - std::sqrt(rsq)) / std::min(radius[i], radius[j]);
+        if (ratio > worst_local.value) {
+          worst_local.value = ratio;
+          pair_tags[0] = std::min(tag[i], tag[j]);
+          pair_tags[1] = std::max(tag[i], tag[j]);
+        }
+      }
+    }
+    MPI_Allreduce(&worst_local, &worst, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
+    last[1] = worst.value;
+    if (!(worst.value <= overlap_max)) {
+      MPI_Bcast(pair_tags, 2, MPI_INT, worst.rank, world);
+      snprintf(msg, sizeof(msg),
+               "%s: run blew up at step " BIGINT_FORMAT ": overlap of atom IDs %d and %d is %g of the smaller "
+               "radius, above overlap_max %g; lower the time step (dumps written so far are kept)",
+               STYLE, step, pair_tags[0], pair_tags[1], worst.value, overlap_max);
+      stop(msg);
+    }
+  }
+  last[2] += 1.0;
+}
+
+double FixBlowupGuard::compute_vector(int n) { return last[n]; }

@@ -1,0 +1,55 @@
+/* fix guard/blowup: stop a run that has blown up, naming the step, the atom and the quantity.
+
+   fix ID group guard/blowup [every N] [ke_max E] [overlap_max F]
+
+   Every N steps (default 1), at the end of the step, over the group's atoms:
+   - a non-finite position or velocity component (always checked);
+   - translational kinetic energy sum_i m_i |v_i|^2 / 2 of the group above
+     E (J; ke_max 0, the default, = no bound);
+   - the largest contact overlap delta / min(r_i, r_j) of a pair involving the
+     group above F (default 0 = no bound; needs a pair style: the fix reads a
+     granular neighbour list of its own, like fix vacuum/contact).
+   A violation stops the run with error->all (collectively: the message, with
+   the step, atom ID(s), value and bound, reaches the log). Dump frames written
+   before the stop stay on disk (dumps flush each frame).
+   Global vector (at the last check): [1] kinetic energy (J), [2] largest
+   overlap ratio, [3] checks done.
+*/
+#ifdef FIX_CLASS
+
+FixStyle(guard/blowup,FixBlowupGuard)
+
+#else
+
+#ifndef LMP_FIX_BLOWUP_GUARD_H
+#define LMP_FIX_BLOWUP_GUARD_H
+
+#include "fix.h"
+
+namespace LAMMPS_NS {
+
+class FixBlowupGuard : public Fix {
+ public:
+  FixBlowupGuard(class LAMMPS *, int, char **);
+  int setmask();
+  void init();
+  void init_list(int, class NeighList *);
+  void setup(int);
+  void end_of_step();
+  double compute_vector(int);
+
+ protected:
+  int every;
+  double ke_max, overlap_max;
+  class NeighList *list;
+  bool use_list;
+  double last[3];
+
+  void check();
+  void stop(const char *msg);
+};
+
+}  // namespace LAMMPS_NS
+
+#endif
+#endif
