@@ -19,6 +19,7 @@
 #include "fix_blowup_guard.h"
 #include "fix_chain_kelvinvoigt.h"
 #include "fix_vacuum_contact.h"
+#include "fix_vacuum_membrane.h"
 
 namespace {
 template <typename T>
@@ -33,6 +34,7 @@ void register_styles(LAMMPS_NS::LAMMPS *lmp) {
   std::map<std::string, LAMMPS_NS::Modify::FixCreator> &fixes = *lmp->modify->fix_map;
   fixes["chain/kelvinvoigt"] = &create_fix<LAMMPS_NS::FixChainKelvinVoigt>;
   fixes["vacuum/contact"] = &create_fix<LAMMPS_NS::FixVacuumContact>;
+  fixes["vacuum/membrane"] = &create_fix<LAMMPS_NS::FixVacuumMembrane>;
   fixes["guard/blowup"] = &create_fix<LAMMPS_NS::FixBlowupGuard>;
 }
 

@@ -1,0 +1,536 @@
+/* fix vacuum/membrane: a membrane pressed onto the bead sleeve by the vacuum.
+
+   Physics (docs/membrane.md; design in the header): a tube of radius R_m around
+   the current core polyline holds the beads (penalty wall) and presses the
+   beads of its outer layer toward the axis with p = v p_max over their
+   projected area; every force has its reaction on the nearest core segment
+   (lever rule), so force and torque balance within bead + core.
+
+   Potential (cwall = 0): for a bead with penetration s(x, a, b) = dist(x, ab) + r - R_m,
+     U = kwall s^2 / 2 (s > 0) + p A g(s),  g' = w  (the pressure weight), so
+     g = 0                        for s < -(H + W)
+       = (s + H + W)^2 / (2 W)    for -(H + W) <= s < -H
+       = W / 2 + s + H            for s >= -H.
+   The forces -grad U are: on the bead -F n, on node a (1-t) F n, on node b t F n
+   (the t-derivative drops out at the nearest point), F = kwall s + w p A.
+   Pressure work: dW = -p A dg summed over beads; with p varying in time it is
+   integrated per zone with the trapezoid rule in p, W += -(p_old + p_new)/2 dG,
+   exact for constant levels and second order for ramps (beads keep their zone:
+   exact with tag static).
+
+   Parallel design: the few core nodes' positions and velocities are gathered on
+   every rank each step (one MPI_Allreduce of 7 n doubles); each rank computes
+   the forces of its owned beads, accumulates the reactions per core node, one
+   MPI_Allreduce sums them and each core node's owner adds its share. Forces go
+   to owned atoms only (newton off), and no ghost data is used. */
+
+#include "fix_vacuum_membrane.h"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "group.h"
+#include "input.h"
+#include "memory.h"
+#include "modify.h"
+#include "region.h"
+#include "update.h"
+#include "variable.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+const char *STYLE = "Fix vacuum/membrane";
+// Fraction of the wall's critical time step a run may use (as fix vacuum/contact).
+const double SAFETY = 0.5;
+// Default drape depth H as a fraction of the largest bead radius, and fade W as a fraction of H.
+const double DEFAULT_BAND_OVER_R = 0.5;
+const double DEFAULT_FADE_OVER_BAND = 0.25;
+
+// Nearest point of segment a-b to x: parameter t in [0,1] and squared distance.
+inline double nearest_on_segment(const double *x, const double *a, const double *b, double &t) {
+  double ab[3], ax[3];
+  for (int m = 0; m < 3; ++m) {
+    ab[m] = b[m] - a[m];
+    ax[m] = x[m] - a[m];
+  }
+  const double ab2 = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2];
+  t = ab2 > 0.0 ? (ax[0] * ab[0] + ax[1] * ab[1] + ax[2] * ab[2]) / ab2 : 0.0;
+  t = std::min(1.0, std::max(0.0, t));
+  double d2 = 0.0;
+  for (int m = 0; m < 3; ++m) {
+    const double dm = ax[m] - t * ab[m];
+    d2 += dm * dm;
+  }
+  return d2;
+}
+
+// Pressure weight w(s) and its integral g(s) (see the file comment).
+inline double pressure_weight(double s, double H, double W, double &g) {
+  if (s >= -H) {
+    g = 0.5 * W + s + H;
+    return 1.0;
+  }
+  const double u = s + H + W;
+  if (u <= 0.0) {
+    g = 0.0;
+    return 0.0;
+  }
+  g = 0.5 * u * u / W;
+  return u / W;
+}
+}  // namespace
+
+FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), core_group(-1), core_bit(0), radius_m(-1.0), p_max(-1.0), kwall(-1.0), cwall(0.0),
+      band(0.0), fade(0.0), band_given(false), fade_given(false), dynamic_tag(false), zones_assigned(false),
+      zone(NULL), have_prev(false), work(0.0), group_count_local(0.0), accum_summed(0) {
+  char msg[512];
+  bool have_level = false;
+  levels.resize(1);
+  for (int iarg = 3; iarg < narg;) {
+    const char *key = arg[iarg];
+    const bool is_region = strcmp(key, "region") == 0;
+    const int nvalues = is_region ? 3 : 1;
+    if (iarg + nvalues >= narg) {
+      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs %s", STYLE, key,
+               is_region ? "a region ID, 'level' and a value" : "a value");
+      error->all(FLERR, msg);
+    }
+    const char *value = arg[iarg + 1];
+    if (strcmp(key, "core") == 0) {
+      core_name = value;
+      core_group = group->find(value);
+      if (core_group < 0) {
+        snprintf(msg, sizeof(msg), "%s: core group '%s' does not exist (define it before the fix)", STYLE, value);
+        error->all(FLERR, msg);
+      }
+      core_bit = group->bitmask[core_group];
+    } else if (strcmp(key, "radius") == 0 || strcmp(key, "pressure") == 0 || strcmp(key, "kwall") == 0 ||
+               strcmp(key, "cwall") == 0 || strcmp(key, "band") == 0 || strcmp(key, "fade") == 0) {
+      const double x = force->numeric(FLERR, value);
+      const bool positive = strcmp(key, "radius") == 0 || strcmp(key, "kwall") == 0 || strcmp(key, "fade") == 0;
+      if (x < 0.0 || (positive && x == 0.0)) {
+        const char *unit = strcmp(key, "pressure") == 0 ? "Pa" : strcmp(key, "kwall") == 0 ? "N/m"
+                           : strcmp(key, "cwall") == 0 ? "N s/m" : "m";
+        snprintf(msg, sizeof(msg), "%s: %s must be %s (%s), got %g", STYLE, key,
+                 positive ? "positive" : "non-negative", unit, x);
+        error->all(FLERR, msg);
+      }
+      if (strcmp(key, "radius") == 0) radius_m = x;
+      else if (strcmp(key, "pressure") == 0) p_max = x;
+      else if (strcmp(key, "kwall") == 0) kwall = x;
+      else if (strcmp(key, "cwall") == 0) cwall = x;
+      else if (strcmp(key, "band") == 0) { band = x; band_given = true; }
+      else { fade = x; fade_given = true; }
+    } else if (strcmp(key, "level") == 0) {
+      levels[0] = parse_level(value, "default level");
+      have_level = true;
+    } else if (is_region) {
+      const int ir = domain->find_region(arg[iarg + 1]);
+      if (ir < 0) {
+        snprintf(msg, sizeof(msg), "%s: region '%s' does not exist (define it before the fix)", STYLE,
+                 arg[iarg + 1]);
+        error->all(FLERR, msg);
+      }
+      if (strcmp(arg[iarg + 2], "level") != 0) {
+        snprintf(msg, sizeof(msg), "%s: expected 'level' after 'region %s', got '%s'", STYLE, arg[iarg + 1],
+                 arg[iarg + 2]);
+        error->all(FLERR, msg);
+      }
+      char where[128];
+      snprintf(where, sizeof(where), "level of region %s", arg[iarg + 1]);
+      levels.push_back(parse_level(arg[iarg + 3], where));
+      iregion.push_back(ir);
+    } else if (strcmp(key, "tag") == 0) {
+      if (strcmp(value, "static") == 0) dynamic_tag = false;
+      else if (strcmp(value, "dynamic") == 0) dynamic_tag = true;
+      else {
+        snprintf(msg, sizeof(msg), "%s: tag must be static or dynamic, got '%s'", STYLE, value);
+        error->all(FLERR, msg);
+      }
+    } else {
+      snprintf(msg, sizeof(msg),
+               "%s: unknown keyword '%s' (expected core, radius, pressure, level, region, kwall, cwall, band, "
+               "fade, tag)",
+               STYLE, key);
+      error->all(FLERR, msg);
+    }
+    iarg += 1 + nvalues;
+  }
+  if (core_group < 0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'core' (group of the core chain)");
+  if (radius_m < 0.0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'radius' (membrane radius R_m, m)");
+  if (p_max < 0.0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'pressure' (vacuum pressure at level 1, Pa)");
+  if (!have_level) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'level' (default vacuum level, 0..1)");
+  if (kwall < 0.0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'kwall' (membrane radial stiffness, N/m)");
+  if (core_group == igroup)
+    error->all(FLERR, "Fix vacuum/membrane: the bead group and the core group must differ");
+  if (!atom->sphere_flag) error->all(FLERR, "Fix vacuum/membrane: needs atom_style sphere");
+  if (domain->dimension != 3) error->all(FLERR, "Fix vacuum/membrane: the membrane is a 3-D tube (dimension 3)");
+
+  zone_level.assign(levels.size(), 0.0);
+  zone_geom_prev.assign(levels.size(), 0.0);
+  zone_p_prev.assign(levels.size(), 0.0);
+  scalar_flag = 1;
+  vector_flag = 1;
+  size_vector = 7;
+  global_freq = 1;
+  extscalar = 1;
+  extvector = -1;
+  extlist = new int[7];
+  extlist[0] = extlist[1] = extlist[2] = extlist[3] = 1;
+  extlist[4] = extlist[5] = extlist[6] = 0;
+
+  grow_arrays(atom->nmax);
+  atom->add_callback(0);
+  for (int i = 0; i < atom->nmax; ++i) zone[i] = 0.0;
+  for (int m = 0; m < 6; ++m) accum_local[m] = accum_total[m] = 0.0;
+}
+
+FixVacuumMembrane::~FixVacuumMembrane() {
+  atom->delete_callback(id, 0);
+  memory->destroy(zone);
+}
+
+int FixVacuumMembrane::setmask() { return POST_FORCE; }
+
+FixVacuumMembrane::Level FixVacuumMembrane::parse_level(const char *text, const char *where) {
+  Level L;
+  L.text = text;
+  L.value = 0.0;
+  L.ivar = -1;
+  if (strncmp(text, "v_", 2) == 0) {
+    L.variable = text + 2;
+    return L;  // resolved in init(), range-checked every step
+  }
+  L.value = force->numeric(FLERR, text);
+  if (L.value < 0.0 || L.value > 1.0) {
+    char msg[512];
+    snprintf(msg, sizeof(msg), "%s: %s must be in [0, 1], got %s", STYLE, where, text);
+    error->all(FLERR, msg);
+  }
+  return L;
+}
+
+void FixVacuumMembrane::init() {
+  char msg[512];
+  if (force->newton_pair)
+    error->all(FLERR, "Fix vacuum/membrane: needs 'newton off' (it adds forces to owned atoms only)");
+  if (!atom->tag_enable) error->all(FLERR, "Fix vacuum/membrane: atoms need IDs (atom_modify id yes)");
+  if (domain->xperiodic || domain->yperiodic || domain->zperiodic)
+    error->all(FLERR, "Fix vacuum/membrane: needs a non-periodic box (the core polyline is not unwrapped)");
+  // The group may have been redefined since the constructor.
+  core_group = group->find(core_name.c_str());
+  if (core_group < 0) {
+    snprintf(msg, sizeof(msg), "%s: core group '%s' no longer exists", STYLE, core_name.c_str());
+    error->all(FLERR, msg);
+  }
+  core_bit = group->bitmask[core_group];
+  for (size_t z = 0; z < levels.size(); ++z) {
+    Level &L = levels[z];
+    if (L.variable.empty()) continue;
+    L.ivar = input->variable->find(const_cast<char *>(L.variable.c_str()));
+    if (L.ivar < 0) {
+      snprintf(msg, sizeof(msg), "%s: variable '%s' (level %s) does not exist", STYLE, L.variable.c_str(),
+               L.text.c_str());
+      error->all(FLERR, msg);
+    }
+    if (!input->variable->equalstyle(L.ivar)) {
+      snprintf(msg, sizeof(msg), "%s: variable '%s' must be equal-style", STYLE, L.variable.c_str());
+      error->all(FLERR, msg);
+    }
+  }
+  if (chain.empty()) build_chain();
+  check_geometry();
+}
+
+// The core group's atom IDs, gathered and sorted: the chain order of fix chain/kelvinvoigt.
+void FixVacuumMembrane::build_chain() {
+  char msg[512];
+  std::vector<int> mine;
+  int both = 0;
+  for (int i = 0; i < atom->nlocal; ++i) {
+    if (atom->mask[i] & core_bit) mine.push_back(atom->tag[i]);
+    if ((atom->mask[i] & core_bit) && (atom->mask[i] & groupbit)) ++both;
+  }
+  int both_all = 0;
+  MPI_Allreduce(&both, &both_all, 1, MPI_INT, MPI_SUM, world);
+  if (both_all) {
+    snprintf(msg, sizeof(msg), "%s: %d atoms are in both the bead group '%s' and the core group '%s'", STYLE,
+             both_all, group->names[igroup], core_name.c_str());
+    error->all(FLERR, msg);
+  }
+  int nmine = (int)mine.size();
+  std::vector<int> counts(comm->nprocs), offsets(comm->nprocs, 0);
+  MPI_Allgather(&nmine, 1, MPI_INT, &counts[0], 1, MPI_INT, world);
+  int n = 0;
+  for (int p = 0; p < comm->nprocs; ++p) {
+    offsets[p] = n;
+    n += counts[p];
+  }
+  if (n < 2) {
+    snprintf(msg, sizeof(msg), "%s: core group '%s' has %d atoms, the membrane's axis needs at least 2", STYLE,
+             core_name.c_str(), n);
+    error->all(FLERR, msg);
+  }
+  chain.assign(n, 0);
+  MPI_Allgatherv(nmine ? &mine[0] : NULL, nmine, MPI_INT, &chain[0], &counts[0], &offsets[0], MPI_INT, world);
+  std::sort(chain.begin(), chain.end());
+  core_x.assign(3 * n, 0.0);
+  core_v.assign(3 * n, 0.0);
+  core_f.assign(3 * n + levels.size(), 0.0);
+}
+
+// R_m must leave room for a bead between core and membrane; the wall's time step.
+void FixVacuumMembrane::check_geometry() {
+  char msg[640];
+  double loc[4] = {0.0, 0.0, 1e300, 1e300};  // max core r, max bead r, min bead m, min core m
+  for (int i = 0; i < atom->nlocal; ++i) {
+    const double m = atom->rmass_flag ? atom->rmass[i] : atom->mass[atom->type[i]];
+    if (atom->mask[i] & core_bit) {
+      loc[0] = std::max(loc[0], atom->radius[i]);
+      loc[3] = std::min(loc[3], m);
+    }
+    if (atom->mask[i] & groupbit) {
+      loc[1] = std::max(loc[1], atom->radius[i]);
+      loc[2] = std::min(loc[2], m);
+    }
+  }
+  double mx[2], mn[2];
+  MPI_Allreduce(loc, mx, 2, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(loc + 2, mn, 2, MPI_DOUBLE, MPI_MIN, world);
+  const double r_core = mx[0], r_bead = mx[1];
+  if (radius_m <= r_core + 2.0 * r_bead) {
+    snprintf(msg, sizeof(msg),
+             "%s: membrane radius %g m is inside the core: it must exceed core radius + bead diameter = %g + %g = "
+             "%g m",
+             STYLE, radius_m, r_core, 2.0 * r_bead, r_core + 2.0 * r_bead);
+    error->all(FLERR, msg);
+  }
+  if (!band_given) band = DEFAULT_BAND_OVER_R * r_bead;
+  if (!fade_given) fade = band > 0.0 ? DEFAULT_FADE_OVER_BAND * band : DEFAULT_FADE_OVER_BAND * r_bead;
+  if (mn[0] >= 1e300) return;  // empty bead group
+  // Wall spring between a bead and a core node (the reaction acts on the core): m* of the lightest pair.
+  const double mc = mn[1] < 1e300 ? mn[1] : mn[0];
+  const double meff = mn[0] * mc / (mn[0] + mc);
+  const double omega = std::sqrt(kwall / meff);
+  const double zeta = cwall / (2.0 * std::sqrt(kwall * meff));
+  const double dt_crit = 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / omega;
+  if (update->dt > SAFETY * dt_crit) {
+    snprintf(msg, sizeof(msg),
+             "%s: time step %g s exceeds %g x the critical step %g s of the membrane wall (kwall = %g N/m, m* = %g "
+             "kg, damping ratio %g): use dt <= %g s or a softer kwall",
+             STYLE, update->dt, SAFETY, dt_crit, kwall, meff, zeta, SAFETY * dt_crit);
+    error->all(FLERR, msg);
+  }
+}
+
+void FixVacuumMembrane::setup(int vflag) {
+  if (!zones_assigned) {
+    for (int i = 0; i < atom->nlocal; ++i) zone[i] = (atom->mask[i] & groupbit) ? zone_of(i) : 0;
+    zones_assigned = true;
+  }
+  post_force(vflag);
+}
+
+int FixVacuumMembrane::zone_of(int i) {
+  for (int z = (int)iregion.size(); z >= 1; --z)
+    if (domain->regions[iregion[z - 1]]->match(atom->x[i])) return z;
+  return 0;
+}
+
+// Positions and velocities of every core node on every rank (owners contribute, one sum).
+void FixVacuumMembrane::gather_core() {
+  const int n = (int)chain.size();
+  std::vector<double> mine(7 * n, 0.0), all(7 * n, 0.0);
+  for (int i = 0; i < atom->nlocal; ++i) {
+    if (!(atom->mask[i] & core_bit)) continue;
+    const int k = (int)(std::lower_bound(chain.begin(), chain.end(), atom->tag[i]) - chain.begin());
+    if (k >= n || chain[k] != atom->tag[i]) continue;  // a new atom joined the group: counted as missing below
+    for (int m = 0; m < 3; ++m) {
+      mine[3 * k + m] = atom->x[i][m];
+      mine[3 * n + 3 * k + m] = atom->v[i][m];
+    }
+    mine[6 * n + k] = 1.0;
+  }
+  MPI_Allreduce(&mine[0], &all[0], 7 * n, MPI_DOUBLE, MPI_SUM, world);
+  for (int k = 0; k < n; ++k)
+    if (all[6 * n + k] != 1.0) {
+      char msg[256];
+      snprintf(msg, sizeof(msg), "%s: core atom ID %d is %s", STYLE, chain[k],
+               all[6 * n + k] == 0.0 ? "lost (the membrane's axis is broken)" : "owned twice");
+      error->all(FLERR, msg);
+    }
+  std::copy(all.begin(), all.begin() + 3 * n, core_x.begin());
+  std::copy(all.begin() + 3 * n, all.begin() + 6 * n, core_v.begin());
+}
+
+void FixVacuumMembrane::update_zone_levels() {
+  for (size_t z = 0; z < levels.size(); ++z) {
+    const Level &L = levels[z];
+    if (L.variable.empty()) {
+      zone_level[z] = L.value;
+      continue;
+    }
+    const double v = input->variable->compute_equal(L.ivar);
+    if (!(v >= 0.0 && v <= 1.0)) {
+      char msg[512];
+      snprintf(msg, sizeof(msg), "%s: variable '%s' gives level %g at step " BIGINT_FORMAT ", outside [0, 1]",
+               STYLE, L.variable.c_str(), v, update->ntimestep);
+      error->all(FLERR, msg);
+    }
+    zone_level[z] = v;
+  }
+  if (dynamic_tag) {
+    for (size_t z = 0; z < iregion.size(); ++z) domain->regions[iregion[z]]->prematch();
+    for (int i = 0; i < atom->nlocal; ++i)
+      if (atom->mask[i] & groupbit) zone[i] = zone_of(i);
+  }
+}
+
+void FixVacuumMembrane::post_force(int) {
+  gather_core();
+  update_zone_levels();
+  const int n = (int)chain.size();
+  const int nz = (int)levels.size();
+  std::fill(core_f.begin(), core_f.end(), 0.0);
+  double *geom = &core_f[3 * n];  // per-zone sum of A g(s), reduced with the reactions
+
+  double **x = atom->x, **v = atom->v, **f = atom->f;
+  const double *radius = atom->radius;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  double fsum = 0.0, touching = 0.0, ewall = 0.0, smax = -1e300, outer = 0.0, lsum = 0.0, count = 0.0;
+
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    // Nearest point of the core polyline.
+    int kbest = 0;
+    double tbest = 0.0, d2best = 1e300;
+    for (int k = 0; k + 1 < n; ++k) {
+      double t;
+      const double d2 = nearest_on_segment(x[i], &core_x[3 * k], &core_x[3 * k + 3], t);
+      if (d2 < d2best) {
+        d2best = d2;
+        kbest = k;
+        tbest = t;
+      }
+    }
+    const double *a = &core_x[3 * kbest], *b = &core_x[3 * kbest + 3];
+    double q[3], dvec[3];
+    for (int m = 0; m < 3; ++m) {
+      q[m] = a[m] + tbest * (b[m] - a[m]);
+      dvec[m] = x[i][m] - q[m];
+    }
+    const double d = std::sqrt(d2best);
+    const double r = radius[i];
+    const double s = d + r - radius_m;
+    const int z = (int)zone[i];
+    const double p = zone_level[z] * p_max;
+    const double area = M_PI * r * r;
+    double g;
+    const double w = pressure_weight(s, band, fade, g);
+    geom[z] += area * g;
+    lsum += zone_level[z];
+    count += 1.0;
+    smax = std::max(smax, s / r);
+    outer = std::max(outer, d + r);
+    if (d <= 0.0) continue;  // on the axis: no direction (never reached with the radius check)
+
+    double F = w * p * area;  // radial, inward on the bead (N)
+    const double nrm[3] = {dvec[0] / d, dvec[1] / d, dvec[2] / d};
+    if (s > 0.0) {
+      double vrel = 0.0;
+      for (int m = 0; m < 3; ++m) {
+        const double vq = (1.0 - tbest) * core_v[3 * kbest + m] + tbest * core_v[3 * kbest + 3 + m];
+        vrel += (v[i][m] - vq) * nrm[m];
+      }
+      F += std::max(0.0, kwall * s + cwall * vrel);  // a membrane pushes, never pulls
+      ewall += 0.5 * kwall * s * s;
+    }
+    if (w > 0.0 || s > 0.0) touching += 1.0;
+    if (F == 0.0) continue;
+    fsum += F;
+    for (int m = 0; m < 3; ++m) {
+      const double fm = F * nrm[m];
+      f[i][m] -= fm;
+      core_f[3 * kbest + m] += (1.0 - tbest) * fm;
+      core_f[3 * kbest + 3 + m] += tbest * fm;
+    }
+  }
+
+  std::vector<double> total(core_f.size(), 0.0);
+  MPI_Allreduce(&core_f[0], &total[0], (int)core_f.size(), MPI_DOUBLE, MPI_SUM, world);
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & core_bit)) continue;
+    const int k = (int)(std::lower_bound(chain.begin(), chain.end(), atom->tag[i]) - chain.begin());
+    for (int m = 0; m < 3; ++m) f[i][m] += total[3 * k + m];
+  }
+
+  // Pressure work: dW = -p dG per zone, trapezoid in p (exact for constant levels).
+  for (int zz = 0; zz < nz; ++zz) {
+    const double G = total[3 * n + zz], pz = zone_level[zz] * p_max;
+    if (have_prev) work -= 0.5 * (pz + zone_p_prev[zz]) * (G - zone_geom_prev[zz]);
+    zone_geom_prev[zz] = G;
+    zone_p_prev[zz] = pz;
+  }
+  have_prev = true;
+
+  accum_local[0] = fsum;
+  accum_local[1] = touching;
+  accum_local[2] = ewall;
+  accum_local[3] = smax;
+  accum_local[4] = outer;
+  accum_local[5] = lsum;
+  group_count_local = count;
+  accum_summed = 0;
+}
+
+double FixVacuumMembrane::compute_scalar() { return work; }
+
+// 0: work; 1: confining force; 2: beads touching; 3: wall energy; 4: max s/r; 5: outer radius; 6: mean level.
+double FixVacuumMembrane::compute_vector(int n) {
+  if (n == 0) return work;
+  if (!accum_summed) {
+    double sums[4] = {accum_local[0], accum_local[1], accum_local[2], accum_local[5]}, out[4];
+    MPI_Allreduce(sums, out, 4, MPI_DOUBLE, MPI_SUM, world);
+    double cnt = group_count_local, cnt_all = 0.0;
+    MPI_Allreduce(&cnt, &cnt_all, 1, MPI_DOUBLE, MPI_SUM, world);
+    double mx[2] = {accum_local[3], accum_local[4]}, mxo[2];
+    MPI_Allreduce(mx, mxo, 2, MPI_DOUBLE, MPI_MAX, world);
+    accum_total[0] = out[0];
+    accum_total[1] = out[1];
+    accum_total[2] = out[2];
+    accum_total[3] = cnt_all > 0.0 ? mxo[0] : 0.0;
+    accum_total[4] = mxo[1];
+    accum_total[5] = cnt_all > 0.0 ? out[3] / cnt_all : 0.0;
+    accum_summed = 1;
+  }
+  return accum_total[n - 1];
+}
+
+void FixVacuumMembrane::grow_arrays(int nmax) { memory->grow(zone, nmax, "vacuum/membrane:zone"); }
+
+void FixVacuumMembrane::copy_arrays(int i, int j, int) { zone[j] = zone[i]; }
+
+int FixVacuumMembrane::pack_exchange(int i, double *buf) {
+  buf[0] = zone[i];
+  return 1;
+}
+
+int FixVacuumMembrane::unpack_exchange(int nlocal, double *buf) {
+  zone[nlocal] = buf[0];
+  return 1;
+}
+
+double FixVacuumMembrane::memory_usage() { return (double)atom->nmax * sizeof(double); }

@@ -1,0 +1,113 @@
+/* fix vacuum/membrane: a vacuum-pressed membrane around the bead sleeve.
+
+   fix ID group vacuum/membrane core CORE_GROUP radius R_m pressure P_MAX level V
+       [region REG level V]... [kwall K] [cwall C] [band H] [fade W] [tag static|dynamic]
+
+   Design. The membrane is a tube of radius R_m (m) around the CURRENT core
+   centreline: the polyline through CORE_GROUP's atoms in atom-ID order (the
+   chain of fix chain/kelvinvoigt), with hemispherical caps at base and tip (the
+   offset surface of the polyline), so it bends with the segment. For a bead of
+   the group (radius r) at distance d from the nearest point q of the polyline
+   (segment a-b, q = (1-t) a + t b), its penetration is s = d + r - R_m and
+   n = (x - q)/d points away from the axis. Two radial forces push it inward:
+     wall      F_w = kwall s + cwall ds/dt       for s > 0   (the membrane's radial
+               stiffness, N/m; damping N s/m; never pulls)
+     pressure  F_p = w(s) p A,  p = v p_max (Pa), A = pi r^2,
+               w = 1 for s >= -H, falling linearly to 0 at s = -(H + W).
+   A (exposed area) is the bead's projected disc: a membrane draped over a dense
+   outer layer of beads carries 2 sqrt(3) r^2 = 1.10 pi r^2 per bead (hexagonal
+   monolayer), so pi r^2 is its share of the membrane to 10 %, and unlike a
+   Voronoi share it does not jump when a neighbour leaves the membrane. H (band,
+   m, default r/2) is how deep the flexible membrane drapes between outer beads:
+   a bead whose outer surface is within H of R_m is in the outer layer and
+   touched; the fade W (m, default H/4) keeps the force continuous (no chatter).
+   Every force on a bead has its reaction on the nearest segment's nodes, split
+   by the lever rule ((1-t) on a, t on b): the membrane is attached to the core.
+   Total force and torque of the pair bead/segment balance exactly (the force
+   is along x - q and the split acts at q), so the membrane adds no net force to
+   the segment; with cwall = 0 the forces derive from a potential of the
+   distance to the polyline (conservative for constant levels).
+
+   Levels as fix vacuum/contact: a number in [0,1] or v_name (equal-style
+   variable, range-checked every step); `region REG level V` sets the level of
+   the beads in REG (the last matching region wins; tag static: decided at the
+   first setup, dynamic: every step).
+
+   Global scalar: pressure work done so far (J). Vector: [1] pressure work (J),
+   [2] confining force sum_i |F_w + F_p| (N), [3] beads on the membrane (w > 0),
+   [4] wall elastic energy sum kwall s^2 / 2 (J), [5] largest s / r over beads,
+   [6] largest (d + r) over beads (m, the sleeve's outer radius), [7] mean level.
+   Needs 3-D, newton off, ghost velocities not required (core state is gathered).
+*/
+#ifdef FIX_CLASS
+
+FixStyle(vacuum/membrane,FixVacuumMembrane)
+
+#else
+
+#ifndef LMP_FIX_VACUUM_MEMBRANE_H
+#define LMP_FIX_VACUUM_MEMBRANE_H
+
+#include <string>
+#include <vector>
+
+#include "fix.h"
+
+namespace LAMMPS_NS {
+
+class FixVacuumMembrane : public Fix {
+ public:
+  FixVacuumMembrane(class LAMMPS *, int, char **);
+  ~FixVacuumMembrane();
+  int setmask();
+  void init();
+  void setup(int);
+  void post_force(int);
+  double compute_scalar();
+  double compute_vector(int);
+
+  void grow_arrays(int);
+  void copy_arrays(int, int, int);
+  int pack_exchange(int, double *);
+  int unpack_exchange(int, double *);
+  double memory_usage();
+
+ protected:
+  struct Level {
+    std::string text;
+    double value;
+    std::string variable;
+    int ivar;
+  };
+
+  std::string core_name;
+  int core_group, core_bit;
+  double radius_m, p_max, kwall, cwall, band, fade;
+  bool band_given, fade_given, dynamic_tag, zones_assigned;
+  std::vector<Level> levels;  // [0] default, [z] region z-1
+  std::vector<int> iregion;
+  std::vector<double> zone_level;
+  double *zone;  // per-atom zone (double: travels in exchange buffers)
+
+  std::vector<int> chain;                    // core atom IDs, ascending
+  std::vector<double> core_x, core_v, core_f;  // (3 n) gathered / reaction buffers
+
+  // pressure work bookkeeping: per zone, sum of A_i g(s_i) and the level used
+  std::vector<double> zone_geom_prev, zone_p_prev;
+  bool have_prev;
+  double work;
+  double accum_local[6], accum_total[6], group_count_local;
+  int accum_summed;
+
+  Level parse_level(const char *text, const char *where);
+  void build_chain();
+  void check_geometry();
+  void gather_core();
+  void update_zone_levels();
+  int zone_of(int i);
+};
+
+}  // namespace LAMMPS_NS
+
+#endif
+#endif
