@@ -107,6 +107,15 @@ SCHEMA: dict[str, Key] = {
     "thermo_count": Key("int", "-", "number of thermo lines over the run (progress and energies)", min=1, max=100000),
     "vtk": Key("bool", "-", "also write ParaView VTK files (dump custom/vtk)"),
     "stability_safety": Key("float", "-", "jamrod refuses dt above this fraction of the estimated critical step", min=0, max=1, min_open=True),
+    "rotation": Key("bool", "-", "particles rotate (fix nve/sphere); false: translation only (fix nve), torques ignored"),
+    "sleeve_rings": Key("int", "-", "bead rings along the core, beads_per_node each; 0 = one ring per core node", min=0, max=100000),
+    "fidelity": Key("str", "-", "custom: the case's dt and n_core; fast | balanced | accurate: preset n_core and dt "
+                    "(a fraction of the scene's critical step), see FIDELITY_PRESETS and docs/tradeoff.md",
+                    choices=("custom", "fast", "balanced", "accurate")),
+    "guard": Key("bool", "-", "fix guard/blowup stops a run that blows up (non-finite state, kinetic energy, overlap)"),
+    "guard_every": Key("int", "-", "steps between blow-up checks", min=1, max=1000000),
+    "guard_ke_factor": Key("float", "-", "kinetic-energy bound = this x the work the loads can do (guard_ke_max, J)", min=0, min_open=True),
+    "guard_overlap_max": Key("float", "-", "largest allowed overlap over the smaller radius", min=0, min_open=True),
     "keff_window": Key("float", "-", "fraction of the run at its end averaged for tip_y_mean_last", min=0, max=1, min_open=True),
 }
 
@@ -246,11 +255,44 @@ def load_case(name_or_path: str | Path, overrides: dict | None = None) -> dict:
     p["source"] = str(path)
     p["overrides"] = dict(overrides or {})
     _derive(p, path)
+    if p["fidelity"] != "custom":
+        _apply_fidelity(p, path)
     return p
+
+
+# Fidelity presets (docs/tradeoff.md, measured by bench/tradeoff.py): core nodes and the
+# time step as a fraction of the scene's critical step (postproc.stability, the smallest of
+# contact, ground and chain limits), so a preset stays stable whatever the stiffnesses.
+# The sleeve is kept: its rings stay those of the case (sleeve_rings = the case's n_core).
+FIDELITY_PRESETS: dict[str, dict] = {
+    "fast": {"n_core": 21, "dt_fraction": 0.5},
+    "balanced": {"n_core": 41, "dt_fraction": 0.25},
+    "accurate": {"n_core": 81, "dt_fraction": 0.05},
+}
+
+
+def _apply_fidelity(p: dict, path: Path) -> None:
+    """Set n_core and dt from the preset named by p['fidelity'] (dt = fraction x dt_crit)."""
+    from . import stability  # late: stability reads resolved case dicts
+
+    name = p["fidelity"]
+    clash = [k for k in ("dt", "n_core") if k in p["overrides"]]
+    if clash:
+        raise UserError(f"--set {', '.join(clash)}: fidelity = {name!r} sets dt and n_core itself; "
+                        f"use fidelity = \"custom\" to choose them")
+    preset = FIDELITY_PRESETS[name]
+    if p["sleeve_rings"] == 0:
+        p["sleeve_rings"] = p["n_core"]
+    p["n_core"] = preset["n_core"]
+    _derive(p, path)
+    p["dt"] = preset["dt_fraction"] * stability.assess(p).dt_crit
+    _derive(p, path)
+    p["fidelity_preset"] = dict(preset, dt=p["dt"])
 
 
 def _derive(p: dict, path: Path) -> None:
     """Add the derived quantities (see module docstring); check cross-key consistency."""
+    p["sleeve_ring_count"] = p["sleeve_rings"] or p["n_core"]
     n = p["n_core"]
     L = p["core_length"]
     rc = p["core_radius"]
@@ -266,7 +308,7 @@ def _derive(p: dict, path: Path) -> None:
     # A bead has its physical (sphere) mass in 2-D as well as in 3-D.
     p["bead_mass"] = p["bead_density"] * 4.0 / 3.0 * math.pi * rb ** 3
     if p["sleeve"]:
-        p["n_beads"] = n * p["beads_per_node"]
+        p["n_beads"] = p["sleeve_ring_count"] * p["beads_per_node"]
         p["sleeve_inner_radius"] = rc + p["sleeve_gap"]
         p["sleeve_outer_radius"] = rc + p["sleeve_outer_beads"] * rb
         if p["sleeve_outer_radius"] - p["sleeve_inner_radius"] < 2 * rb:
@@ -301,6 +343,27 @@ def _derive(p: dict, path: Path) -> None:
                 raise UserError(f"{path}: key '{key}' has a z component {p[key][2]} in a 2-D case")
     if not p["ground"]:
         p["ground_y"] = None
+    _derive_guard(p)
+
+
+def _derive_guard(p: dict) -> None:
+    """guard_ke_max (J): guard_ke_factor x an upper bound of the work the loads can do.
+
+    The loads can give the particles at most: gravity on the whole mass over the
+    largest drop of a particle attached to the rod (L + sleeve radius) plus a
+    free fall over the run (g T^2 / 2, a bead that leaves the sleeve, no ground),
+    the tip force over 2 L, and a floor of everything moving at 0.1 m/s (so that
+    a load-free scene still has a bound). Energy is dissipated, never created:
+    a physical run stays far below; an explicit blow-up grows exponentially past it.
+    """
+    mass = p["n_core"] * p["core_node_mass"] + p["n_beads"] * p["bead_mass"]
+    g = math.sqrt(sum(c * c for c in p["gravity"]))
+    reach = p["core_length"] + (p["sleeve_outer_radius"] if p["sleeve"] else p["core_radius"])
+    work = mass * g * (reach + 0.5 * g * p["duration"] ** 2)
+    work += math.sqrt(sum(c * c for c in p["tip_force"])) * 2.0 * p["core_length"]
+    work += 0.5 * mass * 0.1 ** 2
+    p["guard_load_work"] = work
+    p["guard_ke_max"] = p["guard_ke_factor"] * work
 
 
 def resolved_params_json(p: dict) -> dict:

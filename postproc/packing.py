@@ -49,7 +49,7 @@ def _nominal(i: int, k: int, n: int, dim: int, rho_lo: float, rho_hi: float) -> 
 def pack_sleeve(n_core: int, length: float, core_radius: float, bead_radius: float,
                 beads_per_node: int, inner_radius: float, outer_radius: float, dim: int = 3,
                 seed: int = 0, jitter: float = 0.5, clearance: float | None = None,
-                max_tries: int = 400) -> np.ndarray:
+                max_tries: int = 400, n_rings: int | None = None) -> np.ndarray:
     """Bead centres around a straight core, ``(n_core * beads_per_node, 3)``; deterministic.
 
     Centres lie at radial distance in [inner_radius + r_b, outer_radius - r_b] from
@@ -59,6 +59,10 @@ def pack_sleeve(n_core: int, length: float, core_radius: float, bead_radius: flo
     Random sequential addition first; if a bead finds no room, the packing starts
     again with every bead within the guaranteed margin of its nominal site.
     Raises PackingError if the nominal sites themselves overlap.
+    ``n_rings`` (default ``n_core``): number of bead rings, evenly spaced from the
+    base to the tip, ``beads_per_node`` beads each; with ``n_rings`` fixed, the
+    sleeve is the same for any core discretisation (the core only enters the
+    overlap check).
     """
     if dim == 2 and beads_per_node % 2:
         raise PackingError(f"2-D sleeve: beads_per_node = {beads_per_node} must be even "
@@ -69,8 +73,10 @@ def pack_sleeve(n_core: int, length: float, core_radius: float, bead_radius: flo
     rho_hi = outer_radius - rb
     if rho_hi < rho_lo:
         raise PackingError(f"annulus {inner_radius:.4g}..{outer_radius:.4g} m narrower than a bead")
-    dx = length / (n_core - 1)
     core = core_positions(n_core, length)
+    n_rings = int(n_rings or n_core)
+    rings = core_positions(n_rings, length)  # ring centres on the axis
+    dx = length / (n_rings - 1)
     rng = np.random.default_rng(seed)
     dangle = 2 * math.pi / beads_per_node if dim == 3 else 0.0
     placed: list[np.ndarray] = []
@@ -89,8 +95,8 @@ def pack_sleeve(n_core: int, length: float, core_radius: float, bead_radius: flo
             return np.array([x, rho * math.sin(angle), 0.0])
         return np.array([x, rho * math.cos(angle), rho * math.sin(angle)])
 
-    nominal = np.array([site(*_nominal(i, k, beads_per_node, dim, rho_lo, rho_hi), core[i, 0])
-                        for i in range(n_core) for k in range(beads_per_node)])
+    nominal = np.array([site(*_nominal(i, k, beads_per_node, dim, rho_lo, rho_hi), rings[i, 0])
+                        for i in range(n_rings) for k in range(beads_per_node)])
     # Half the smallest spare distance between nominal sites: moving every bead by
     # less than this can never create an overlap (the fallback below relies on it).
     spare = [np.min(np.linalg.norm(nominal[:, None] - core[None], axis=-1)) - d_core]
@@ -105,7 +111,7 @@ def pack_sleeve(n_core: int, length: float, core_radius: float, bead_radius: flo
     def rsa() -> bool:
         """Random sequential addition around the nominal sites, shrinking the jitter on failure."""
         placed.clear()
-        for i in range(n_core):
+        for i in range(n_rings):
             for k in range(beads_per_node):
                 angle0, rho0 = _nominal(i, k, beads_per_node, dim, rho_lo, rho_hi)
                 scale = jitter
@@ -113,7 +119,7 @@ def pack_sleeve(n_core: int, length: float, core_radius: float, bead_radius: flo
                     u = rng.uniform(-1.0, 1.0, size=3)
                     angle = angle0 + scale * 0.5 * dangle * u[0]
                     rho = float(np.clip(rho0 + scale * 0.5 * (rho_hi - rho_lo) * u[1], rho_lo, rho_hi))
-                    p = site(angle, rho, core[i, 0] + scale * 0.5 * dx * u[2])
+                    p = site(angle, rho, rings[i, 0] + scale * 0.5 * dx * u[2])
                     if fits(p):
                         placed.append(p)
                         break
@@ -170,5 +176,6 @@ def pack_case(p: dict) -> tuple[np.ndarray, np.ndarray]:
         return core, np.zeros((0, 3))
     beads = pack_sleeve(p["n_core"], p["core_length"], p["core_radius"], p["bead_radius"],
                         p["beads_per_node"], p["sleeve_inner_radius"], p["sleeve_outer_radius"],
-                        dim=p["dim"], seed=p["packing_seed"], jitter=p["packing_jitter"])
+                        dim=p["dim"], seed=p["packing_seed"], jitter=p["packing_jitter"],
+                        n_rings=p.get("sleeve_ring_count") or p["n_core"])
     return core, beads

@@ -11,8 +11,8 @@
                             status alone when the analysis is missing or fails
 
 status: ``ok``; ``refused`` (dt above the stability limit: by jamrod's check, or
-by fix vacuum/contact's own); ``unstable`` (NaN/inf or a blown-up state in the
-thermo output, lost atoms); ``failed`` (any other LIGGGHTS error). An existing
+by fix vacuum/contact's own); ``unstable`` (fix guard/blowup stopped the run, or
+NaN/inf or a blown-up state in the thermo output, lost atoms; log and dumps kept); ``failed`` (any other LIGGGHTS error). An existing
 run folder is never overwritten: it is renamed ``<folder>.<timestamp>`` first.
 Long runs print progress (step, simulated time, ETA) from the thermo lines
 LIGGGHTS flushes to its log.
@@ -125,6 +125,8 @@ def thermo_figures(log_path: Path, p: dict) -> dict:
 def _classify(returncode: int, message: str, figures: dict, p: dict) -> str:
     if returncode != 0:
         low = message.lower()
+        if "guard/blowup" in low:  # fix guard/blowup stopped a blown-up run (its message names step, atom, bound)
+            return "unstable"
         if "time step" in low and ("exceeds" in low or "critical" in low):
             return "refused"
         if "lost atoms" in low or "nan" in low or "out of range" in low or "inf" in low.split():

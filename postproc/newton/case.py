@@ -54,7 +54,8 @@ def problem_from_case(p: dict, law: StiffnessLaw | None = None, n_nodes: int | N
     sleeve = 0.0
     if sleeve_mass and p.get("sleeve", False):
         bead_mass = p["bead_density"] * 4.0 / 3.0 * math.pi * p["bead_radius"] ** 3
-        sleeve = p["beads_per_node"] * bead_mass / dx_dem
+        # beads_per_node per ring; sleeve_rings may differ from the core's node count
+        sleeve = p["beads_per_node"] * bead_mass / dx_dem * p.get("sleeve_ring_count", n_dem) / n_dem
     law = law or StiffnessLaw(gain=float(p.get("vacuum_gain", 20.0)))
     if p.get("vacuum_model", "contact") == "none" or not p.get("sleeve", True):
         v_profile, v_desc = 0.0, "none"
