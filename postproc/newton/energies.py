@@ -15,6 +15,8 @@ node-major (x, y, z of the first stencil node, then the second, ...).
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .. import geometry
@@ -165,3 +167,158 @@ def assemble_dense(energy, x: np.ndarray):
     h = np.zeros((3 * n, 3 * n))
     np.add.at(h, (dofs[:, :, None], dofs[:, None, :]), h_el)
     return g, h
+
+
+@functools.lru_cache(maxsize=32)
+def _band_index(nf: int, D: int) -> np.ndarray:
+    """Scatter of the node blocks B[f, m] = H_{f, f+m} ``(nf, 3, D, D)`` into upper band storage.
+
+    Flat indices into ``ab.reshape(-1)`` (``ab`` of shape ``(3D, D nf)``); entries outside
+    the matrix or below the diagonal go to a dummy slot at the end, ``3 D * D nf``.
+    """
+    n, u = D * nf, 3 * D - 1
+    f, m, r, c = np.meshgrid(np.arange(nf), np.arange(3), np.arange(D), np.arange(D), indexing="ij")
+    flat = (u - D * m + r - c) * n + D * (f + m) + c
+    ok = (f + m < nf) & ((m > 0) | (r <= c))
+    out = np.where(ok, flat, (u + 1) * n).reshape(-1)
+    out.setflags(write=False)
+    return out
+
+
+class RodKernel:
+    """Stretch + bending energy, gradient and banded Hessian of a clamped rod in one pass.
+
+    The solver's fast path: the same energies as ``StretchEnergy`` and ``BendEnergy``
+    (the tests check it against ``assemble_dense`` and ``postproc.geometry``), but
+    written edge by edge so that an iteration costs a few dozen numpy calls whatever N,
+    with no per-element scatter.
+
+    Positions are ``X`` ``(N, D)``: the first D coordinates of the nodes (D = 2 for a
+    planar problem, 3 in space). Nodes 0 and 1 are held; the unknowns are nodes
+    2..N-1, node-major, n = D (N - 2) of them.
+
+    Derivatives are taken with respect to the edges e_j = x_{j+1} - x_j first:
+    F_j = dE/de_j ``(N-1, D)``, and the edge Hessian, block tridiagonal with diagonal
+    blocks D_j and off-diagonal blocks O_j = d2E/de_j de_{j+1} (bending couples two
+    consecutive edges). The node quantities follow from de_j = dx_{j+1} - dx_j:
+
+        g_k = F_{k-1} - F_k
+        H_kk = D_{k-1} + D_k - O_{k-1} - O_{k-1}^T,  H_k,k+1 = O_{k-1} - D_k + O_k,
+        H_k,k+2 = -O_k
+
+    (block pentadiagonal: half-bandwidth 3 D - 1 in upper band storage
+    ``ab[u + i - j, j] = H[i, j]``, filled by one precomputed scatter).
+    The bending terms are those of ``BendEnergy`` (s = 4 (P - d)/(P + d)).
+    """
+
+    def __init__(self, kbond: np.ndarray, rest_lengths: np.ndarray, EI_node, dim: int):
+        self.k = np.asarray(kbond, dtype=float)                # (N-1,)
+        self.l0 = np.asarray(rest_lengths, dtype=float)        # (N-1,)
+        n_nodes = self.l0.shape[0] + 1
+        self.dim = D = int(dim)
+        self.bend = EI_node is not None and np.any(np.asarray(EI_node) > 0)
+        if self.bend:
+            ei = np.asarray(EI_node, dtype=float)
+            self.coef = ei / (self.l0[:-1] + self.l0[1:])      # E_i = coef_i s_i
+            self.coef4 = 4.0 * self.coef
+        self.nf = nf = n_nodes - 2
+        self.n = n = D * nf
+        self.u = u = 3 * D - 1
+        self.eye = np.eye(D)
+        self.band_size = (u + 1) * n
+        self.band_index = _band_index(nf, D)
+        # buffers for the padded edge blocks: Dp[j] = D_j (j < N-1), Op[j] = O_j (j < N-2)
+        self._Dp = np.zeros((n_nodes, D, D))
+        self._Op = np.zeros((n_nodes, D, D))
+        self._ab = np.zeros(self.band_size + 1)
+
+    # -- values ---------------------------------------------------------------------
+    def edges(self, X: np.ndarray):
+        e = X[1:] - X[:-1]
+        return e, np.sqrt(np.einsum("ij,ij->i", e, e))
+
+    def energy(self, X: np.ndarray, e=None, length=None) -> tuple[float, float]:
+        """(stretch, bend) energies, J; bend is inf or nan for a fold-back."""
+        if e is None:
+            e, length = self.edges(X)
+        eps = length - self.l0
+        es = 0.5 * float((self.k * eps) @ eps)
+        if not self.bend:
+            return es, 0.0
+        a, b = e[:-1], e[1:]
+        chi = length[:-1] * length[1:] + np.einsum("ij,ij->i", a, b)
+        if self.dim == 2:
+            cr2 = np.square(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+        else:
+            cr = a[:, (1, 2, 0)] * b[:, (2, 0, 1)] - a[:, (2, 0, 1)] * b[:, (1, 2, 0)]
+            cr2 = np.einsum("ij,ij->i", cr, cr)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            eb = float(self.coef4 @ (cr2 / (chi * chi)))   # 4 |a x b|^2 / chi^2 = |kappa b|^2
+        return es, eb
+
+    # -- derivatives ------------------------------------------------------------------
+    def grad_hess(self, X: np.ndarray, with_hessian: bool = True, e=None, length=None):
+        """Gradient ``(n,)`` on the free DOFs and, optionally, the upper band Hessian ``(u+1, n)``."""
+        D = self.dim
+        if e is None:
+            e, length = self.edges(X)
+        t = e / length[:, None]
+        ke = self.k * (length - self.l0)
+        F = ke[:, None] * t                                   # dE/de_j, (N-1, D)
+        if with_hessian:
+            sigma = ke / length                               # coefficient of (I - t t^T)
+            tau = self.k                                      # coefficient of t t^T
+        if self.bend:
+            a, b = e[:-1], e[1:]
+            la, lb = length[:-1], length[1:]
+            P = la * lb
+            d = np.einsum("ij,ij->i", a, b)
+            uu = P + d
+            with np.errstate(divide="ignore", invalid="ignore"):
+                iu2 = self.coef4 / (uu * uu)
+                ra = lb / la
+            fP, fd = 2.0 * d * iu2, -2.0 * P * iu2
+            gPa = ra[:, None] * a                              # dP/da = |b| t_a
+            gPb = b / ra[:, None]                              # dP/db = |a| t_b
+            F[:-1] += fP[:, None] * gPa + fd[:, None] * b
+            F[1:] += fP[:, None] * gPb + fd[:, None] * a
+        g = F[1:].copy()
+        g[:-1] -= F[2:]
+        g = g.reshape(-1)
+        if not with_hessian:
+            return g, None
+        tt = t[:, :, None] * t[:, None, :]
+        Dp, Op = self._Dp, self._Op
+        nE = length.shape[0]
+        if self.bend:
+            iu3 = iu2 / uu
+            fm = np.empty((len(P), 2, 2))
+            fm[:, 0, 0] = -4.0 * d * iu3
+            fm[:, 0, 1] = fm[:, 1, 0] = 2.0 * (P - d) * iu3
+            fm[:, 1, 1] = 4.0 * P * iu3
+            G = np.empty((len(P), 2, 2 * D))                   # rows: grad P, grad d on (a, b)
+            G[:, 0, :D] = gPa
+            G[:, 0, D:] = gPb
+            G[:, 1, :D] = b
+            G[:, 1, D:] = a
+            h = np.matmul(G.transpose(0, 2, 1), np.matmul(fm, G))   # (n_el, 2D, 2D)
+            sigma = sigma.copy()
+            sigma[:-1] += fP * ra
+            sigma[1:] += fP / ra
+            Dj = (tau - sigma)[:, None, None] * tt + sigma[:, None, None] * self.eye
+            Dj[:-1] += h[:, :D, :D]
+            Dj[1:] += h[:, D:, D:]
+            Dp[:nE] = Dj
+            Op[:nE - 1] = h[:, :D, D:] + fP[:, None, None] * (t[:-1, :, None] * t[1:, None, :]) \
+                + fd[:, None, None] * self.eye
+        else:
+            Dp[:nE] = (tau - sigma)[:, None, None] * tt + sigma[:, None, None] * self.eye
+        N = nE + 1
+        O1 = Op[1:N - 1]
+        blocks = np.empty((self.nf, 3, D, D))
+        blocks[:, 0] = Dp[1:N - 1] + Dp[2:N] - O1 - O1.transpose(0, 2, 1)
+        blocks[:, 1] = O1 - Dp[2:N] + Op[2:N]
+        np.negative(Op[2:N], out=blocks[:, 2])
+        ab = self._ab
+        ab[self.band_index] = blocks.reshape(-1)
+        return g, ab[:-1].reshape(self.u + 1, self.n).copy()
