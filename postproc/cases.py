@@ -285,9 +285,12 @@ def _apply_fidelity(p: dict, path: Path) -> None:
         p["sleeve_rings"] = p["n_core"]
     p["n_core"] = preset["n_core"]
     _derive(p, path)
-    p["dt"] = preset["dt_fraction"] * stability.assess(p).dt_crit
+    # never above 0.99 x the refusal thresholds (jamrod's and fix vacuum/contact's): rounding of the
+    # deck's numbers must not tip a preset over its own limit
+    fraction = min(preset["dt_fraction"], 0.99 * p["stability_safety"], 0.99 * p["vacuum_safety"])
+    p["dt"] = fraction * stability.assess(p).dt_crit
     _derive(p, path)
-    p["fidelity_preset"] = dict(preset, dt=p["dt"])
+    p["fidelity_preset"] = dict(preset, dt=p["dt"], dt_fraction_used=fraction)
 
 
 def _derive(p: dict, path: Path) -> None:

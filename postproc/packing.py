@@ -76,7 +76,9 @@ def pack_sleeve(n_core: int, length: float, core_radius: float, bead_radius: flo
     core = core_positions(n_core, length)
     n_rings = int(n_rings or n_core)
     rings = core_positions(n_rings, length)  # ring centres on the axis
-    dx = length / (n_rings - 1)
+    if n_rings == 1:  # a lone ring sits at mid-length (not on the clamp)
+        rings[0, 0] = 0.5 * length
+    dx = length / max(n_rings - 1, 1)
     rng = np.random.default_rng(seed)
     dangle = 2 * math.pi / beads_per_node if dim == 3 else 0.0
     placed: list[np.ndarray] = []
