@@ -60,6 +60,7 @@ SCHEMA: dict[str, Key] = {
     "core_density": Key("float", "kg/m^3", "core density", min=0, min_open=True),
     "core_youngs_modulus": Key("float", "Pa", "core Young's modulus E", min=0, min_open=True),
     "bend": Key("bool", "-", "core has bending stiffness EI = E pi r^4 / 4 (false: the seed's pure chain)"),
+    "core_rotation": Key("bool", "-", "core nodes spin freely (nve/sphere); false: they translate only, so beads grip the core instead of rolling on free-spinning nodes (membrane scenes; needs rotation = true)"),
     "bond_damping": Key("float", "N s/m", "axial dashpot c_bond of each bond", min=0),
     "bend_damping": Key("float", "N m^2 s", "bending dashpot cbend", min=0),
     "viscous_damping": Key("float", "N s/m", "global viscous drag on every free particle (fix viscous); 0 = none", min=0),
@@ -77,6 +78,7 @@ SCHEMA: dict[str, Key] = {
     "contact_damping_normal": Key("float", "N s/m", "normal dashpot (absolute)", min=0),
     "contact_damping_tangential": Key("float", "N s/m", "tangential dashpot (absolute), capped by Coulomb", min=0),
     "friction": Key("float", "-", "Coulomb friction coefficient", min=0),
+    "contact_tangential": Key("str", "-", "tangential law of the pair: no_history (viscous, capped by Coulomb: no static friction) or history (tangential spring kt = k_base, capped by Coulomb: static friction; needs vacuum_model membrane or none)", choices=("no_history", "history")),
     # ground
     "ground": Key("bool", "-", "the scene has a ground plane y = ground_y"),
     "ground_y": Key("float", "m", "ground plane height"),
@@ -89,7 +91,7 @@ SCHEMA: dict[str, Key] = {
     "tip_force": Key("vec3", "N", "constant force on the tip node"),
     "tip_force_delta": Key("vec3", "N", "extra tip force of the second run of a k_eff pair (sweeps)"),
     # vacuum
-    "vacuum_model": Key("str", "-", "contact: fix vacuum/contact; none: no vacuum fix", choices=("contact", "none")),
+    "vacuum_model": Key("str", "-", "contact: fix vacuum/contact (stiffness scaling); membrane: fix vacuum/membrane (confining pressure); both; none: no vacuum fix", choices=("contact", "membrane", "both", "none")),
     "vacuum_gain": Key("float", "-", "gamma in k(v) = k_base (1 + gamma v)", min=0),
     "vacuum_profile": Key("str", "-", "uniform: one level; half: proximal/distal levels", choices=("uniform", "half")),
     "vacuum_level": Key("float", "-", "uniform vacuum level v", min=0, max=1),
@@ -100,6 +102,12 @@ SCHEMA: dict[str, Key] = {
     "vacuum_tag": Key("str", "-", "static: a bead keeps the level of its start position; dynamic: of its current one", choices=("static", "dynamic")),
     "vacuum_ramp_time": Key("float", "s", "levels ramp linearly from 0 over this time; 0 = applied at t = 0", min=0),
     "vacuum_safety": Key("float", "-", "fix vacuum/contact refuses dt above this fraction of the contact's critical step", min=0, max=1, min_open=True),
+    # membrane (fix vacuum/membrane, vacuum_model = "membrane" or "both"; docs/membrane.md)
+    "membrane_radius": Key("float", "m", "membrane tube radius R_m around the core centreline; 0 = the sleeve's outer radius", min=0),
+    "membrane_pressure": Key("float", "Pa", "vacuum pressure p_max at level 1 (p = v p_max on each outer bead's pi r^2)", min=0),
+    "membrane_kwall": Key("float", "N/m", "membrane radial penalty stiffness", min=0, min_open=True),
+    "membrane_cwall": Key("float", "N s/m", "membrane radial dashpot", min=0),
+    "membrane_band": Key("float", "m", "drape depth H: beads whose outer surface is within H of R_m carry the pressure", min=0),
     # run
     "dt": Key("float", "s", "time step", min=0, min_open=True),
     "duration": Key("float", "s", "simulated time T", min=0, min_open=True),
@@ -324,6 +332,11 @@ def _derive(p: dict, path: Path) -> None:
         if p["vacuum_model"] != "none":
             raise UserError(f"{path}: key 'vacuum_model' = {p['vacuum_model']!r} needs a sleeve "
                             f"(sleeve = false): set vacuum_model = \"none\"")
+    if p["vacuum_model"] in ("membrane", "both"):
+        _derive_membrane(p, path)
+    if p["contact_tangential"] == "history" and p["vacuum_model"] in ("contact", "both"):
+        raise UserError(f"{path}: key 'contact_tangential' = 'history' with vacuum_model = {p['vacuum_model']!r}: "
+                        f"fix vacuum/contact corrects a no_history pair only (use 'membrane' or 'no_history')")
     if p["vacuum_model"] == "none":
         levels = [0.0]
     elif p["vacuum_profile"] == "uniform":
@@ -365,9 +378,27 @@ def _derive_guard(p: dict) -> None:
     work = mass * g * (reach + 0.5 * g * p["duration"] ** 2)
     work += math.sqrt(sum(c * c for c in p["tip_force"])) * 2.0 * p["core_length"]
     work += 0.5 * mass * 0.1 ** 2
+    work += p.get("membrane_work_bound", 0.0)  # fix vacuum/membrane's pressure (issue 8)
     p["guard_load_work"] = work
     p["guard_ke_max"] = p["guard_ke_factor"] * work
 
+
+def _derive_membrane(p: dict, path: Path) -> None:
+    """membrane_radius (0 -> sleeve outer radius) and its checks (fix vacuum/membrane repeats them)."""
+    if p["dim"] != 3:
+        raise UserError(f"{path}: key 'vacuum_model' = {p['vacuum_model']!r}: the membrane is a 3-D tube (dim = 3)")
+    if p["membrane_radius"] == 0.0:
+        p["membrane_radius"] = p["sleeve_outer_radius"]
+    inner = p["core_radius"] + 2 * p["bead_radius"]
+    if p["membrane_radius"] <= inner:
+        raise UserError(f"{path}: key 'membrane_radius' = {p['membrane_radius']:.4g} m is inside the core: it must "
+                        f"exceed core radius + bead diameter = {inner:.4g} m")
+    # Bound of the pressure work (guard): every bead pushed at p_max pi r^2 across the whole radial play.
+    p["membrane_work_bound"] = (p["n_beads"] * p["membrane_pressure"] * math.pi * p["bead_radius"] ** 2
+                                * (p["membrane_radius"] - p["core_radius"]))
+    if p["membrane_radius"] < p["sleeve_outer_radius"] - 1e-12:
+        raise UserError(f"{path}: key 'membrane_radius' = {p['membrane_radius']:.4g} m cuts the sleeve (outer radius "
+                        f"{p['sleeve_outer_radius']:.4g} m): beads would start outside the membrane")
 
 def resolved_params_json(p: dict) -> dict:
     """The params.json the analysis reads: its fixed keys first, then everything resolved."""
@@ -382,6 +413,9 @@ def resolved_params_json(p: dict) -> dict:
         "k_base": p["contact_k_base"],
         "ramp_time": p["vacuum_ramp_time"],
     }
+    if p["vacuum_model"] in ("membrane", "both"):
+        vac["membrane"] = {"radius": p["membrane_radius"], "pressure_max": p["membrane_pressure"],
+                           "kwall": p["membrane_kwall"], "cwall": p["membrane_cwall"], "band": p["membrane_band"]}
     if p["vacuum_model"] == "none":
         vac.update(level=0.0, level_proximal=0.0, level_distal=0.0)
     out = {

@@ -61,14 +61,19 @@ def modes(p: dict) -> list[Mode]:
     m_b = p["bead_mass"]
     dx = p["rest_length"]
     if p["sleeve"]:
-        v = p["vacuum_level_max"] if p["vacuum_model"] == "contact" else 0.0
-        k = p["contact_k_base"] * (1.0 + (p["vacuum_gain"] * v if p["vacuum_model"] == "contact" else 0.0))
+        scaled = p["vacuum_model"] in ("contact", "both")
+        v = p["vacuum_level_max"] if scaled else 0.0
+        k = p["contact_k_base"] * (1.0 + (p["vacuum_gain"] * v if scaled else 0.0))
         pairs = {"bead-bead": m_b / 2.0, "bead-core": m_b * m_n / (m_b + m_n)}
         pair, m_eff = min(pairs.items(), key=lambda kv: kv[1])
         c = p["contact_damping_normal"]
         if p["ground"]:
             c = max(c, p["ground_damping_normal"])
         out.append(_mode("contact", k, m_eff, c, f"{pair} contact at v = {v:g}: k = {k:.4g} N/m, m* = {m_eff:.4g} kg"))
+    if p["sleeve"] and p["vacuum_model"] in ("membrane", "both"):
+        m_eff = m_b * m_n / (m_b + m_n)  # the wall spring couples a bead to its segment's nodes
+        out.append(_mode("membrane", p["membrane_kwall"], m_eff, p["membrane_cwall"],
+                         f"membrane wall: k = {p['membrane_kwall']:.4g} N/m, m* = {m_eff:.4g} kg"))
     if p["ground"]:
         m_min = min(m_n, m_b) if p["sleeve"] else m_n
         out.append(_mode("ground", p["ground_k"], m_min, p["ground_damping_normal"],
