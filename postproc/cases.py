@@ -89,6 +89,8 @@ SCHEMA: dict[str, Key] = {
     # loads
     "gravity": Key("vec3", "m/s^2", "gravitational acceleration"),
     "tip_force": Key("vec3", "N", "constant force on the tip node"),
+    "tip_force_start": Key("float", "s", "the tip force is applied from this time on (0: from the start)", min=0),
+    "tip_force_ramp": Key("float", "s", "the tip force ramps linearly to full over this time after tip_force_start", min=0),
     "tip_force_delta": Key("vec3", "N", "extra tip force of the second run of a k_eff pair (sweeps)"),
     # vacuum
     "vacuum_model": Key("str", "-", "contact: fix vacuum/contact (stiffness scaling); membrane: fix vacuum/membrane (confining pressure); both; none: no vacuum fix", choices=("contact", "membrane", "both", "none")),
@@ -272,10 +274,14 @@ def load_case(name_or_path: str | Path, overrides: dict | None = None) -> dict:
 # time step as a fraction of the scene's critical step (postproc.stability, the smallest of
 # contact, ground and chain limits), so a preset stays stable whatever the stiffnesses.
 # The sleeve is kept: its rings stay those of the case (sleeve_rings = the case's n_core).
+# Measured (docs/tradeoff.md): below the refusal limit the time step hardly matters (errors of
+# dt = 0.025 .. 0.495 dt_crit at 81 nodes are within the sleeve's chaotic noise floor); the core
+# discretisation does. At 81 nodes the chain's limit is ~10x below the 21-node one, so balanced's
+# dt (1.2e-5 s) is smaller than fast's (4.8e-5 s) although its fraction is larger.
 FIDELITY_PRESETS: dict[str, dict] = {
-    "fast": {"n_core": 21, "dt_fraction": 0.5},
-    "balanced": {"n_core": 41, "dt_fraction": 0.25},
-    "accurate": {"n_core": 81, "dt_fraction": 0.05},
+    "fast": {"n_core": 41, "dt_fraction": 0.25},
+    "balanced": {"n_core": 81, "dt_fraction": 0.495},
+    "accurate": {"n_core": 81, "dt_fraction": 0.025},   # the study's reference setting
 }
 
 

@@ -1,0 +1,281 @@
+"""fix vacuum/membrane against independent references (issue 8, docs/membrane.md).
+
+References: the force law written out in numpy from the documented formulas (a bead's
+penetration s = dist(x, core polyline) + r - R_m, wall kwall s, pressure p pi r^2 with the
+drape weight), the bead-core contact's own equilibrium (kn delta = p pi r^2), energy
+conservation of an undamped frictionless system (velocity Verlet: bounded O(dt^2) error),
+the stiffening band of Wall et al. (ICRA 2015: up to ~8x) and decomposition independence.
+"""
+from __future__ import annotations
+
+import math
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+
+from postproc import analysis, cases, decks, read_dump
+from postproc.log import column, read_log
+
+from deckkit import atoms, bead_mass, header, materials, thermo
+
+pytestmark = pytest.mark.liggghts
+
+RC, RB, RHO_B = 0.005, 0.004, 1500.0
+RM = 0.014  # membrane radius: > RC + 2 RB = 0.013
+
+
+def membrane_line(p=400.0, level="1", kwall=2000.0, extra="", radius=RM, core="core"):
+    return (f"fix mem beads vacuum/membrane core {core} radius {radius} pressure {p} level {level} "
+            f"kwall {kwall} {extra}\n")
+
+
+def static_deck(core_pts, bead_pts, fix_line: str, pair: bool = False) -> str:
+    """Core nodes (type 1) and beads (type 2), nothing integrated: `run 0` gives the fix's forces."""
+    body = (atoms(1, core_pts) + atoms(2, bead_pts)
+            + f"set type 1 diameter {2 * RC} density 1000\nset type 2 diameter {2 * RB} density {RHO_B}\n"
+            + "group core type 1\ngroup beads type 2\n" + fix_line
+            + "dump f all custom 1 dump.f id type x y z fx fy fz\n"
+            + 'dump_modify f sort id format "%d %d' + " %.17g" * 6 + '"\n'
+            + thermo("f_mem", "f_mem[2]", "f_mem[3]", "f_mem[4]") + "run 0\n")
+    head = header(ntypes=2, sort=pair)
+    return head + (materials(500.0, ntypes=2) if pair else "") + body
+
+
+def reference_forces(core, beads, p, kwall, band=RB / 2, fade=RB / 8, radius=RM):
+    """The documented force law in numpy: forces on beads (m,3) and on core nodes (n,3)."""
+    core, beads = np.asarray(core, float), np.asarray(beads, float)
+    fb, fc = np.zeros_like(beads), np.zeros_like(core)
+    area = math.pi * RB**2
+    for i, x in enumerate(beads):
+        best = None
+        for k in range(len(core) - 1):
+            a, b = core[k], core[k + 1]
+            t = np.clip(np.dot(x - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+            d = np.linalg.norm(x - (a + t * (b - a)))
+            if best is None or d < best[0]:
+                best = (d, k, t)
+        d, k, t = best
+        q = core[k] + t * (core[k + 1] - core[k])
+        n = (x - q) / d
+        s = d + RB - radius
+        w = 1.0 if s >= -band else max(0.0, (s + band + fade) / fade)
+        F = w * p * area + (kwall * s if s > 0 else 0.0)
+        fb[i] = -F * n
+        fc[k] += (1 - t) * F * n
+        fc[k + 1] += t * F * n
+    return fb, fc
+
+
+def read_forces(run):
+    traj = read_dump(run.path("dump.f"))
+    f = np.stack([traj[c][-1] for c in ("fx", "fy", "fz")], axis=-1)
+    return f, traj.types
+
+
+def test_single_bead_gets_pressure_times_exposed_area(run_deck):
+    # A bead whose outer surface is 0.5 mm inside the membrane (within the drape band H = r/2):
+    # the fix's force must be p pi r^2 (independent reference: the formula), 1 % tolerance
+    # as specified (it is exact up to round-off); the reaction sits on the segment's nodes
+    # by the lever rule, and the total force on the system is zero.
+    p = 400.0
+    core = [(0, 0, 0), (0.01, 0, 0), (0.02, 0, 0)]
+    bead = [(0.0125, RM - RB - 5e-4, 0.0)]  # on segment 1 at t = 0.25
+    run = run_deck(static_deck(core, bead, membrane_line(p=p)))
+    f, types = read_forces(run)
+    expect = p * math.pi * RB**2
+    assert np.linalg.norm(f[3]) == pytest.approx(expect, rel=1e-2)
+    assert f[3, 1] < 0 and abs(f[3, 0]) < 1e-12 and abs(f[3, 2]) < 1e-12  # toward the axis
+    assert f[1, 1] == pytest.approx(0.75 * expect, rel=1e-9)  # lever rule: (1 - t) on node 2
+    assert f[2, 1] == pytest.approx(0.25 * expect, rel=1e-9)  # t on node 3
+    assert np.abs(f.sum(axis=0)).max() < 1e-12 * expect
+    t = read_log(run.log_path)[-1]
+    assert column(t, "f_mem[2]").iloc[-1] == pytest.approx(expect, rel=1e-9)  # confining force
+    assert column(t, "f_mem[3]").iloc[-1] == 1  # one bead on the membrane
+
+
+def test_pressed_bead_settles_at_contact_equilibrium(run_deck):
+    # A free bead pressed onto a held core node by the membrane: at rest the bead-core contact
+    # carries the pressure force, kn delta = p pi r^2 (delta from the positions, the pair's own
+    # law; independent of the fix). The bead's outer surface stays within the drape band, so
+    # the full pressure acts. Damped contact (zeta ~ 0.06) settles in ~0.02 s; 0.2 s run.
+    # Tolerance 1 %: the residual oscillation after 10 decay times is ~1e-4 of delta.
+    p, kn = 400.0, 500.0
+    core = [(-0.01, 0, 0), (0.0, 0, 0), (0.01, 0, 0)]
+    bead = [(0.0, RC + RB + 2e-4, 0.0)]
+    body = (atoms(1, core) + atoms(2, bead)
+            + f"set type 1 diameter {2 * RC} density 1000\nset type 2 diameter {2 * RB} density {RHO_B}\n"
+            + "group core type 1\ngroup beads type 2\n"
+            + membrane_line(p=p, extra="band 0.002")
+            + "fix integ beads nve/sphere\ntimestep 1e-5\n"
+            + "variable gap equal y[4]\n" + thermo("v_gap", "f_mem[2]", every=100) + "run 20000\n")
+    run = run_deck(header(ntypes=2) + materials(kn, gamman=0.05, ntypes=2) + body)
+    t = read_log(run.log_path)[-1]
+    delta = RC + RB - column(t, "v_gap").iloc[-1]
+    assert kn * delta == pytest.approx(p * math.pi * RB**2, rel=1e-2)
+
+
+def test_membrane_follows_a_bent_core(run_deck):
+    # Core nodes on a quarter-circle arc of radius 0.05 m (a strongly bent segment); beads at
+    # places where a straight tube along x and the bent tube disagree. Reference: the force
+    # law in numpy on the same positions (nearest point on the bent polyline, lever rule).
+    # Checks: each bead's force direction is toward the bent centreline (not the x axis),
+    # beads inside the bent tube feel no wall, beads outside it do; tolerance 1e-9 relative.
+    R = 0.05
+    phi = np.linspace(0.0, 0.5 * math.pi, 9)
+    core = np.stack([R * np.sin(phi), R * (1 - np.cos(phi)), 0 * phi], axis=1)  # starts along +x, bends to +y
+    mid = core[4]
+    normal = np.array([-math.sin(phi[4]), math.cos(phi[4]), 0.0])  # toward the arc's centre (0, R, 0)
+    beads = np.array([
+        mid + (RM - RB + 1e-3) * normal,        # 1 mm outside the bent membrane, inner side of the bend
+        mid - (RM - RB + 2e-3) * normal,        # 2 mm outside, outer side
+        mid + (RM - RB - 3e-3) * normal,        # inside, deeper than the drape band: no force at all
+        [0.045, 0.03, 0.0],                     # far from the x axis (straight tube: outside), near the arc
+    ])
+    p, kwall = 300.0, 2000.0
+    run = run_deck(static_deck(core, beads, membrane_line(p=p, kwall=kwall)))
+    f, types = read_forces(run)
+    fb_ref, fc_ref = reference_forces(core, beads, p, kwall)
+    nb = len(core)
+    scale = np.abs(fb_ref).max()
+    assert np.allclose(f[nb:], fb_ref, rtol=0, atol=1e-9 * scale)
+    assert np.allclose(f[:nb], fc_ref, rtol=0, atol=1e-9 * scale)
+    # Physical reading of the reference: directions toward the arc, wall only outside it.
+    assert np.dot(f[nb], normal) < 0 and np.dot(f[nb + 1], normal) > 0
+    s0 = analysis.distance_to_polyline(beads[:1], core)[0] + RB - RM  # polyline chords: a bit under 1 mm
+    assert 0 < s0 < 1e-3
+    assert np.linalg.norm(f[nb]) == pytest.approx(kwall * s0 + p * math.pi * RB**2, rel=1e-9)
+    assert np.linalg.norm(f[nb + 2]) == 0.0
+    d4 = analysis.distance_to_polyline(beads[3:4], core)[0]
+    assert d4 + RB < RM  # the fourth bead is inside the bent tube (a straight one would hold it at 0.03 m)
+
+
+def energy_deck(level: str, processors: str = "", steps: int = 20000) -> str:
+    """Undamped, frictionless: a free 5-node chain (bending on) with 10 beads around it in the
+    membrane; pressure ramps in; fix vacuum/contact with gain 0 reports the contact energy."""
+    n = 5
+    core = [(0.0075 * k, 0.0, 0.0) for k in range(n)]
+    rng = np.random.default_rng(3)
+    beads = []
+    for k in range(n * 2):
+        ang = 2 * math.pi * k / 2 + 0.3 * k
+        rho = RC + RB + 0.0012
+        beads.append((0.0075 * (k // 2) + rng.uniform(-5e-4, 5e-4), rho * math.cos(ang), rho * math.sin(ang)))
+    kbond, EI = 500.0, 2.45e-5
+    body = (atoms(1, core) + atoms(2, beads)
+            + f"set type 1 diameter {2 * RC} density 900\nset type 2 diameter {2 * RB} density {RHO_B}\n"
+            + "group core type 1\ngroup beads type 2\n"
+            + "neigh_modify exclude type 1 1\n"
+            + "fix vac beads vacuum/contact kbase 500 gain 0 level 0\n"
+            + f"fix chain core chain/kelvinvoigt kbond {kbond} cbond 0 bend {EI}\n"
+            + "variable ramp equal 0.5*(1.0+time/0.02-abs(time/0.02-1.0))\n"
+            + f"variable lvl equal {level}\n"
+            + membrane_line(p=300.0, level="v_lvl", kwall=2000.0)
+            + "fix integ all nve/sphere\ntimestep 2e-6\n"
+            + "compute erot all erotate/sphere\n"
+            + "dump d all custom 2000 dump.atoms id type x y z vx vy vz\n"
+            + 'dump_modify d sort id format "%d %d' + " %.17g" * 6 + '"\n'
+            + thermo("ke", "c_erot", "f_chain", "f_vac", "f_mem", "f_mem[4]", "f_mem[2]", every=200)
+            + f"run {steps}\n")
+    return header(ntypes=2, processors=processors) + materials(500.0, ntypes=2) + body
+
+
+def test_energy_accounting_closes(run_deck):
+    # Undamped, frictionless, no gravity: the only external work is the pressure's, so
+    # W_p(t) = delta(KE + E_rot + E_chain + E_contact + E_wall). The level ramps 0 -> 1 over
+    # 0.02 s (the trapezoid-in-p work integration is exercised) and the beads hit the core and
+    # the wall (contacts and wall energy). Velocity Verlet at omega dt ~ 0.005 errs by ~1e-5 of
+    # the exchanged energy: tolerance 0.5 % of the largest pressure work.
+    run = run_deck(energy_deck("v_ramp"))
+    t = read_log(run.log_path)[-1]
+    e = sum(column(t, k).to_numpy() for k in ("KinEng", "c_erot", "f_chain", "f_vac", "f_mem[4]"))
+    w = column(t, "f_mem").to_numpy()
+    assert w.max() > 1e-6  # the pressure did real work (J)
+    assert column(t, "f_mem[4]").max() > 0  # and beads reached the wall
+    err = np.abs(w - (e - e[0]))
+    assert err.max() < 5e-3 * w.max(), f"energy balance off by {err.max():.3g} J of {w.max():.3g} J"
+
+
+def test_one_and_two_ranks_give_the_same_trajectory(run_deck):
+    # Same undamped scene on 1 and 2 ranks (split along x): the fix sums core positions and
+    # reactions with MPI_Allreduce, so results may differ only by summation order: positions
+    # within 1e-10 m after 4000 steps (a bead moves ~1e-3 m), pressure work within 1e-9 relative.
+    one = run_deck(energy_deck("v_ramp", steps=4000))
+    two = run_deck(energy_deck("v_ramp", processors="processors 2 1 1", steps=4000), np=2)
+    a, b = read_dump(one.path("dump.atoms")), read_dump(two.path("dump.atoms"))
+    assert np.abs(a.positions - b.positions).max() < 1e-10
+    wa = column(read_log(one.log_path)[-1], "f_mem").to_numpy()
+    wb = column(read_log(two.log_path)[-1], "f_mem").to_numpy()
+    assert np.allclose(wa, wb, rtol=1e-9, atol=1e-15)
+    assert np.abs(wa).max() > 1e-7  # the pressure did work (J)
+
+
+@pytest.mark.parametrize("line, message", [
+    (membrane_line(p=-5.0), "pressure must be non-negative"),
+    (membrane_line(radius=0.012), "membrane radius 0.012 m is inside the core"),
+    (membrane_line(core="nosuch"), "core group 'nosuch' does not exist"),
+    (membrane_line(level="1.5"), "default level must be in [0, 1]"),
+    (membrane_line(level="v_missing"), "variable 'missing' (level v_missing) does not exist"),
+    ("fix mem beads vacuum/membrane core core radius 0.014 level 1 kwall 1000\n", "missing keyword 'pressure'"),
+    ("fix mem beads vacuum/membrane core core pressure 10 level 1 kwall 1000\n", "missing keyword 'radius'"),
+    (membrane_line(extra="region nowhere level 1"), "region 'nowhere' does not exist"),
+    (membrane_line(kwall=1e9), "exceeds 0.5 x the critical step"),
+])
+def test_bad_input_gives_clear_errors(run_deck, line, message):
+    core = [(0, 0, 0), (0.01, 0, 0)]
+    deck = static_deck(core, [(0.005, 0.0095, 0)], line).replace("run 0\n", "fix i beads nve/sphere\ntimestep 1e-4\nrun 1\n")
+    run = run_deck(deck, expect_ok=False)
+    assert run.returncode != 0
+    assert message in run.error, run.error
+
+
+def test_both_models_compose_in_a_rendered_scene(tmp_path):
+    # vacuum_model = "both": the scene has both fixes and the contact law stays no_history
+    # (fix vacuum/contact's requirement); "history" with the contact model is refused.
+    p = cases.load_case("3d_membrane_jammed", {"vacuum_model": "both", "contact_tangential": "no_history"})
+    text = decks.render_case(p)
+    assert "vacuum/contact kbase" in text and "vacuum/membrane core core" in text
+    assert "tangential no_history" in text
+    from postproc.errors import UserError
+
+    with pytest.raises(UserError, match="contact_tangential"):
+        cases.load_case("3d_membrane_jammed", {"vacuum_model": "both"})
+    with pytest.raises(UserError, match="inside the core"):
+        cases.load_case("3d_membrane_jammed", {"membrane_radius": 0.012})
+
+
+def _probe(args):
+    name, level, twin, out = args
+    from postproc import runner
+
+    p = cases.load_case(name, {"vacuum_level": level})
+    if twin:
+        p = cases.load_case(name, {"vacuum_level": level,
+                                   "tip_force": [a + b for a, b in zip(p["tip_force"], p["tip_force_delta"])]})
+    info = runner.run_case(p, run_dir=out, quiet=True, plot=False)
+    return info["status"]
+
+
+def test_membrane_stiffens_the_segment_in_the_experimental_band(tmp_path):
+    # The real probe scene (decks/3d_membrane_unjammed.toml, 8 s simulated, 160000 steps each)
+    # at v = 0, 0.5, 1, each with its F + dF twin: k_eff must rise monotonically with v and
+    # k_eff(1)/k_eff(0) must lie in the experimental band 4-8x (Wall et al. 2015) and within
+    # 10 % of the documented 5.8x (docs/membrane.md; the twin runs' settling error is ~1 %).
+    # Every bead stays inside the membrane in every frame: distance to the core polyline
+    # <= R_m - r_b + 0.1 mm (the wall's overlap under the beads' load is ~1e-6 m).
+    jobs = [("3d_membrane_unjammed", v, twin, str(tmp_path / f"v{v}{'_dF' if twin else ''}"))
+            for v in (0.0, 0.5, 1.0) for twin in (False, True)]
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        status = list(pool.map(_probe, jobs))
+    assert status == ["ok"] * len(jobs)
+    k = [analysis.effective_stiffness(tmp_path / f"v{v}", tmp_path / f"v{v}_dF") for v in (0.0, 0.5, 1.0)]
+    assert k[0] < k[1] < k[2]
+    ratio = k[2] / k[0]
+    assert 4.0 <= ratio <= 8.0
+    assert ratio == pytest.approx(5.8, rel=0.10)
+    p = cases.load_case("3d_membrane_unjammed")
+    for v in (0.0, 1.0):
+        traj = read_dump(analysis.find_dump(tmp_path / f"v{v}"))
+        core, beads = traj.select(type=1).positions, traj.select(type=2).positions
+        worst = max(analysis.distance_to_polyline(beads[f], core[f]).max() for f in range(traj.n_frames))
+        assert worst <= p["membrane_radius"] - p["bead_radius"] + 1e-4
