@@ -213,3 +213,30 @@ def test_guard_arguments_are_checked(run_deck):
                        ("every", "keyword 'every' needs a value")):
         run = run_deck(base + f"fix g all guard/blowup {args}\nrun 1\n", expect_ok=False)
         assert run.returncode != 0 and text in run.error, run.error
+
+
+def test_guard_stops_a_non_finite_state_naming_atom_and_step(run_deck):
+    # An infinite force (1e308 x 10 overflows) makes the bead's state non-finite in the first step:
+    # the guard must stop at step 1 (not write NaN on), naming the atom; the step-0 dump frame stays.
+    # one bead, shrink-wrapped box, no pair style (no neighbour bins to trip over first)
+    deck = ("units si\ndimension 3\natom_style sphere\natom_modify map array sort 0 0.0\nboundary m m m\n"
+            "newton off\ncommunicate single vel yes\nregion box block -0.1 0.1 -0.1 0.1 -0.1 0.1 units box\n"
+            "create_box 1 box\n" + atom(1, 0.0)
+            + f"set group all diameter {2 * R} density {RHO}\n"
+            + "group one id 1\nvariable big equal 1e308*10\nfix push one addforce v_big 0 0\n"
+            + "fix integ all nve/sphere\nfix guard all guard/blowup\ntimestep 1e-5\n"
+            + "dump d all custom 1 dump.atoms id x y z vx vy vz\nrun 10\n")
+    run = run_deck(deck, expect_ok=False)
+    assert re.search(r"Fix guard/blowup: run blew up at step 1: atom ID 1 has a non-finite (position|velocity)",
+                     run.error), run.error
+    traj = read_dump(run.path("dump.atoms"))
+    assert traj.n_frames == 1 and np.all(np.isfinite(np.asarray(traj.positions)))
+
+
+def test_guard_stop_is_collective_on_two_ranks(tmp_path):
+    # error->all on every rank: the message reaches the log (error->one would not), status unstable.
+    info = runner.run_case("3d_jammed", {"core_youngs_modulus": 1.0e9}, run_dir=tmp_path / "np2", np=2,
+                           force=True, quiet=True, analyze=False, plot=False, variables={"steps": 200})
+    assert info["status"] == "unstable", info["message"]
+    log = (tmp_path / "np2" / "log.liggghts").read_text()
+    assert "ERROR: Fix guard/blowup: run blew up at step" in log
