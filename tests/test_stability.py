@@ -238,5 +238,25 @@ def test_guard_stop_is_collective_on_two_ranks(tmp_path):
     info = runner.run_case("3d_jammed", {"core_youngs_modulus": 1.0e9}, run_dir=tmp_path / "np2", np=2,
                            force=True, quiet=True, analyze=False, plot=False, variables={"steps": 200})
     assert info["status"] == "unstable", info["message"]
-    log = (tmp_path / "np2" / "log.liggghts").read_text()
+    log = (tmp_path / "np2" / "log.liggghts").read_bytes().decode("utf-8")  # strict: no garbage bytes
     assert "ERROR: Fix guard/blowup: run blew up at step" in log
+
+
+def test_fidelity_presets_resolve_from_the_scene_limit():
+    # Each preset: its n_core, the case's sleeve kept (21 rings x 6 = 126 beads whatever n_core),
+    # dt = its fraction (capped at 0.99 x the refusal thresholds) of the scene's dt_crit, which
+    # the stability check then accepts; a preset with an explicit dt or n_core is refused.
+    from postproc import cases, stability
+    from postproc.errors import UserError
+
+    for name, preset in cases.FIDELITY_PRESETS.items():
+        p = cases.load_case("3d_half_jammed", {"fidelity": name})
+        assert p["n_core"] == preset["n_core"] and p["n_beads"] == 126 and p["sleeve_ring_count"] == 21
+        rep = stability.assess(p)
+        assert rep.ok
+        assert p["dt"] == pytest.approx(min(preset["dt_fraction"], 0.495) * rep.dt_crit, rel=1e-12)
+        assert p["steps"] == round(p["duration"] / p["dt"])
+    with pytest.raises(UserError, match="fidelity = 'fast' sets dt and n_core itself"):
+        cases.load_case("3d_half_jammed", {"fidelity": "fast", "dt": 1e-5})
+    with pytest.raises(UserError, match="key 'fidelity' must be one of"):
+        cases.load_case("3d_half_jammed", {"fidelity": "medium"})
