@@ -7,7 +7,8 @@ CASE is a case name (decks/<case>.toml) or a path. The core is the case's rod
 (same nodes and spacing as the DEM, clamp at the midpoint of the held first edge),
 loaded by gravity, the tip force and, with a sleeve, the beads' weight; its
 stiffness follows the effective-stiffness law at the case's vacuum levels
-(default gain = the case's vacuum_gain; `jamrod calibrate` fits one). Writes
+(default gain = the case's vacuum_gain; membrane cases: decks/membrane_law.json, fitted to the
+membrane sweep; `jamrod calibrate` fits one). Writes
 OUT_DIR/newton.json and OUT_DIR/newton.png (default OUT_DIR: RUN_DIR, else
 runs/<case>). With --run, the DEM core's final frame (RUN_DIR/dump.atoms, core
 atoms of type 1) is overlaid and compared node by node. See docs/newton.md.
@@ -15,6 +16,11 @@ atoms of type 1) is overlaid and compared node by node. See docs/newton.md.
 from __future__ import annotations
 
 from pathlib import Path
+
+
+# The stiffness law fitted to the membrane vacuum sweep (`jamrod calibrate
+# runs/3d_membrane_sweep/sweep.csv -o decks/membrane_law.json`): the default for membrane cases.
+MEMBRANE_LAW = Path(__file__).resolve().parents[2] / "decks" / "membrane_law.json"
 
 
 def add_arguments(parser):
@@ -143,6 +149,9 @@ def run(args) -> int:
             law = StiffnessLaw.load(args.law)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise UserError(f"--law {args.law}: not a stiffness-law JSON ({exc})") from None
+    elif params.get("vacuum_model") in ("membrane", "both") and MEMBRANE_LAW.is_file():
+        # membrane scenes: the law fitted to the membrane sweep (docs/membrane.md)
+        law = StiffnessLaw.load(MEMBRANE_LAW)
     if args.nodes is not None and args.nodes < 4:
         raise UserError(f"--nodes {args.nodes}: the rod needs at least 4 nodes")
     try:
