@@ -257,7 +257,7 @@ def markdown(rows: list[dict]) -> str:
         if "accurate" in pres:
             acc = pres["accurate"]["wall_s"]
             lines.append("Presets timed serially (best of 2). Speed-up = wall time of `accurate` / the preset's; in "
-                         "brackets LIGGGHTS' loop time alone (start-up ~0.4 s excluded).")
+                         "brackets LIGGGHTS' loop time alone (start-up ~0.2 s excluded).")
             lines.append("")
             lines.append("| preset | n_core, dt | tip error | tip err, last 20 % mean | trajectory RMS | target | "
                          "speed-up vs accurate | target | met |")

@@ -61,6 +61,9 @@ def run_liggghts(deck: Path | str, cwd: Path | str, np: int = 1, variables: dict
     cmd = liggghts_command(deck, np=np, variables=variables, log=log, screen=stdout is not None)
     env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_ALLOW_RUN_AS_ROOT="1",
                OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    # Open MPI's ob1 point-to-point layer (shared memory / TCP) instead of probing UCX/OFI first:
+    # start-up 0.35 -> 0.20 s per run on one node (docs/tradeoff.md); an OMPI_MCA_pml of your own wins.
+    env.setdefault("OMPI_MCA_pml", "ob1")
     if stdout is not None:
         return subprocess.run(cmd, cwd=cwd, env=env, stdout=stdout, stderr=subprocess.STDOUT,
                               text=True, timeout=timeout)
