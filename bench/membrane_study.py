@@ -126,9 +126,12 @@ def main(argv=None) -> int:
 
     from postproc.newton.stiffness_law import fit_law
 
-    fit = fit_law(sweep_csv)
-    law = dict(fit.to_dict(), source="runs/membrane_study/sweep.csv (bench/membrane_study.py)",
-               case="3d_membrane_unjammed", p_max_pa=p_max)
+    fit = fit_law(sweep_csv)  # tangent stiffness k_eff(v): the stiffening figure
+    fit_y = fit_law(sweep_csv, quantity="tip_y")  # secant (tip deflection at the probe load): predicts the scenes
+    law = dict(fit_y.to_dict(), k_eff_fit=fit.to_dict(), case="3d_membrane_unjammed", p_max_pa=p_max,
+               source="runs/membrane_study/sweep.csv (bench/membrane_study.py)",
+               note="law: fitted to the tip deflection at the probe load (secant), so `jamrod newton` reproduces "
+                    "the membrane scenes' sag; k_eff_fit: the tangent stiffness k_eff(v) of the twin runs")
     LAW.write_text(json.dumps(law, indent=2) + "\n")
 
     # Newton prediction of the jammed membrane scene with the fitted law (wall time)
@@ -141,6 +144,8 @@ def main(argv=None) -> int:
     sol = solve(prob.rod, **prob.kwargs)
     newton_ms = 1e3 * (time.perf_counter() - t1)
     newton_tip_y = float((sol.positions + prob.offset)[-1, 1])
+    newton_half = problem_from_case(cases.load_case("3d_membrane_half_jammed"), law=StiffnessLaw.load(LAW))
+    newton_half_tip_y = float((solve(newton_half.rod, **newton_half.kwargs).positions + newton_half.offset)[-1, 1])
     dem_jammed_tip_y = rows[-1]["tip_y_mean_last"]
 
     ratio = float(k[-1] / k[0])
@@ -174,7 +179,7 @@ def main(argv=None) -> int:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     a1.plot(levels, k / k[0], "o-", label="DEM, twin runs")
     vv = np.linspace(0, 1, 101)
-    a1.plot(vv, fit.scale * StiffnessLaw.load(LAW).bending_factor(vv) / k[0], "-", lw=1,
+    a1.plot(vv, fit.scale * fit.law.bending_factor(vv) / k[0], "-", lw=1,
             label=f"fit: 1 + {fit.law.gain:.3g} v^{fit.law.exponent:.3g}")
     a1.axhspan(4, 8, color="C2", alpha=0.15, label="experiments 4-8x")
     a1.set_xlabel("vacuum level v (-)")
@@ -196,10 +201,23 @@ def main(argv=None) -> int:
     analysis.analyze_run(OUT / "half")
     analysis.analyze_run(OUT / "sweep_v0")
     analysis.analyze_run(OUT / "sweep_v1")
-    ax = plots.plot_curvature([OUT / "half", OUT / "sweep_v0", OUT / "sweep_v1"])
-    ax.set_title("Curvature, membrane probe: half jammed vs uniform")
-    ax.figure.savefig(FIG / "curvature_half.png", dpi=120, bbox_inches="tight")
-    plt.close(ax.figure)
+    import pandas as pd
+
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for tag, label in (("sweep_v0", "uniform v = 0"), ("sweep_v1", f"uniform v = 1 ({p_max:g} Pa)"),
+                       ("half", "half jammed: x < L/2 v = 0, x >= L/2 v = 1")):
+        cv = pd.read_csv(OUT / tag / "curvature.csv")
+        cols = [c for c in cv.columns if c.startswith("s_")]
+        ax.plot([float(c[2:]) for c in cols], cv[cols].iloc[-1].to_numpy(), "o-", ms=3, label=label)
+    bx0 = base["vacuum_boundary_fraction"] * base["core_length"]
+    ax.axvline(bx0, color="k", ls="--", lw=1, label="soft/stiff boundary (params.json vacuum.boundary_x)")
+    ax.set_xlabel("position along the core at rest, x (m)")
+    ax.set_ylabel("curvature (1/m)")
+    ax.set_title("Curvature along the core, final frame (membrane probe)")
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    fig.savefig(FIG / "curvature_half.png", dpi=120)
+    plt.close(fig)
     fig = plots.plot_final_3d([OUT / "sweep_v1"])
     fig.savefig(FIG / "final_3d_jammed.png", dpi=120, bbox_inches="tight")
     plt.close(fig)
@@ -222,8 +240,9 @@ def main(argv=None) -> int:
         "bead_spread_max_m": spread, "membrane_radius_m": rm, "bead_radius_m": rb,
         "half_jammed": {"curvature_mean_soft_half": float(soft), "curvature_mean_stiff_half": float(stiff),
                         "tip_y_mean_last": cu["tip_y_mean_last"]},
-        "law": fit.to_dict(),
-        "newton": {"tip_y": newton_tip_y, "dem_tip_y_mean_last": dem_jammed_tip_y, "wall_ms": newton_ms},
+        "law_tip_y": fit_y.to_dict(), "law_k_eff": fit.to_dict(),
+        "newton": {"tip_y": newton_tip_y, "dem_tip_y_mean_last": dem_jammed_tip_y, "wall_ms": newton_ms,
+                   "half_tip_y": newton_half_tip_y, "dem_half_tip_y_mean_last": cu["tip_y_mean_last"]},
     }
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(json.dumps({k: results[k] for k in ("ratio_jammed_unjammed", "scaling", "bead_spread_max_m", "half_jammed",
