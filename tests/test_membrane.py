@@ -280,3 +280,26 @@ def test_membrane_stiffens_the_segment_in_the_experimental_band(tmp_path):
         core, beads = traj.select(type=1).positions, traj.select(type=2).positions
         worst = max(analysis.distance_to_polyline(beads[f], core[f]).max() for f in range(traj.n_frames))
         assert worst <= p["membrane_radius"] - p["bead_radius"] + 1e-4
+
+
+def test_newton_uses_the_membrane_law_for_membrane_cases(tmp_path):
+    # `jamrod newton` on a membrane case takes decks/membrane_law.json (fitted by
+    # bench/membrane_study.py to the membrane sweep's tip deflections) and predicts the jammed
+    # scene in milliseconds. Reference: the DEM tip of the same scene recorded with the law
+    # (docs/membrane_results.json); tolerance: the fit's own largest relative error over the sweep.
+    import json
+
+    from postproc.cli import main
+
+    law = json.loads((cases.DECKS_DIR / "membrane_law.json").read_text())
+    results = json.loads((cases.DECKS_DIR.parent / "docs" / "membrane_results.json").read_text())
+    assert main(["newton", "3d_membrane_jammed", "-o", str(tmp_path)]) == 0
+    out = json.loads((tmp_path / "newton.json").read_text())
+    assert out["model"]["law"] == law["law"]
+    assert out["wall_time_s"] < 1.0
+    dem = results["newton"]["dem_tip_y_mean_last"]
+    assert out["tip_y"] == pytest.approx(dem, rel=law["max_relative_error"])
+    # the unjammed case follows the bare core (the law's factor is 1 at v = 0)
+    assert main(["newton", "3d_membrane_unjammed", "-o", str(tmp_path / "u")]) == 0
+    u = json.loads((tmp_path / "u" / "newton.json").read_text())
+    assert u["tip_y"] == pytest.approx(results["sweep"][0]["tip_y_mean_last"], rel=0.05)
