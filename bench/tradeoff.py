@@ -256,7 +256,7 @@ def markdown(rows: list[dict]) -> str:
         pres = {r["fidelity"]: r for r in sub if r["method"] == "preset"}
         if "accurate" in pres:
             acc = pres["accurate"]["wall_s"]
-            lines.append("Presets timed serially (best of 2). Speed-up = wall time of `accurate` / the preset's; in "
+            lines.append("Presets timed serially (best of 3). Speed-up = wall time of `accurate` / the preset's; in "
                          "brackets LIGGGHTS' loop time alone (start-up ~0.2 s excluded).")
             lines.append("")
             lines.append("| preset | n_core, dt | tip error | tip err, last 20 % mean | trajectory RMS | target | "
@@ -339,13 +339,13 @@ def main(argv=None) -> int:
             print(f"  [{k + 1}/{len(settings)}] {row['scene']} {row['tag']}: {row['status']} "
                   f"{row['wall_s']:.2f} s", flush=True)
     study_s = time.time() - t0
-    # Presets are timed again one at a time (best of 2): parallel runs on 2 cores share memory
+    # Presets are timed again one at a time (best of 3): parallel runs on 2 cores share memory
     # bandwidth and the analysis threads, which makes single wall times noisy by ~30 %.
     for r in rows:
         if r["method"] == "preset":
             p = load(r)
             walls = []
-            for rep in range(2):
+            for rep in range(3):
                 d = RUNS / r["scene"] / f"{r['tag']}_timing{rep}"
                 if d.exists():
                     shutil.rmtree(d)
