@@ -17,10 +17,8 @@ VACUUM_KEYS = {"model", "level", "profile", "level_proximal", "level_distal", "b
 
 
 def _launcher_or_skip():
-    try:
-        return engine.find_launcher()
-    except Exception as exc:  # not built yet
-        pytest.skip(str(exc))
+    # `make test` builds the launcher first: a missing one is a failure, not a skip.
+    return engine.find_launcher()
 
 
 @pytest.mark.parametrize("name", SCENES)

@@ -12,11 +12,9 @@ from postproc.cli import main as cli_main
 
 
 @pytest.fixture
-def launcher_or_skip():
-    try:
-        return engine.find_launcher()
-    except Exception as exc:
-        pytest.skip(str(exc))
+def launcher_or_skip(launcher):
+    # `make test` builds the launcher first: a missing one fails (conftest's fixture), never skips.
+    return launcher
 
 
 @pytest.mark.liggghts
@@ -117,3 +115,19 @@ def test_k_eff_from_twin_runs():
     results["vacuum_level-0.5_dF"]["status"] = "unstable"
     rows = sweeps.aggregate(sw, pts, results)
     assert rows[0]["status"] == "unstable" and math.isnan(rows[0]["k_eff"])
+
+
+@pytest.mark.liggghts
+def test_vacuum_ramp_reaches_its_level(tmp_path, launcher_or_skip):
+    # vacuum_ramp_time > 0: the levels rise linearly from 0 and hold at the case's value.
+    # The fix's mean level (thermo f_vac[2]) at t = ramp/2 and at the end: 1e-9.
+    from postproc.log import column, read_log
+
+    run_dir = tmp_path / "ramp"
+    info = runner.run_case("3d_jammed", overrides={"vacuum_ramp_time": 0.006}, run_dir=run_dir,
+                           variables={"steps": 240, "thermo_every": 30}, analyze=False, plot=False, quiet=True)
+    assert info["status"] == "ok", info["message"]
+    table = read_log(run_dir / "log.liggghts")[-1]
+    level = dict(zip(table["Time"].round(10), column(table, "f_vac[2]")))
+    assert level[0.003] == pytest.approx(0.5, abs=1e-9)
+    assert level[round(240 * 5e-5, 10)] == pytest.approx(1.0, abs=1e-9)
