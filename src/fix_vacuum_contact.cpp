@@ -48,6 +48,7 @@
 #include "region.h"
 #include "update.h"
 #include "variable.h"
+#include "vacuum_zones.h"
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -61,19 +62,18 @@ const double DEFAULT_SAFETY = 0.5;
 }  // namespace
 
 FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), kbase(-1.0), gain(-1.0), safety(DEFAULT_SAFETY), refuse(true), mix(MIX_MAX), dynamic_tag(false),
-      zones_assigned(false), levels_vary(false), levels_stale(1), zone(NULL), level(NULL), list(NULL), kn(NULL), gamman(NULL), gammat(NULL), mu(NULL),
+    : Fix(lmp, narg, arg), kbase(-1.0), gain(-1.0), safety(DEFAULT_SAFETY), refuse(true), mix(MIX_MAX),
+      zones(lmp, STYLE), zones_assigned(false), levels_vary(false), levels_stale(1), zone(NULL), level(NULL), list(NULL), kn(NULL), gamman(NULL), gammat(NULL), mu(NULL),
       ntypes_props(0), group_count(0), accum_summed(0) {
   char msg[512];
-  bool have_level = false;
-  levels.resize(1);
   for (int iarg = 3; iarg < narg;) {
+    if (const int used = zones.parse(narg, arg, iarg)) {  // level, region REG level V, tag
+      iarg += used;
+      continue;
+    }
     const char *key = arg[iarg];
-    const bool is_region = strcmp(key, "region") == 0;
-    const int nvalues = is_region ? 3 : 1;
-    if (iarg + nvalues >= narg) {
-      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs %s", STYLE, key,
-               is_region ? "a region ID, 'level' and a value" : "a value");
+    if (iarg + 1 >= narg) {
+      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs a value", STYLE, key);
       error->all(FLERR, msg);
     }
     const char *value = arg[iarg + 1];
@@ -92,25 +92,6 @@ FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
         }
         (strcmp(key, "kbase") == 0 ? kbase : gain) = x;
       }
-    } else if (strcmp(key, "level") == 0) {
-      levels[0] = parse_level(value, "default level");
-      have_level = true;
-    } else if (is_region) {
-      const int ir = domain->find_region(arg[iarg + 1]);
-      if (ir < 0) {
-        snprintf(msg, sizeof(msg), "%s: region '%s' does not exist (define it before the fix)", STYLE,
-                 arg[iarg + 1]);
-        error->all(FLERR, msg);
-      }
-      if (strcmp(arg[iarg + 2], "level") != 0) {
-        snprintf(msg, sizeof(msg), "%s: expected 'level' after 'region %s', got '%s'", STYLE, arg[iarg + 1],
-                 arg[iarg + 2]);
-        error->all(FLERR, msg);
-      }
-      char where[128];
-      snprintf(where, sizeof(where), "level of region %s", arg[iarg + 1]);
-      levels.push_back(parse_level(arg[iarg + 3], where));
-      iregion.push_back(ir);
     } else if (strcmp(key, "mix") == 0) {
       if (strcmp(value, "max") == 0) mix = MIX_MAX;
       else if (strcmp(value, "mean") == 0) mix = MIX_MEAN;
@@ -128,26 +109,18 @@ FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
         snprintf(msg, sizeof(msg), "%s: check must be yes or no, got '%s'", STYLE, value);
         error->all(FLERR, msg);
       }
-    } else if (strcmp(key, "tag") == 0) {
-      if (strcmp(value, "static") == 0) dynamic_tag = false;
-      else if (strcmp(value, "dynamic") == 0) dynamic_tag = true;
-      else {
-        snprintf(msg, sizeof(msg), "%s: tag must be static or dynamic, got '%s'", STYLE, value);
-        error->all(FLERR, msg);
-      }
     } else {
       snprintf(msg, sizeof(msg),
                "%s: unknown keyword '%s' (expected kbase, gain, level, region, mix, tag, safety, check)", STYLE, key);
       error->all(FLERR, msg);
     }
-    iarg += 1 + nvalues;
+    iarg += 2;
   }
   if (kbase < 0.0) error->all(FLERR, "Fix vacuum/contact: missing keyword 'kbase' (base normal stiffness, N/m)");
   if (gain < 0.0) error->all(FLERR, "Fix vacuum/contact: missing keyword 'gain' (dimensionless vacuum gain)");
-  if (!have_level) error->all(FLERR, "Fix vacuum/contact: missing keyword 'level' (default vacuum level, 0..1)");
+  if (!zones.has_default()) error->all(FLERR, "Fix vacuum/contact: missing keyword 'level' (default vacuum level, 0..1)");
   if (!atom->sphere_flag) error->all(FLERR, "Fix vacuum/contact: needs atom_style sphere");
 
-  zone_level.assign(levels.size(), 0.0);
   scalar_flag = 1;
   vector_flag = 1;
   size_vector = 3;
@@ -181,26 +154,7 @@ FixVacuumContact::~FixVacuumContact() {
 
 int FixVacuumContact::setmask() { return POST_FORCE; }
 
-FixVacuumContact::Level FixVacuumContact::parse_level(const char *text, const char *where) {
-  Level L;
-  L.text = text;
-  L.value = 0.0;
-  L.ivar = -1;
-  char msg[512];
-  if (strncmp(text, "v_", 2) == 0) {
-    L.variable = text + 2;
-    return L;  // resolved (and range-checked) in init(), when variables exist
-  }
-  L.value = force->numeric(FLERR, text);
-  if (L.value < 0.0 || L.value > 1.0) {
-    snprintf(msg, sizeof(msg), "%s: %s must be in [0, 1], got %s", STYLE, where, text);
-    error->all(FLERR, msg);
-  }
-  return L;
-}
-
 void FixVacuumContact::init() {
-  char msg[512];
   if (force->newton_pair)
     error->all(FLERR, "Fix vacuum/contact: needs 'newton off' (it adds forces to owned atoms only)");
   if (!comm->ghost_velocity)
@@ -213,24 +167,10 @@ void FixVacuumContact::init() {
       !pair->contact_match("cohesion", "off") || !pair->contact_match("rolling_friction", "off"))
     error->all(FLERR, "Fix vacuum/contact: the pair must be 'pair_style gran model hooke/stiffness tangential "
                       "no_history' (no cohesion, no rolling friction) with absolute_damping on");
-  for (size_t z = 0; z < levels.size(); ++z) {
-    Level &L = levels[z];
-    if (L.variable.empty()) continue;
-    L.ivar = input->variable->find(const_cast<char *>(L.variable.c_str()));
-    if (L.ivar < 0) {
-      snprintf(msg, sizeof(msg), "%s: variable '%s' (level %s) does not exist", STYLE, L.variable.c_str(),
-               L.text.c_str());
-      error->all(FLERR, msg);
-    }
-    if (!input->variable->equalstyle(L.ivar)) {
-      snprintf(msg, sizeof(msg), "%s: variable '%s' must be equal-style", STYLE, L.variable.c_str());
-      error->all(FLERR, msg);
-    }
-  }
+  zones.init();
   read_pair_properties();
   check_stability();
-  levels_vary = dynamic_tag;
-  for (size_t z = 0; z < levels.size(); ++z) levels_vary = levels_vary || !levels[z].variable.empty();
+  levels_vary = zones.varies();
   levels_stale = 1;
 
   int irequest = neighbor->request((void *)this);
@@ -305,8 +245,7 @@ void FixVacuumContact::read_pair_properties() {
 // at the half-step velocity is stable for dt omega < 2 (sqrt(1 + zeta^2) - zeta).
 // A level given by a variable may reach 1 during the run: it counts as 1.
 void FixVacuumContact::check_stability() {
-  double vmax = 0.0;
-  for (size_t z = 0; z < levels.size(); ++z) vmax = std::max(vmax, levels[z].variable.empty() ? levels[z].value : 1.0);
+  const double vmax = zones.max_level();
   const double kmax = kbase * (1.0 + gain * vmax);
   if (kmax <= 0.0 || !atom->rmass_flag) return;
 
@@ -356,34 +295,15 @@ void FixVacuumContact::check_stability() {
 
 void FixVacuumContact::setup(int vflag) {
   if (!zones_assigned) {
-    for (int i = 0; i < atom->nlocal; ++i) zone[i] = (atom->mask[i] & groupbit) ? zone_of(i) : 0;
+    for (int i = 0; i < atom->nlocal; ++i) zone[i] = (atom->mask[i] & groupbit) ? zones.zone_of(atom->x[i]) : 0;
     zones_assigned = true;
   }
   post_force(vflag);
 }
 
-// The last region containing atom i decides its zone; none: the default (0).
-int FixVacuumContact::zone_of(int i) {
-  for (int z = (int)iregion.size(); z >= 1; --z)
-    if (domain->regions[iregion[z - 1]]->match(atom->x[i])) return z;
-  return 0;
-}
-
 void FixVacuumContact::update_levels() {
-  char msg[512];
-  for (size_t z = 0; z < levels.size(); ++z) {
-    const Level &L = levels[z];
-    if (L.variable.empty()) { zone_level[z] = L.value; continue; }
-    const double v = input->variable->compute_equal(L.ivar);
-    if (!(v >= 0.0 && v <= 1.0)) {
-      snprintf(msg, sizeof(msg), "%s: variable '%s' gives level %g at step " BIGINT_FORMAT ", outside [0, 1]",
-               STYLE, L.variable.c_str(), v, update->ntimestep);
-      error->all(FLERR, msg);
-    }
-    zone_level[z] = v;
-  }
-  if (dynamic_tag)
-    for (size_t z = 0; z < iregion.size(); ++z) domain->regions[iregion[z]]->prematch();
+  zones.evaluate();
+  if (zones.dynamic()) zones.prematch();
 
   const int nlocal = atom->nlocal;
   int *mask = atom->mask;
@@ -391,8 +311,8 @@ void FixVacuumContact::update_levels() {
   int count = 0;
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) { level[i] = 0.0; continue; }
-    if (dynamic_tag) zone[i] = zone_of(i);
-    level[i] = zone_level[(int)zone[i]];
+    if (zones.dynamic()) zone[i] = zones.zone_of(atom->x[i]);
+    level[i] = zones.level((int)zone[i]);
     sum += level[i];
     ++count;
   }

@@ -24,6 +24,7 @@ FixStyle(vacuum/contact,FixVacuumContact)
 #include <vector>
 
 #include "fix.h"
+#include "vacuum_zones.h"
 
 namespace LAMMPS_NS {
 
@@ -48,24 +49,15 @@ class FixVacuumContact : public Fix {
   double memory_usage();
 
  protected:
-  // A level source: a constant in [0,1] or an equal-style variable.
-  struct Level {
-    std::string text;  // as written, for messages
-    double value;
-    std::string variable;
-    int ivar;
-  };
   enum Mix { MIX_MAX, MIX_MEAN, MIX_MIN };
 
   double kbase, gain, safety;
   bool refuse;  // check yes (default): refuse dt > safety x dt_crit; no: only log dt_crit
   Mix mix;
-  bool dynamic_tag, zones_assigned;
+  jamrod::VacuumZones zones;  // levels: default, per region, constants or variables
+  bool zones_assigned;
   bool levels_vary;  // a variable level or dynamic tagging: re-evaluate every step
   int levels_stale;
-  std::vector<Level> levels;  // [0]: default; [z]: region z-1
-  std::vector<int> iregion;   // domain region index of zone z (z >= 1)
-  std::vector<double> zone_level;
 
   double *zone;   // per-atom zone index (double so it travels with comm buffers)
   double *level;  // per-atom level (0 for atoms outside the group)
@@ -79,11 +71,9 @@ class FixVacuumContact : public Fix {
   int group_count;
   int accum_summed;
 
-  Level parse_level(const char *text, const char *where);
   void read_pair_properties();
   void check_stability();
   void update_levels();
-  int zone_of(int i);
   double mixed(double li, double lj) const;
 };
 

@@ -93,18 +93,17 @@ inline double pressure_weight(double s, double H, double W, double &g) {
 
 FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), core_group(-1), core_bit(0), radius_m(-1.0), p_max(-1.0), kwall(-1.0), cwall(0.0),
-      band(0.0), fade(0.0), band_given(false), fade_given(false), dynamic_tag(false), zones_assigned(false),
+      band(0.0), fade(0.0), band_given(false), fade_given(false), zones(lmp, STYLE), zones_assigned(false),
       zone(NULL), have_prev(false), work(0.0), group_count_local(0.0), accum_summed(0) {
   char msg[512];
-  bool have_level = false;
-  levels.resize(1);
   for (int iarg = 3; iarg < narg;) {
+    if (const int used = zones.parse(narg, arg, iarg)) {  // level, region REG level V, tag
+      iarg += used;
+      continue;
+    }
     const char *key = arg[iarg];
-    const bool is_region = strcmp(key, "region") == 0;
-    const int nvalues = is_region ? 3 : 1;
-    if (iarg + nvalues >= narg) {
-      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs %s", STYLE, key,
-               is_region ? "a region ID, 'level' and a value" : "a value");
+    if (iarg + 1 >= narg) {
+      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs a value", STYLE, key);
       error->all(FLERR, msg);
     }
     const char *value = arg[iarg + 1];
@@ -133,32 +132,6 @@ FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
       else if (strcmp(key, "cwall") == 0) cwall = x;
       else if (strcmp(key, "band") == 0) { band = x; band_given = true; }
       else { fade = x; fade_given = true; }
-    } else if (strcmp(key, "level") == 0) {
-      levels[0] = parse_level(value, "default level");
-      have_level = true;
-    } else if (is_region) {
-      const int ir = domain->find_region(arg[iarg + 1]);
-      if (ir < 0) {
-        snprintf(msg, sizeof(msg), "%s: region '%s' does not exist (define it before the fix)", STYLE,
-                 arg[iarg + 1]);
-        error->all(FLERR, msg);
-      }
-      if (strcmp(arg[iarg + 2], "level") != 0) {
-        snprintf(msg, sizeof(msg), "%s: expected 'level' after 'region %s', got '%s'", STYLE, arg[iarg + 1],
-                 arg[iarg + 2]);
-        error->all(FLERR, msg);
-      }
-      char where[128];
-      snprintf(where, sizeof(where), "level of region %s", arg[iarg + 1]);
-      levels.push_back(parse_level(arg[iarg + 3], where));
-      iregion.push_back(ir);
-    } else if (strcmp(key, "tag") == 0) {
-      if (strcmp(value, "static") == 0) dynamic_tag = false;
-      else if (strcmp(value, "dynamic") == 0) dynamic_tag = true;
-      else {
-        snprintf(msg, sizeof(msg), "%s: tag must be static or dynamic, got '%s'", STYLE, value);
-        error->all(FLERR, msg);
-      }
     } else {
       snprintf(msg, sizeof(msg),
                "%s: unknown keyword '%s' (expected core, radius, pressure, level, region, kwall, cwall, band, "
@@ -166,21 +139,20 @@ FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
                STYLE, key);
       error->all(FLERR, msg);
     }
-    iarg += 1 + nvalues;
+    iarg += 2;
   }
   if (core_group < 0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'core' (group of the core chain)");
   if (radius_m < 0.0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'radius' (membrane radius R_m, m)");
   if (p_max < 0.0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'pressure' (vacuum pressure at level 1, Pa)");
-  if (!have_level) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'level' (default vacuum level, 0..1)");
+  if (!zones.has_default()) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'level' (default vacuum level, 0..1)");
   if (kwall < 0.0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'kwall' (membrane radial stiffness, N/m)");
   if (core_group == igroup)
     error->all(FLERR, "Fix vacuum/membrane: the bead group and the core group must differ");
   if (!atom->sphere_flag) error->all(FLERR, "Fix vacuum/membrane: needs atom_style sphere");
   if (domain->dimension != 3) error->all(FLERR, "Fix vacuum/membrane: the membrane is a 3-D tube (dimension 3)");
 
-  zone_level.assign(levels.size(), 0.0);
-  zone_geom_prev.assign(levels.size(), 0.0);
-  zone_p_prev.assign(levels.size(), 0.0);
+  zone_geom_prev.assign(zones.size(), 0.0);
+  zone_p_prev.assign(zones.size(), 0.0);
   scalar_flag = 1;
   vector_flag = 1;
   size_vector = 7;
@@ -204,24 +176,6 @@ FixVacuumMembrane::~FixVacuumMembrane() {
 
 int FixVacuumMembrane::setmask() { return POST_FORCE; }
 
-FixVacuumMembrane::Level FixVacuumMembrane::parse_level(const char *text, const char *where) {
-  Level L;
-  L.text = text;
-  L.value = 0.0;
-  L.ivar = -1;
-  if (strncmp(text, "v_", 2) == 0) {
-    L.variable = text + 2;
-    return L;  // resolved in init(), range-checked every step
-  }
-  L.value = force->numeric(FLERR, text);
-  if (L.value < 0.0 || L.value > 1.0) {
-    char msg[512];
-    snprintf(msg, sizeof(msg), "%s: %s must be in [0, 1], got %s", STYLE, where, text);
-    error->all(FLERR, msg);
-  }
-  return L;
-}
-
 void FixVacuumMembrane::init() {
   char msg[512];
   if (force->newton_pair)
@@ -236,20 +190,7 @@ void FixVacuumMembrane::init() {
     error->all(FLERR, msg);
   }
   core_bit = group->bitmask[core_group];
-  for (size_t z = 0; z < levels.size(); ++z) {
-    Level &L = levels[z];
-    if (L.variable.empty()) continue;
-    L.ivar = input->variable->find(const_cast<char *>(L.variable.c_str()));
-    if (L.ivar < 0) {
-      snprintf(msg, sizeof(msg), "%s: variable '%s' (level %s) does not exist", STYLE, L.variable.c_str(),
-               L.text.c_str());
-      error->all(FLERR, msg);
-    }
-    if (!input->variable->equalstyle(L.ivar)) {
-      snprintf(msg, sizeof(msg), "%s: variable '%s' must be equal-style", STYLE, L.variable.c_str());
-      error->all(FLERR, msg);
-    }
-  }
+  zones.init();
   if (chain.empty()) build_chain();
   check_geometry();
 }
@@ -288,7 +229,7 @@ void FixVacuumMembrane::build_chain() {
   std::sort(chain.begin(), chain.end());
   core_x.assign(3 * n, 0.0);
   core_v.assign(3 * n, 0.0);
-  core_f.assign(3 * n + levels.size(), 0.0);
+  core_f.assign(3 * n + zones.size(), 0.0);
 }
 
 // R_m must leave room for a bead between core and membrane; the wall's time step.
@@ -337,17 +278,12 @@ void FixVacuumMembrane::check_geometry() {
 
 void FixVacuumMembrane::setup(int vflag) {
   if (!zones_assigned) {
-    for (int i = 0; i < atom->nlocal; ++i) zone[i] = (atom->mask[i] & groupbit) ? zone_of(i) : 0;
+    for (int i = 0; i < atom->nlocal; ++i) zone[i] = (atom->mask[i] & groupbit) ? zones.zone_of(atom->x[i]) : 0;
     zones_assigned = true;
   }
   post_force(vflag);
 }
 
-int FixVacuumMembrane::zone_of(int i) {
-  for (int z = (int)iregion.size(); z >= 1; --z)
-    if (domain->regions[iregion[z - 1]]->match(atom->x[i])) return z;
-  return 0;
-}
 
 // Positions and velocities of every core node on every rank (owners contribute, one sum).
 void FixVacuumMembrane::gather_core() {
@@ -376,25 +312,11 @@ void FixVacuumMembrane::gather_core() {
 }
 
 void FixVacuumMembrane::update_zone_levels() {
-  for (size_t z = 0; z < levels.size(); ++z) {
-    const Level &L = levels[z];
-    if (L.variable.empty()) {
-      zone_level[z] = L.value;
-      continue;
-    }
-    const double v = input->variable->compute_equal(L.ivar);
-    if (!(v >= 0.0 && v <= 1.0)) {
-      char msg[512];
-      snprintf(msg, sizeof(msg), "%s: variable '%s' gives level %g at step " BIGINT_FORMAT ", outside [0, 1]",
-               STYLE, L.variable.c_str(), v, update->ntimestep);
-      error->all(FLERR, msg);
-    }
-    zone_level[z] = v;
-  }
-  if (dynamic_tag) {
-    for (size_t z = 0; z < iregion.size(); ++z) domain->regions[iregion[z]]->prematch();
+  zones.evaluate();
+  if (zones.dynamic()) {
+    zones.prematch();
     for (int i = 0; i < atom->nlocal; ++i)
-      if (atom->mask[i] & groupbit) zone[i] = zone_of(i);
+      if (atom->mask[i] & groupbit) zone[i] = zones.zone_of(atom->x[i]);
   }
 }
 
@@ -402,7 +324,7 @@ void FixVacuumMembrane::post_force(int) {
   gather_core();
   update_zone_levels();
   const int n = (int)chain.size();
-  const int nz = (int)levels.size();
+  const int nz = zones.size();
   std::fill(core_f.begin(), core_f.end(), 0.0);
   double *geom = &core_f[3 * n];  // per-zone sum of A g(s), reduced with the reactions
 
@@ -436,12 +358,12 @@ void FixVacuumMembrane::post_force(int) {
     const double r = radius[i];
     const double s = d + r - radius_m;
     const int z = (int)zone[i];
-    const double p = zone_level[z] * p_max;
+    const double p = zones.level(z) * p_max;
     const double area = M_PI * r * r;
     double g;
     const double w = pressure_weight(s, band, fade, g);
     geom[z] += area * g;
-    lsum += zone_level[z];
+    lsum += zones.level(z);
     count += 1.0;
     smax = std::max(smax, s / r);
     outer = std::max(outer, d + r);
@@ -479,7 +401,7 @@ void FixVacuumMembrane::post_force(int) {
 
   // Pressure work: dW = -p dG per zone, trapezoid in p (exact for constant levels).
   for (int zz = 0; zz < nz; ++zz) {
-    const double G = total[3 * n + zz], pz = zone_level[zz] * p_max;
+    const double G = total[3 * n + zz], pz = zones.level(zz) * p_max;
     if (have_prev) work -= 0.5 * (pz + zone_p_prev[zz]) * (G - zone_geom_prev[zz]);
     zone_geom_prev[zz] = G;
     zone_p_prev[zz] = pz;

@@ -52,6 +52,7 @@ FixStyle(vacuum/membrane,FixVacuumMembrane)
 #include <vector>
 
 #include "fix.h"
+#include "vacuum_zones.h"
 
 namespace LAMMPS_NS {
 
@@ -73,20 +74,12 @@ class FixVacuumMembrane : public Fix {
   double memory_usage();
 
  protected:
-  struct Level {
-    std::string text;
-    double value;
-    std::string variable;
-    int ivar;
-  };
-
   std::string core_name;
   int core_group, core_bit;
   double radius_m, p_max, kwall, cwall, band, fade;
-  bool band_given, fade_given, dynamic_tag, zones_assigned;
-  std::vector<Level> levels;  // [0] default, [z] region z-1
-  std::vector<int> iregion;
-  std::vector<double> zone_level;
+  bool band_given, fade_given;
+  jamrod::VacuumZones zones;  // levels: default, per region, constants or variables
+  bool zones_assigned;
   double *zone;  // per-atom zone (double: travels in exchange buffers)
 
   std::vector<int> chain;                    // core atom IDs, ascending
@@ -99,12 +92,10 @@ class FixVacuumMembrane : public Fix {
   double accum_local[6], accum_total[6], group_count_local;
   int accum_summed;
 
-  Level parse_level(const char *text, const char *where);
   void build_chain();
   void check_geometry();
   void gather_core();
   void update_zone_levels();
-  int zone_of(int i);
 };
 
 }  // namespace LAMMPS_NS
