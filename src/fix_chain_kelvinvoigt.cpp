@@ -20,6 +20,7 @@
 #include <cstring>
 
 #include "atom.h"
+#include "critical_step.h"
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
@@ -205,7 +206,7 @@ void FixChainKelvinVoigt::check_time_step() {
   if (w2 <= 0.0) return;
   const double w = std::sqrt(w2);
   const double zeta = (4.0 * cbond + 16.0 * cbend / (dx * dx * dx)) / (2.0 * mmin * w);
-  const double dt_crit = 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / w;
+  const double dt_crit = jamrod::critical_time_step(w, zeta);
   if (update->dt > dt_crit && comm->me == 0) {
     char msg[256];
     snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: time step %g s exceeds the chain's stability limit %g s",

@@ -33,6 +33,7 @@
 #include <cstring>
 
 #include "atom.h"
+#include "critical_step.h"
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
@@ -271,7 +272,7 @@ void FixVacuumContact::check_stability() {
       if (group_type[i] && type_present[j]) cmax = std::max(cmax, gamman[i][j]);
   const double omega = std::sqrt(kmax / meff);
   const double zeta = cmax / (2.0 * std::sqrt(kmax * meff));
-  const double dt_crit = 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / omega;
+  const double dt_crit = jamrod::critical_time_step(omega, zeta);
   char msg[512];
   if (!refuse) {
     snprintf(msg, sizeof(msg),
@@ -295,7 +296,7 @@ void FixVacuumContact::check_stability() {
 
 void FixVacuumContact::setup(int vflag) {
   if (!zones_assigned) {
-    for (int i = 0; i < atom->nlocal; ++i) zone[i] = (atom->mask[i] & groupbit) ? zones.zone_of(atom->x[i]) : 0;
+    zones.assign(zone, groupbit);
     zones_assigned = true;
   }
   post_force(vflag);

@@ -34,6 +34,7 @@
 #include <cstring>
 
 #include "atom.h"
+#include "critical_step.h"
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
@@ -266,7 +267,7 @@ void FixVacuumMembrane::check_geometry() {
   const double meff = mn[0] * mc / (mn[0] + mc);
   const double omega = std::sqrt(kwall / meff);
   const double zeta = cwall / (2.0 * std::sqrt(kwall * meff));
-  const double dt_crit = 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / omega;
+  const double dt_crit = jamrod::critical_time_step(omega, zeta);
   if (update->dt > SAFETY * dt_crit) {
     snprintf(msg, sizeof(msg),
              "%s: time step %g s exceeds %g x the critical step %g s of the membrane wall (kwall = %g N/m, m* = %g "
@@ -278,7 +279,7 @@ void FixVacuumMembrane::check_geometry() {
 
 void FixVacuumMembrane::setup(int vflag) {
   if (!zones_assigned) {
-    for (int i = 0; i < atom->nlocal; ++i) zone[i] = (atom->mask[i] & groupbit) ? zones.zone_of(atom->x[i]) : 0;
+    zones.assign(zone, groupbit);
     zones_assigned = true;
   }
   post_force(vflag);

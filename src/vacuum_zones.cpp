@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "atom.h"
 #include "domain.h"
 #include "error.h"
 #include "force.h"
@@ -143,6 +144,10 @@ int VacuumZones::zone_of(double *x) const {
   for (int z = (int)iregion.size(); z >= 1; --z)
     if (domain->regions[iregion[z - 1]]->match(x)) return z;
   return 0;
+}
+
+void VacuumZones::assign(double *zone, int groupbit) const {
+  for (int i = 0; i < atom->nlocal; ++i) zone[i] = (atom->mask[i] & groupbit) ? zone_of(atom->x[i]) : 0;
 }
 
 }  // namespace jamrod

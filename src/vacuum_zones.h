@@ -32,6 +32,7 @@ class VacuumZones : protected LAMMPS_NS::Pointers {
   void evaluate();                    // this step's level of every zone
   void prematch();                    // before zone_of() on moving regions
   int zone_of(double *x) const;       // zone of a position
+  void assign(double *zone, int groupbit) const;  // zone of every owned group atom (others: 0)
   double level(int zone) const { return values[zone]; }
   int size() const { return (int)sources.size(); }
 
