@@ -64,7 +64,7 @@ const double DEFAULT_SAFETY = 0.5;
 
 FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), kbase(-1.0), gain(-1.0), safety(DEFAULT_SAFETY), refuse(true), mix(MIX_MAX),
-      zones(lmp, STYLE), zones_assigned(false), levels_vary(false), levels_stale(1), zone(NULL), level(NULL), list(NULL), kn(NULL), gamman(NULL), gammat(NULL), mu(NULL),
+      zones(lmp, STYLE), zones_assigned(false), levels_vary(false), levels_stale(1), pairs_stale(1), zone(NULL), level(NULL), list(NULL), kn(NULL), gamman(NULL), gammat(NULL), mu(NULL),
       ntypes_props(0), group_count(0), accum_summed(0) {
   char msg[512];
   for (int iarg = 3; iarg < narg;) {
@@ -173,6 +173,7 @@ void FixVacuumContact::init() {
   check_stability();
   levels_vary = zones.varies();
   levels_stale = 1;
+  pairs_stale = 1;
 
   int irequest = neighbor->request((void *)this);
   neighbor->requests[irequest]->pair = 0;
@@ -182,6 +183,29 @@ void FixVacuumContact::init() {
 }
 
 void FixVacuumContact::init_list(int, NeighList *ptr) { list = ptr; }
+
+// The neighbour pairs that involve the group, flattened once per re-neighbouring:
+// the per-step loop then streams over them without the list's per-atom indirection.
+void FixVacuumContact::build_pairs() {
+  pairs.clear();
+  const int *mask = atom->mask;
+  const int inum = list->inum;
+  const int *ilist = list->ilist, *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+  for (int ii = 0; ii < inum; ++ii) {
+    const int i = ilist[ii];
+    const bool in_i = mask[i] & groupbit;
+    const int *jlist = firstneigh[i];
+    for (int jj = 0; jj < numneigh[i]; ++jj) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (in_i || (mask[j] & groupbit)) {
+        const PairRef pr = {i, j};
+        pairs.push_back(pr);
+      }
+    }
+  }
+  pairs_stale = 0;
+}
 
 // The pair's coefficients, per type pair, read from the same property/global
 // fixes the pair reads: one source of truth. kn must equal kbase wherever a
@@ -348,82 +372,73 @@ void FixVacuumContact::post_force(int) {
   const double dk_per_level = kbase * gain;
   double energy = 0.0, contacts = 0.0, max_ratio = 0.0;
 
-  const int inum = list->inum;
-  const int *ilist = list->ilist, *numneigh = list->numneigh;
-  int **firstneigh = list->firstneigh;
-  for (int ii = 0; ii < inum; ++ii) {
-    const int i = ilist[ii];
-    const int jnum = numneigh[i];
-    if (jnum == 0) continue;
-    const int *jlist = firstneigh[i];
-    const double xi = x[3 * i], yi = x[3 * i + 1], zi = x[3 * i + 2], radi = radius[i];
-    const bool in_i = mask[i] & groupbit;
+  if (neighbor->ago == 0 || pairs_stale) build_pairs();
+  const int npairs = (int)pairs.size();
+  for (int p = 0; p < npairs; ++p) {
+    const int i = pairs[p].i, j = pairs[p].j;
+    const double dx = x[3 * i] - x[3 * j], dy = x[3 * i + 1] - x[3 * j + 1], dz = x[3 * i + 2] - x[3 * j + 2];
+    const double rsq = dx * dx + dy * dy + dz * dz;
+    const double radi = radius[i];
+    const double radsum = radi + radius[j];
+    if (rsq >= radsum * radsum) continue;
+    const bool in_i = mask[i] & groupbit, in_j = mask[j] & groupbit;
     const int ti = type[i];
     const double *kn_i = kn[ti], *gn_i = gamman[ti], *gt_i = gammat[ti], *mu_i = mu[ti];
-    for (int jj = 0; jj < jnum; ++jj) {
-      const int j = jlist[jj] & NEIGHMASK;
-      const double dx = xi - x[3 * j], dy = yi - x[3 * j + 1], dz = zi - x[3 * j + 2];
-      const double rsq = dx * dx + dy * dy + dz * dz;
-      const double radsum = radi + radius[j];
-      if (rsq >= radsum * radsum) continue;
-      const bool in_j = mask[j] & groupbit;
-      if (!in_i && !in_j) continue;
 
-      // Pair kinematics exactly as LIGGGHTS' default surface model: n from j to i,
-      // v_r = v_i - v_j, overlap delta = r_i + r_j - |d|, lever arms c = r - delta/2.
-      const double r = std::sqrt(rsq), rinv = 1.0 / r;
-      const double en[3] = {dx * rinv, dy * rinv, dz * rinv};
-      const double deltan = radsum - r;
-      const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
-      const double vn = vr[0] * en[0] + vr[1] * en[1] + vr[2] * en[2];
-      const int tj = type[j];
-      const double vij = !in_j ? level[i] : !in_i ? level[j] : mixed(level[i], level[j]);
-      const double dk = dk_per_level * vij;
+    // Pair kinematics exactly as LIGGGHTS' default surface model: n from j to i,
+    // v_r = v_i - v_j, overlap delta = r_i + r_j - |d|, lever arms c = r - delta/2.
+    const double r = std::sqrt(rsq), rinv = 1.0 / r;
+    const double en[3] = {dx * rinv, dy * rinv, dz * rinv};
+    const double deltan = radsum - r;
+    const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
+    const double vn = vr[0] * en[0] + vr[1] * en[1] + vr[2] * en[2];
+    const int tj = type[j];
+    const double vij = !in_j ? level[i] : !in_i ? level[j] : mixed(level[i], level[j]);
+    const double dk = dk_per_level * vij;
 
-      const double fn_base = kn_i[tj] * deltan - gn_i[tj] * vn;
-      const double dfn = dk * deltan;
-      const double fn_full = fn_base + dfn;
-      double df[3] = {dfn * en[0], dfn * en[1], dfn * en[2]};
+    const double fn_base = kn_i[tj] * deltan - gn_i[tj] * vn;
+    const double dfn = dk * deltan;
+    const double fn_full = fn_base + dfn;
+    double df[3] = {dfn * en[0], dfn * en[1], dfn * en[2]};
 
-      const double cri = radi - 0.5 * deltan, crj = radius[j] - 0.5 * deltan;
-      const double gt = gt_i[tj], xmu = mu_i[tj];
-      if (gt > 0.0 && xmu > 0.0 && dk > 0.0) {
-        const double wr[3] = {(cri * omega[3 * i] + crj * omega[3 * j]) * rinv,
-                              (cri * omega[3 * i + 1] + crj * omega[3 * j + 1]) * rinv,
-                              (cri * omega[3 * i + 2] + crj * omega[3 * j + 2]) * rinv};
-        const double vt[3] = {vr[0] - vn * en[0], vr[1] - vn * en[1], vr[2] - vn * en[2]};
-        const double vtr[3] = {vt[0] - (dz * wr[1] - dy * wr[2]), vt[1] - (dx * wr[2] - dz * wr[0]),
-                               vt[2] - (dy * wr[0] - dx * wr[1])};
-        const double vrel = std::sqrt(vtr[0] * vtr[0] + vtr[1] * vtr[1] + vtr[2] * vtr[2]);
-        // g = min(gamma_t, mu |F_n| / |v_tr|), written as the pair writes it (no division at vrel = 0).
-        const double cap_base = xmu * std::fabs(fn_base), cap_full = xmu * std::fabs(fn_full);
-        const double gt_vrel = gt * vrel;
-        if (cap_base < gt_vrel || cap_full < gt_vrel) {  // else both are gamma_t: no correction
-          const double g_base = cap_base < gt_vrel ? cap_base / vrel : gt;
-          const double g_full = cap_full < gt_vrel ? cap_full / vrel : gt;
-          const double dg = g_full - g_base;
-          const double dft[3] = {-dg * vtr[0], -dg * vtr[1], -dg * vtr[2]};
-          const double tor[3] = {en[1] * dft[2] - en[2] * dft[1], en[2] * dft[0] - en[0] * dft[2],
-                                 en[0] * dft[1] - en[1] * dft[0]};
-          for (int m = 0; m < 3; ++m) {
-            df[m] += dft[m];
-            torque[3 * i + m] -= cri * tor[m];
-          }
-          if (j < nlocal)
-            for (int m = 0; m < 3; ++m) torque[3 * j + m] -= crj * tor[m];
+    const double cri = radi - 0.5 * deltan, crj = radius[j] - 0.5 * deltan;
+    const double gt = gt_i[tj], xmu = mu_i[tj];
+    if (gt > 0.0 && xmu > 0.0 && dk > 0.0) {
+      const double wr[3] = {(cri * omega[3 * i] + crj * omega[3 * j]) * rinv,
+                            (cri * omega[3 * i + 1] + crj * omega[3 * j + 1]) * rinv,
+                            (cri * omega[3 * i + 2] + crj * omega[3 * j + 2]) * rinv};
+      const double vt[3] = {vr[0] - vn * en[0], vr[1] - vn * en[1], vr[2] - vn * en[2]};
+      const double vtr[3] = {vt[0] - (dz * wr[1] - dy * wr[2]), vt[1] - (dx * wr[2] - dz * wr[0]),
+                             vt[2] - (dy * wr[0] - dx * wr[1])};
+      const double vrel = std::sqrt(vtr[0] * vtr[0] + vtr[1] * vtr[1] + vtr[2] * vtr[2]);
+      // g = min(gamma_t, mu |F_n| / |v_tr|), written as the pair writes it (no division at vrel = 0).
+      const double cap_base = xmu * std::fabs(fn_base), cap_full = xmu * std::fabs(fn_full);
+      const double gt_vrel = gt * vrel;
+      if (cap_base < gt_vrel || cap_full < gt_vrel) {  // else both are gamma_t: no correction
+        const double g_base = cap_base < gt_vrel ? cap_base / vrel : gt;
+        const double g_full = cap_full < gt_vrel ? cap_full / vrel : gt;
+        const double dg = g_full - g_base;
+        const double dft[3] = {-dg * vtr[0], -dg * vtr[1], -dg * vtr[2]};
+        const double tor[3] = {en[1] * dft[2] - en[2] * dft[1], en[2] * dft[0] - en[0] * dft[2],
+                               en[0] * dft[1] - en[1] * dft[0]};
+        for (int m = 0; m < 3; ++m) {
+          df[m] += dft[m];
+          torque[3 * i + m] -= cri * tor[m];
         }
+        if (j < nlocal)
+          for (int m = 0; m < 3; ++m) torque[3 * j + m] -= crj * tor[m];
       }
-      for (int m = 0; m < 3; ++m) f[3 * i + m] += df[m];
-      if (j < nlocal)
-        for (int m = 0; m < 3; ++m) f[3 * j + m] -= df[m];
-
-      // A pair with a ghost partner is seen by both ranks (newton off): count it half.
-      const double w = j < nlocal ? 1.0 : 0.5;
-      energy += w * 0.5 * (kn_i[tj] + dk) * deltan * deltan;
-      contacts += w;
-      const double rmin = std::min(radi, radius[j]);
-      if (deltan > max_ratio * rmin) max_ratio = deltan / rmin;
     }
+    for (int m = 0; m < 3; ++m) f[3 * i + m] += df[m];
+    if (j < nlocal)
+      for (int m = 0; m < 3; ++m) f[3 * j + m] -= df[m];
+
+    // A pair with a ghost partner is seen by both ranks (newton off): count it half.
+    const double w = j < nlocal ? 1.0 : 0.5;
+    energy += w * 0.5 * (kn_i[tj] + dk) * deltan * deltan;
+    contacts += w;
+    const double rmin = std::min(radi, radius[j]);
+    if (deltan > max_ratio * rmin) max_ratio = deltan / rmin;
   }
   accum_local[0] = energy;
   accum_local[1] = contacts;

@@ -58,6 +58,12 @@ class FixVacuumContact : public Fix {
   bool zones_assigned;
   bool levels_vary;  // a variable level or dynamic tagging: re-evaluate every step
   int levels_stale;
+  struct PairRef {
+    int i, j;
+  };
+  std::vector<PairRef> pairs;  // neighbour pairs touching the group (rebuilt on re-neighbouring)
+  int pairs_stale;
+  void build_pairs();
 
   double *zone;   // per-atom zone index (double so it travels with comm buffers)
   double *level;  // per-atom level (0 for atoms outside the group)
