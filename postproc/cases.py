@@ -110,6 +110,7 @@ SCHEMA: dict[str, Key] = {
     "membrane_kwall": Key("float", "N/m", "membrane radial penalty stiffness", min=0, min_open=True),
     "membrane_cwall": Key("float", "N s/m", "membrane radial dashpot", min=0),
     "membrane_band": Key("float", "m", "drape depth H: beads whose outer surface is within H of R_m carry the pressure", min=0),
+    "membrane_chambers": Key("bool", "-", "half profile: a septum at the boundary x = vacuum_boundary_x splits the sleeve into separate proximal/distal chambers (fix vacuum/membrane septum; needs vacuum_profile half)"),
     # run
     "dt": Key("float", "s", "time step", min=0, min_open=True),
     "duration": Key("float", "s", "simulated time T", min=0, min_open=True),
@@ -393,6 +394,9 @@ def _derive_membrane(p: dict, path: Path) -> None:
     """membrane_radius (0 -> sleeve outer radius) and its checks (fix vacuum/membrane repeats them)."""
     if p["dim"] != 3:
         raise UserError(f"{path}: key 'vacuum_model' = {p['vacuum_model']!r}: the membrane is a 3-D tube (dim = 3)")
+    if p["membrane_chambers"] and p["vacuum_profile"] != "half":
+        raise UserError(f"{path}: key 'membrane_chambers' = true needs vacuum_profile = 'half' (the septum sits at "
+                        f"the proximal/distal boundary)")
     if p["membrane_radius"] == 0.0:
         p["membrane_radius"] = p["sleeve_outer_radius"]
     inner = p["core_radius"] + 2 * p["bead_radius"]
@@ -421,7 +425,8 @@ def resolved_params_json(p: dict) -> dict:
     }
     if p["vacuum_model"] in ("membrane", "both"):
         vac["membrane"] = {"radius": p["membrane_radius"], "pressure_max": p["membrane_pressure"],
-                           "kwall": p["membrane_kwall"], "cwall": p["membrane_cwall"], "band": p["membrane_band"]}
+                           "kwall": p["membrane_kwall"], "cwall": p["membrane_cwall"], "band": p["membrane_band"],
+                           "chambers": p["membrane_chambers"]}
     if p["vacuum_model"] == "none":
         vac.update(level=0.0, level_proximal=0.0, level_distal=0.0)
     out = {

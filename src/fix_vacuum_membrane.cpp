@@ -31,6 +31,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "atom.h"
@@ -57,6 +58,8 @@ const double SAFETY = 0.5;
 // Default drape depth H as a fraction of the largest bead radius, and fade W as a fraction of H.
 const double DEFAULT_BAND_OVER_R = 0.5;
 const double DEFAULT_FADE_OVER_BAND = 0.25;
+// "No septum on this side" (m).
+const double BIG = 1e300;
 
 // Nearest point of segment a-b to x: parameter t in [0,1] and squared distance.
 inline double nearest_on_segment(const double *x, const double *a, const double *b, double &t) {
@@ -95,7 +98,7 @@ inline double pressure_weight(double s, double H, double W, double &g) {
 FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), core_group(-1), core_bit(0), radius_m(-1.0), p_max(-1.0), kwall(-1.0), cwall(0.0),
       band(0.0), fade(0.0), band_given(false), fade_given(false), zones(lmp, STYLE), zones_assigned(false),
-      zone(NULL), have_prev(false), work(0.0), group_count_local(0.0), accum_summed(0) {
+      zone(NULL), septum_lo(NULL), septum_hi(NULL), chambers_assigned(false), have_prev(false), work(0.0), group_count_local(0.0), accum_summed(0) {
   char msg[512];
   for (int iarg = 3; iarg < narg;) {
     if (const int used = zones.parse(narg, arg, iarg)) {  // level, region REG level V, tag
@@ -108,6 +111,27 @@ FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
       error->all(FLERR, msg);
     }
     const char *value = arg[iarg + 1];
+    if (strcmp(key, "septum") == 0) {  // septum S1 [S2 ...]: arc positions (m), increasing
+      int used = 0;
+      for (int j = iarg + 1; j < narg; ++j) {
+        char *end = NULL;
+        const double S = strtod(arg[j], &end);
+        if (end == arg[j] || *end != '\0') break;  // the next keyword
+        if (!(S > 0.0) || (!septa.empty() && S <= septa.back())) {
+          snprintf(msg, sizeof(msg), "%s: septum positions must be positive and increasing (m), got %s", STYLE,
+                   arg[j]);
+          error->all(FLERR, msg);
+        }
+        septa.push_back(S);
+        ++used;
+      }
+      if (!used) {
+        snprintf(msg, sizeof(msg), "%s: keyword 'septum' needs at least one arc position (m)", STYLE);
+        error->all(FLERR, msg);
+      }
+      iarg += 1 + used;
+      continue;
+    }
     if (strcmp(key, "core") == 0) {
       core_name = value;
       core_group = group->find(value);
@@ -136,7 +160,7 @@ FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
     } else {
       snprintf(msg, sizeof(msg),
                "%s: unknown keyword '%s' (expected core, radius, pressure, level, region, kwall, cwall, band, "
-               "fade, tag)",
+               "fade, tag, septum)",
                STYLE, key);
       error->all(FLERR, msg);
     }
@@ -156,23 +180,30 @@ FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
   zone_p_prev.assign(zones.size(), 0.0);
   scalar_flag = 1;
   vector_flag = 1;
-  size_vector = 7;
+  size_vector = 8;
   global_freq = 1;
   extscalar = 1;
   extvector = -1;
-  extlist = new int[7];
+  extlist = new int[8];
   extlist[0] = extlist[1] = extlist[2] = extlist[3] = 1;
   extlist[4] = extlist[5] = extlist[6] = 0;
+  extlist[7] = 1;
 
   grow_arrays(atom->nmax);
   atom->add_callback(0);
-  for (int i = 0; i < atom->nmax; ++i) zone[i] = 0.0;
-  for (int m = 0; m < 6; ++m) accum_local[m] = accum_total[m] = 0.0;
+  for (int i = 0; i < atom->nmax; ++i) {
+    zone[i] = 0.0;
+    septum_lo[i] = -BIG;
+    septum_hi[i] = BIG;
+  }
+  for (int m = 0; m < 7; ++m) accum_local[m] = accum_total[m] = 0.0;
 }
 
 FixVacuumMembrane::~FixVacuumMembrane() {
   atom->delete_callback(id, 0);
   memory->destroy(zone);
+  memory->destroy(septum_lo);
+  memory->destroy(septum_hi);
 }
 
 int FixVacuumMembrane::setmask() { return POST_FORCE; }
@@ -282,6 +313,10 @@ void FixVacuumMembrane::setup(int vflag) {
     zones.assign(zone, groupbit);
     zones_assigned = true;
   }
+  if (!septa.empty() && !chambers_assigned) {
+    assign_chambers();
+    chambers_assigned = true;
+  }
   post_force(vflag);
 }
 
@@ -321,9 +356,66 @@ void FixVacuumMembrane::update_zone_levels() {
   }
 }
 
+// Arc length of the current polyline at each node (cum[0] = 0 at the lowest-ID node).
+void FixVacuumMembrane::arc_lengths() {
+  const int n = (int)chain.size();
+  core_s.assign(n, 0.0);
+  for (int k = 0; k + 1 < n; ++k) {
+    double l2 = 0.0;
+    for (int m = 0; m < 3; ++m) {
+      const double dm = core_x[3 * k + 3 + m] - core_x[3 * k + m];
+      l2 += dm * dm;
+    }
+    core_s[k + 1] = core_s[k] + std::sqrt(l2);
+  }
+}
+
+// Nearest point of the polyline to x: segment index, parameter t, squared distance.
+double FixVacuumMembrane::nearest_on_core(const double *x, int &kbest, double &tbest) const {
+  const int n = (int)chain.size();
+  kbest = 0;
+  tbest = 0.0;
+  double d2best = 1e300;
+  for (int k = 0; k + 1 < n; ++k) {
+    double t;
+    const double d2 = nearest_on_segment(x, &core_x[3 * k], &core_x[3 * k + 3], t);
+    if (d2 < d2best) {
+      d2best = d2;
+      kbest = k;
+      tbest = t;
+    }
+  }
+  return d2best;
+}
+
+// Chamber of every bead from its set-up arc coordinate sigma_0 (chamber c lies between septa
+// c-1 and c). Its walls: the chamber's septa, moved out to the bead's own set-up surface
+// (sigma_0 -+ r) where the packing straddles a septum (a septum draped over the beads it cuts),
+// so no bead starts inside a septum.
+void FixVacuumMembrane::assign_chambers() {
+  gather_core();
+  arc_lengths();
+  const int ns = (int)septa.size();
+  for (int i = 0; i < atom->nlocal; ++i) {
+    septum_lo[i] = -BIG;
+    septum_hi[i] = BIG;
+    if (!(atom->mask[i] & groupbit)) continue;
+    int k;
+    double t;
+    nearest_on_core(atom->x[i], k, t);
+    const double sigma = core_s[k] + t * (core_s[k + 1] - core_s[k]);
+    const double r = atom->radius[i];
+    const int c = (int)(std::upper_bound(septa.begin(), septa.end(), sigma) - septa.begin());
+    if (c > 0) septum_lo[i] = std::min(septa[c - 1], sigma - r);
+    if (c < ns) septum_hi[i] = std::max(septa[c], sigma + r);
+  }
+}
+
 void FixVacuumMembrane::post_force(int) {
   gather_core();
   update_zone_levels();
+  const bool septal = !septa.empty();
+  if (septal) arc_lengths();
   const int n = (int)chain.size();
   const int nz = zones.size();
   std::fill(core_f.begin(), core_f.end(), 0.0);
@@ -333,22 +425,14 @@ void FixVacuumMembrane::post_force(int) {
   const double *radius = atom->radius;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  double fsum = 0.0, touching = 0.0, ewall = 0.0, smax = -1e300, outer = 0.0, lsum = 0.0, count = 0.0;
+  double fsep = 0.0, fsum = 0.0, touching = 0.0, ewall = 0.0, smax = -1e300, outer = 0.0, lsum = 0.0, count = 0.0;
 
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     // Nearest point of the core polyline.
-    int kbest = 0;
-    double tbest = 0.0, d2best = 1e300;
-    for (int k = 0; k + 1 < n; ++k) {
-      double t;
-      const double d2 = nearest_on_segment(x[i], &core_x[3 * k], &core_x[3 * k + 3], t);
-      if (d2 < d2best) {
-        d2best = d2;
-        kbest = k;
-        tbest = t;
-      }
-    }
+    int kbest;
+    double tbest;
+    const double d2best = nearest_on_core(x[i], kbest, tbest);
     const double *a = &core_x[3 * kbest], *b = &core_x[3 * kbest + 3];
     double q[3], dvec[3];
     for (int m = 0; m < 3; ++m) {
@@ -368,6 +452,7 @@ void FixVacuumMembrane::post_force(int) {
     count += 1.0;
     smax = std::max(smax, s / r);
     outer = std::max(outer, d + r);
+    if (septal) fsep += septum_force(i, kbest, tbest, dvec);
     if (d <= 0.0) continue;  // on the axis: no direction (never reached with the radius check)
 
     double F = w * p * area;  // radial, inward on the bead (N)
@@ -415,18 +500,72 @@ void FixVacuumMembrane::post_force(int) {
   accum_local[3] = smax;
   accum_local[4] = outer;
   accum_local[5] = lsum;
+  accum_local[6] = fsep;
   group_count_local = count;
   accum_summed = 0;
 }
 
+// Axial septum wall on bead i (nearest point: segment k at t; dvec = x - q): penetration
+// past its chamber's wall along the segment's tangent u, force kwall s + cwall (closing speed)
+// along u on the bead; on the segment's nodes the reaction -F u by the lever rule plus the
+// couple -dvec x F u as a pair of opposite forces normal to the segment (the septum is a disc
+// fixed to the core: a push at its rim bends the core), so force and torque balance exactly.
+// Returns |F| (N).
+double FixVacuumMembrane::septum_force(int i, int k, double t, const double *dvec) {
+  const double *a = &core_x[3 * k], *b = &core_x[3 * k + 3];
+  double e[3], len2 = 0.0;
+  for (int m = 0; m < 3; ++m) {
+    e[m] = b[m] - a[m];
+    len2 += e[m] * e[m];
+  }
+  if (len2 <= 0.0) return 0.0;
+  const double len = std::sqrt(len2);
+  const double sigma = core_s[k] + t * len;
+  const double r = atom->radius[i];
+  double sign = 0.0, s = 0.0;  // sign: +1 pushes toward the tip (+u), -1 toward the base
+  if (sigma - r < septum_lo[i]) {
+    s = septum_lo[i] - (sigma - r);
+    sign = 1.0;
+  } else if (sigma + r > septum_hi[i]) {
+    s = sigma + r - septum_hi[i];
+    sign = -1.0;
+  }
+  if (sign == 0.0) return 0.0;
+  double u[3], vrel = 0.0;
+  for (int m = 0; m < 3; ++m) {
+    u[m] = e[m] / len;
+    const double vq = (1.0 - t) * core_v[3 * k + m] + t * core_v[3 * k + 3 + m];
+    vrel += (atom->v[i][m] - vq) * u[m];
+  }
+  const double F = std::max(0.0, kwall * s - sign * cwall * vrel);  // closing speed -sign vrel; never pulls
+  if (F == 0.0) return 0.0;
+  double fb[3], M[3], g[3];
+  for (int m = 0; m < 3; ++m) fb[m] = sign * F * u[m];
+  // couple the core must take: M = -(dvec x fb); as forces -g on a, +g on b: g = M x e / |e|^2
+  M[0] = -(dvec[1] * fb[2] - dvec[2] * fb[1]);
+  M[1] = -(dvec[2] * fb[0] - dvec[0] * fb[2]);
+  M[2] = -(dvec[0] * fb[1] - dvec[1] * fb[0]);
+  g[0] = (M[1] * e[2] - M[2] * e[1]) / len2;
+  g[1] = (M[2] * e[0] - M[0] * e[2]) / len2;
+  g[2] = (M[0] * e[1] - M[1] * e[0]) / len2;
+  double **f = atom->f;
+  for (int m = 0; m < 3; ++m) {
+    f[i][m] += fb[m];
+    core_f[3 * k + m] += -(1.0 - t) * fb[m] - g[m];
+    core_f[3 * k + 3 + m] += -t * fb[m] + g[m];
+  }
+  return F;
+}
+
 double FixVacuumMembrane::compute_scalar() { return work; }
 
-// 0: work; 1: confining force; 2: beads touching; 3: wall energy; 4: max s/r; 5: outer radius; 6: mean level.
+// 0: work; 1: confining force; 2: beads touching; 3: wall energy; 4: max s/r; 5: outer radius; 6: mean level;
+// 7: septum force.
 double FixVacuumMembrane::compute_vector(int n) {
   if (n == 0) return work;
   if (!accum_summed) {
-    double sums[4] = {accum_local[0], accum_local[1], accum_local[2], accum_local[5]}, out[4];
-    MPI_Allreduce(sums, out, 4, MPI_DOUBLE, MPI_SUM, world);
+    double sums[5] = {accum_local[0], accum_local[1], accum_local[2], accum_local[5], accum_local[6]}, out[5];
+    MPI_Allreduce(sums, out, 5, MPI_DOUBLE, MPI_SUM, world);
     double cnt = group_count_local, cnt_all = 0.0;
     MPI_Allreduce(&cnt, &cnt_all, 1, MPI_DOUBLE, MPI_SUM, world);
     double mx[2] = {accum_local[3], accum_local[4]}, mxo[2];
@@ -437,23 +576,36 @@ double FixVacuumMembrane::compute_vector(int n) {
     accum_total[3] = cnt_all > 0.0 ? mxo[0] : 0.0;
     accum_total[4] = mxo[1];
     accum_total[5] = cnt_all > 0.0 ? out[3] / cnt_all : 0.0;
+    accum_total[6] = out[4];
     accum_summed = 1;
   }
   return accum_total[n - 1];
 }
 
-void FixVacuumMembrane::grow_arrays(int nmax) { memory->grow(zone, nmax, "vacuum/membrane:zone"); }
+void FixVacuumMembrane::grow_arrays(int nmax) {
+  memory->grow(zone, nmax, "vacuum/membrane:zone");
+  memory->grow(septum_lo, nmax, "vacuum/membrane:septum_lo");
+  memory->grow(septum_hi, nmax, "vacuum/membrane:septum_hi");
+}
 
-void FixVacuumMembrane::copy_arrays(int i, int j, int) { zone[j] = zone[i]; }
+void FixVacuumMembrane::copy_arrays(int i, int j, int) {
+  zone[j] = zone[i];
+  septum_lo[j] = septum_lo[i];
+  septum_hi[j] = septum_hi[i];
+}
 
 int FixVacuumMembrane::pack_exchange(int i, double *buf) {
   buf[0] = zone[i];
-  return 1;
+  buf[1] = septum_lo[i];
+  buf[2] = septum_hi[i];
+  return 3;
 }
 
 int FixVacuumMembrane::unpack_exchange(int nlocal, double *buf) {
   zone[nlocal] = buf[0];
-  return 1;
+  septum_lo[nlocal] = buf[1];
+  septum_hi[nlocal] = buf[2];
+  return 3;
 }
 
-double FixVacuumMembrane::memory_usage() { return (double)atom->nmax * sizeof(double); }
+double FixVacuumMembrane::memory_usage() { return 3.0 * atom->nmax * sizeof(double); }

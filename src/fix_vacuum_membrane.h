@@ -2,6 +2,7 @@
 
    fix ID group vacuum/membrane core CORE_GROUP radius R_m pressure P_MAX level V
        [region REG level V]... [kwall K] [cwall C] [band H] [fade W] [tag static|dynamic]
+       [septum S1 [S2 ...]]
 
    Design. The membrane is a tube of radius R_m (m) around the CURRENT core
    centreline: the polyline through CORE_GROUP's atoms in atom-ID order (the
@@ -28,6 +29,19 @@
    the segment; with cwall = 0 the forces derive from a potential of the
    distance to the polyline (conservative for constant levels).
 
+   Chambers (septum S1 [S2 ...], arc positions in m along the core from its lowest-ID node,
+   increasing): discs fixed to the core that split the sleeve into separately evacuated
+   chambers. A bead's arc coordinate sigma is the arc length of its nearest point q on the
+   current polyline; at the first setup each bead joins the chamber holding its sigma, whose
+   septa become its axial walls (moved out to the bead's own set-up surface sigma -+ r where the
+   packing straddles a septum: a septum draped over the beads it cuts). Past a wall by
+   s = (sigma + r) - S_hi (or S_lo - (sigma - r)) the bead feels kwall s + cwall (closing
+   speed) along the segment's tangent, never pulling; the reaction goes on the segment's nodes
+   by the lever rule plus the couple of the push at the septum's rim (two opposite forces
+   normal to the segment), so force and torque of bead + core balance exactly. (Not an exact
+   potential: sigma's dependence on the earlier segments' lengths is left out, as if the core
+   were inextensible; its bonds are stiff.)
+
    Levels as fix vacuum/contact: a number in [0,1] or v_name (equal-style
    variable, range-checked every step); `region REG level V` sets the level of
    the beads in REG (the last matching region wins; tag static: decided at the
@@ -36,7 +50,8 @@
    Global scalar: pressure work done so far (J). Vector: [1] pressure work (J),
    [2] confining force sum_i |F_w + F_p| (N), [3] beads on the membrane (w > 0),
    [4] wall elastic energy sum kwall s^2 / 2 (J), [5] largest s / r over beads,
-   [6] largest (d + r) over beads (m, the sleeve's outer radius), [7] mean level.
+   [6] largest (d + r) over beads (m, the sleeve's outer radius), [7] mean level,
+   [8] septum force sum_i |F_septum| (N).
    Needs 3-D, newton off, ghost velocities not required (core state is gathered).
 */
 #ifdef FIX_CLASS
@@ -82,6 +97,12 @@ class FixVacuumMembrane : public Fix {
   bool zones_assigned;
   double *zone;  // per-atom zone (double: travels in exchange buffers)
 
+  // chambers: septa at fixed arc positions along the core (m from the lowest-ID node)
+  std::vector<double> septa;
+  double *septum_lo, *septum_hi;  // per-atom chamber walls (arc positions, m; +-1e300: none)
+  bool chambers_assigned;
+  std::vector<double> core_s;     // arc length of the current polyline at each node
+
   std::vector<int> chain;                    // core atom IDs, ascending
   std::vector<double> core_x, core_v, core_f;  // (3 n) gathered / reaction buffers
 
@@ -89,13 +110,17 @@ class FixVacuumMembrane : public Fix {
   std::vector<double> zone_geom_prev, zone_p_prev;
   bool have_prev;
   double work;
-  double accum_local[6], accum_total[6], group_count_local;
+  double accum_local[7], accum_total[7], group_count_local;
   int accum_summed;
 
   void build_chain();
   void check_geometry();
   void gather_core();
   void update_zone_levels();
+  void arc_lengths();
+  double nearest_on_core(const double *x, int &k, double &t) const;
+  void assign_chambers();
+  double septum_force(int i, int k, double t, const double *dvec);
 };
 
 }  // namespace LAMMPS_NS

@@ -303,3 +303,46 @@ def test_newton_uses_the_membrane_law_for_membrane_cases(tmp_path):
     assert main(["newton", "3d_membrane_unjammed", "-o", str(tmp_path / "u")]) == 0
     u = json.loads((tmp_path / "u" / "newton.json").read_text())
     assert u["tip_y"] == pytest.approx(results["sweep"][0]["tip_y_mean_last"], rel=0.05)
+
+
+def test_septum_holds_a_bead_in_its_chamber_with_the_reaction_on_the_core(run_deck):
+    # Core nodes (0, 0.01, 0.02) on the x axis, held (not integrated); a septum at arc 0.01 m.
+    # Bead 1 (chamber 0, off the axis by 7 mm, no pressure: p = 0) flies toward the septum at
+    # 0.1 m/s: the axial wall must stop it at its surface (overlap ~ v / omega = 4.5e-5 m, bound
+    # 1e-4 m) and send it back; bead 2 straddles the septum at set-up: its walls sit at its own
+    # surface, so it feels nothing and stays put. Every step: total force on beads + core zero
+    # and total torque zero (the couple of the push at the septum's rim is on the core), and in
+    # contact the nodes carry the lever-rule reaction plus that couple (-g on a, +g on b, g = 0.7 F y).
+    core = [(0, 0, 0), (0.01, 0, 0), (0.02, 0, 0)]
+    beads = [(0.005, 0.007, 0.0), (0.01, -0.007, 0.0)]
+    body = (atoms(1, core) + atoms(2, beads)
+            + f"set type 1 diameter {2 * RC} density 1000\nset type 2 diameter {2 * RB} density {RHO_B}\n"
+            + "group core type 1\ngroup beads type 2\n"
+            + membrane_line(p=0.0, extra="septum 0.01")
+            + "group b1 id 4\nvelocity b1 set 0.1 0 0\n"
+            + "fix integ beads nve/sphere\ntimestep 1e-5\n"
+            + "dump f all custom 20 dump.f id type x y z vx vy vz fx fy fz\n"
+            + 'dump_modify f sort id format "%d %d' + " %.17g" * 9 + '"\n'
+            + thermo("f_mem[8]", every=20) + "run 2000\n")
+    run = run_deck(header(ntypes=2, sort=False) + body)
+    traj = read_dump(run.path("dump.f"))
+    x = traj.positions
+    f = np.stack([traj[c] for c in ("fx", "fy", "fz")], axis=-1)
+    vx = traj["vx"]
+    assert (x[:, 3, 0] + RB).max() <= 0.01 + 1e-4  # held in its chamber
+    assert (x[:, 3, 0] + RB).max() > 0.01  # it reached the septum
+    assert vx[-1, 3] < -0.09  # bounced (undamped wall: elastic)
+    assert np.abs(x[:, 4] - x[0, 4]).max() == 0.0  # the straddling bead feels nothing
+    fb = np.linalg.norm(f[:, 3], axis=1)
+    hit = int(np.argmax(fb))
+    assert fb[hit] > 0.01  # N: kwall x overlap
+    scale = fb[hit]
+    assert np.abs(f.sum(axis=1)).max() < 1e-12 * scale  # zero total force
+    torque = np.cross(x, f).sum(axis=1)
+    assert np.abs(torque).max() < 1e-12 * scale * 0.02  # zero total torque
+    F, t = f[hit, 3, 0], x[hit, 3, 0] / 0.01
+    assert F < 0 and abs(f[hit, 3, 1]) < 1e-12 * scale  # along -u, toward the base
+    assert f[hit, 0] == pytest.approx([-(1 - t) * F, -0.7 * F, 0.0], abs=1e-9 * scale)
+    assert f[hit, 1] == pytest.approx([-t * F, 0.7 * F, 0.0], abs=1e-9 * scale)
+    assert np.abs(f[hit, 2]).max() == 0.0
+    assert column(read_log(run.log_path)[-1], "f_mem[8]").max() == pytest.approx(scale, rel=0.2)
