@@ -324,7 +324,9 @@ void FixVacuumMembrane::setup(int vflag) {
 // Positions and velocities of every core node on every rank (owners contribute, one sum).
 void FixVacuumMembrane::gather_core() {
   const int n = (int)chain.size();
-  std::vector<double> mine(7 * n, 0.0), all(7 * n, 0.0);
+  std::vector<double> &mine = gather_mine, &all = gather_all;  // reused every step
+  mine.assign(7 * n, 0.0);
+  all.resize(7 * n);
   for (int i = 0; i < atom->nlocal; ++i) {
     if (!(atom->mask[i] & core_bit)) continue;
     const int k = (int)(std::lower_bound(chain.begin(), chain.end(), atom->tag[i]) - chain.begin());
@@ -371,6 +373,9 @@ void FixVacuumMembrane::arc_lengths() {
 }
 
 // Nearest point of the polyline to x: segment index, parameter t, squared distance.
+// A full scan of the segments: cost per step = beads x core nodes, negligible for the
+// seed-size scenes (144 x 21); a scene with thousands of nodes would want a windowed
+// search around each bead's previous segment (not needed yet, noted in docs/membrane.md).
 double FixVacuumMembrane::nearest_on_core(const double *x, int &kbest, double &tbest) const {
   const int n = (int)chain.size();
   kbest = 0;
@@ -477,7 +482,8 @@ void FixVacuumMembrane::post_force(int) {
     }
   }
 
-  std::vector<double> total(core_f.size(), 0.0);
+  std::vector<double> &total = core_f_total;  // reused every step
+  total.resize(core_f.size());
   MPI_Allreduce(&core_f[0], &total[0], (int)core_f.size(), MPI_DOUBLE, MPI_SUM, world);
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & core_bit)) continue;

@@ -104,7 +104,8 @@ class FixVacuumMembrane : public Fix {
   std::vector<double> core_s;     // arc length of the current polyline at each node
 
   std::vector<int> chain;                    // core atom IDs, ascending
-  std::vector<double> core_x, core_v, core_f;  // (3 n) gathered / reaction buffers
+  std::vector<double> core_x, core_v, core_f;
+  std::vector<double> gather_mine, gather_all, core_f_total;  // per-step MPI buffers, kept allocated  // (3 n) gathered / reaction buffers
 
   // pressure work bookkeeping: per zone, sum of A_i g(s_i) and the level used
   std::vector<double> zone_geom_prev, zone_p_prev;
