@@ -97,7 +97,7 @@ def main(argv=None) -> int:
     p_max = base["membrane_pressure"]
     sw = sweeps.load_sweep("3d_membrane_sweep")
     levels = [float(v) for v in sw["values"]]
-    scan = [round(f * p_max, 6) for f in (0.75, 0.9, 1.1, 1.25, 1.6, 3.0)]
+    scan = [round(f * p_max, 6) for f in (1.25, 1.6, 2.5)]  # beyond the sweep's v p_max
 
     jobs = []
     for v in levels:
@@ -191,7 +191,7 @@ def main(argv=None) -> int:
     a2.axvline(p_max, color="k", ls=":", lw=1)
     a2.set_xlabel("membrane pressure p at v = 1 (Pa)")
     a2.set_ylabel("k_eff / k_eff(unjammed)")
-    a2.set_title("Stiffening vs pressure (stick/slip threshold)")
+    a2.set_title("Stiffening vs pressure at v = 1")
     fig.tight_layout()
     fig.savefig(FIG / "stiffening.png", dpi=120)
     plt.close(fig)

@@ -60,7 +60,7 @@ SCHEMA: dict[str, Key] = {
     "core_density": Key("float", "kg/m^3", "core density", min=0, min_open=True),
     "core_youngs_modulus": Key("float", "Pa", "core Young's modulus E", min=0, min_open=True),
     "bend": Key("bool", "-", "core has bending stiffness EI = E pi r^4 / 4 (false: the seed's pure chain)"),
-    "core_rotation": Key("bool", "-", "core nodes spin freely (nve/sphere); false: they translate only, so beads grip the core instead of rolling on free-spinning nodes (membrane scenes; needs rotation = true)"),
+    "core_nodes": Key("str", "-", "spheres: core nodes are free-spinning spheres (nve/sphere, the seed's); sections: they are the rod's cross-sections (fix chain/kelvinvoigt sections yes): contact torques bend the rod and the nodes spin with its bending rate, so beads grip the surface instead of rolling on it (membrane scenes)", choices=("spheres", "sections")),
     "bond_damping": Key("float", "N s/m", "axial dashpot c_bond of each bond", min=0),
     "bend_damping": Key("float", "N m^2 s", "bending dashpot cbend", min=0),
     "viscous_damping": Key("float", "N s/m", "global viscous drag on every free particle (fix viscous); 0 = none", min=0),

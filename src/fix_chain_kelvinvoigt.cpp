@@ -26,9 +26,11 @@
 #include "error.h"
 #include "force.h"
 #include "group.h"
+#include "modify.h"
 #include "neighbor.h"
 #include "update.h"
 #include "rod_kernels.h"
+#include "rod_sections.h"
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -43,7 +45,7 @@ const double CHAIN_ORDER_RATIO = 3.0;
 
 FixChainKelvinVoigt::FixChainKelvinVoigt(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), kbond(-1.0), cbond(-1.0), bend_EI(0.0), cbend(0.0), rest_given(-1.0),
-      energy_summed(0), stencils_stale(1) {
+      sections(0), energy_summed(0), stencils_stale(1) {
   bool have_kbond = false, have_cbond = false;
   for (int iarg = 3; iarg < narg; iarg += 2) {
     const char *key = arg[iarg];
@@ -51,6 +53,17 @@ FixChainKelvinVoigt::FixChainKelvinVoigt(LAMMPS *lmp, int narg, char **arg)
       char msg[256];
       snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: keyword '%s' needs a value", key);
       error->all(FLERR, msg);
+    }
+    if (strcmp(key, "sections") == 0) {
+      const char *word = arg[iarg + 1];
+      if (strcmp(word, "yes") == 0) sections = 1;
+      else if (strcmp(word, "no") == 0) sections = 0;
+      else {
+        char msg[256];
+        snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: sections must be yes or no, got '%s'", word);
+        error->all(FLERR, msg);
+      }
+      continue;
     }
     const double value = force->numeric(FLERR, arg[iarg + 1]);
     double *target = NULL;
@@ -62,7 +75,7 @@ FixChainKelvinVoigt::FixChainKelvinVoigt(LAMMPS *lmp, int narg, char **arg)
     else {
       char msg[256];
       snprintf(msg, sizeof(msg),
-               "Fix chain/kelvinvoigt: unknown keyword '%s' (expected kbond, cbond, bend, cbend, rest)", key);
+               "Fix chain/kelvinvoigt: unknown keyword '%s' (expected kbond, cbond, bend, cbend, rest, sections)", key);
       error->all(FLERR, msg);
     }
     if (value < 0.0 || (target == &rest_given && value == 0.0)) {
@@ -86,6 +99,7 @@ FixChainKelvinVoigt::FixChainKelvinVoigt(LAMMPS *lmp, int narg, char **arg)
   extvector = 1;
   energy_local[0] = energy_local[1] = 0.0;
   energy_total[0] = energy_total[1] = 0.0;
+  comm_forward = sections ? 3 : 0;  // the nodes' torques, to the ghosts that share their edges
 }
 
 int FixChainKelvinVoigt::setmask() {
@@ -117,7 +131,41 @@ void FixChainKelvinVoigt::init() {
     }
   }
   check_time_step();
+  if (sections) check_sections_setup();
   stencils_stale = 1;
+}
+
+// `sections yes` replaces the nodes' own rotation: a fix that spins them, or a
+// fix after this one that adds torques (lost: the transfer has already run), is
+// a setup error.
+void FixChainKelvinVoigt::check_sections_setup() {
+  if (!atom->torque_flag || !atom->omega_flag)
+    error->all(FLERR, "Fix chain/kelvinvoigt: sections yes needs per-atom torque and omega (atom_style sphere)");
+  int me_index = -1;
+  for (int i = 0; i < modify->nfix; ++i) {
+    Fix *other = modify->fix[i];
+    if (other == this) { me_index = i; continue; }
+    const bool spins = strcmp(other->style, "nve/sphere") == 0;
+    // vacuum/contact corrects every contact touching its group, core partners included
+    const bool corrects_contacts = strcmp(other->style, "vacuum/contact") == 0;
+    const bool adds_torque_later = me_index >= 0 && (strncmp(other->style, "wall/gran", 9) == 0 || corrects_contacts);
+    if (!spins && !adds_torque_later) continue;
+    int mine = 0, shared = 0;  // core atoms in the other fix's group
+    for (int j = 0; j < atom->nlocal; ++j)
+      mine += ((atom->mask[j] & groupbit) && (atom->mask[j] & other->groupbit)) ? 1 : 0;
+    MPI_Allreduce(&mine, &shared, 1, MPI_INT, MPI_SUM, world);
+    if (shared == 0 && !corrects_contacts) continue;
+    char msg[320];
+    if (spins)
+      snprintf(msg, sizeof(msg),
+               "Fix chain/kelvinvoigt: sections yes, but fix %s (nve/sphere) spins %d core atoms: "
+               "integrate the core with fix nve (this fix sets the nodes' spin)", other->id, shared);
+    else
+      snprintf(msg, sizeof(msg),
+               "Fix chain/kelvinvoigt: sections yes, but fix %s (%s) comes after it and adds torques to core atoms "
+               "that would be lost: define fix %s after fix %s", other->id, other->style, id, other->id);
+    error->all(FLERR, msg);
+  }
 }
 
 // The group's atom IDs, gathered from all ranks and sorted: the chain order.
@@ -349,6 +397,55 @@ void FixChainKelvinVoigt::post_force(int) {
       if (st.own[2]) f[c][m] += fc[m];
     }
   }
+
+  if (sections) transfer_section_couples();
+}
+
+// rod_sections.h: each node's couple split over its edges as force pairs, its
+// spin the matching mean of the edges' rotation rates. Ghost nodes' torques
+// arrive by one forward communication, so every rank applies the pairs of the
+// edges touching its owned nodes to those nodes only (as the bonds above).
+void FixChainKelvinVoigt::transfer_section_couples() {
+  comm->forward_comm_fix(this);
+  double **x = atom->x, **v = atom->v, **f = atom->f, **torque = atom->torque, **omega = atom->omega;
+  const int n = (int)chain.size();
+  for (size_t s = 0; s < bonds.size(); ++s)
+    for (int j = 0; j < 2; ++j)
+      if (bonds[s].own[j])
+        for (int m = 0; m < 3; ++m) omega[bonds[s].idx[j]][m] = 0.0;
+  for (size_t s = 0; s < bonds.size(); ++s) {
+    const Stencil &st = bonds[s];
+    const int a = st.idx[0], b = st.idx[1];
+    const double wa = jamrod::node_edge_weight(st.k, n), wb = jamrod::node_edge_weight(st.k + 1, n);
+    double C[3], fa[3] = {0, 0, 0}, fb[3] = {0, 0, 0}, w[3];
+    for (int m = 0; m < 3; ++m) C[m] = wa * torque[a][m] + wb * torque[b][m];
+    jamrod::couple_to_edge_forces(x[a], x[b], C, fa, fb);
+    jamrod::edge_angular_velocity(x[a], x[b], v[a], v[b], w);
+    for (int m = 0; m < 3; ++m) {
+      if (st.own[0]) { f[a][m] += fa[m]; omega[a][m] += wa * w[m]; }
+      if (st.own[1]) { f[b][m] += fb[m]; omega[b][m] += wb * w[m]; }
+    }
+  }
+  for (size_t s = 0; s < bonds.size(); ++s)
+    for (int j = 0; j < 2; ++j)
+      if (bonds[s].own[j])
+        for (int m = 0; m < 3; ++m) torque[bonds[s].idx[j]][m] = 0.0;
+}
+
+// Forward communication of the nodes' torques (3 values per atom: the count
+// LIGGGHTS 3.8's Comm::forward_comm_fix expects back). Torques are not
+// positions: no periodic shift.
+int FixChainKelvinVoigt::pack_comm(int n, int *list, double *buf, int, int *) {
+  double **torque = atom->torque;
+  for (int i = 0; i < n; ++i)
+    for (int m = 0; m < 3; ++m) buf[3 * i + m] = torque[list[i]][m];
+  return 3;
+}
+
+void FixChainKelvinVoigt::unpack_comm(int n, int first, double *buf) {
+  double **torque = atom->torque;
+  for (int i = 0; i < n; ++i)
+    for (int m = 0; m < 3; ++m) torque[first + i][m] = buf[3 * i + m];
 }
 
 double FixChainKelvinVoigt::compute_scalar() {

@@ -1,12 +1,15 @@
 /* fix chain/kelvinvoigt: the soft core as a chain of particles.
 
-   fix ID group chain/kelvinvoigt kbond K cbond C [bend EI] [cbend C] [rest L0]
+   fix ID group chain/kelvinvoigt kbond K cbond C [bend EI] [cbend C] [rest L0] [sections yes|no]
 
    The group's atoms, in ascending atom-ID order, are joined by Kelvin-Voigt
    axial bonds (K in N/m, C in N s/m); with `bend EI` (N m^2) every interior
    node also carries discrete-elastic-rod bending, with optional bending
    damping `cbend` (N m^2 s). Rest lengths: the initial spacing of each bond,
-   or L0 (m) for all with `rest`. Global scalar: elastic energy (J);
+   or L0 (m) for all with `rest`. With `sections yes` the nodes are the rod's
+   cross-sections (rod_sections.h): contact torques on them become bending
+   force pairs and their spin follows the bending rate (integrate the core with
+   fix nve, not nve/sphere). Global scalar: elastic energy (J);
    vector: [1] stretching, [2] bending energy (J).
 */
 #ifdef FIX_CLASS
@@ -37,9 +40,12 @@ class FixChainKelvinVoigt : public Fix {
   double compute_scalar();
   double compute_vector(int);
   double extend_cut_ghost();
+  int pack_comm(int, int *, double *, int, int *);
+  void unpack_comm(int, int, double *);
 
  protected:
   double kbond, cbond, bend_EI, cbend, rest_given;
+  int sections;                    // 1: nodes are cross-sections (couples -> force pairs, spin = bending rate)
   std::vector<int> chain;          // atom IDs in chain order
   std::vector<double> rest;        // rest length of bond k (chain[k], chain[k+1])
   double energy_local[2], energy_total[2];
@@ -55,6 +61,8 @@ class FixChainKelvinVoigt : public Fix {
   std::vector<Stencil> bonds, triples;
   int stencils_stale;
   void build_stencils();
+  void check_sections_setup();
+  void transfer_section_couples();
 
   void build_chain();
   void measure_rest_lengths();
