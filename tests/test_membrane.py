@@ -257,14 +257,14 @@ def _probe(args):
 
 
 def test_membrane_stiffens_the_segment_in_the_experimental_band(tmp_path):
-    # The real probe scene (decks/3d_membrane_unjammed.toml, 10 s simulated, 200000 steps each)
+    # The real probe scene (decks/3d_membrane_unjammed.toml, 10 s simulated, 400000 steps each)
     # at v = 0, 0.5, 1, each with its F + dF twin: k_eff must rise monotonically with v and
-    # k_eff(1)/k_eff(0) at the documented p_max = 32 Pa must lie in the experimental band 4-8x
-    # (Wall et al. 2015: up to ~8x; hybrid jamming 5.5x). The band is the tolerance: p_max sits
-    # in the stick/slip transition, where the measured ratio moves by ~+-40 % per Pa (pressure
-    # scan in docs/membrane.md), so a tighter bound would test the packing's details, not the model.
+    # k_eff(1)/k_eff(0) at the documented p_max = 800 Pa must lie in the experimental band 4-8x
+    # (Wall et al. 2015: up to ~8x; hybrid jamming 5.5x). The band is the tolerance: the measured
+    # 5.08x moves with the packing and the loading path (docs/membrane.md, "Measured"), so a
+    # tighter bound would test one packing's details, not the model.
     # Every bead stays inside the membrane in every frame: distance to the core polyline
-    # <= R_m - r_b + 0.1 mm (the wall's overlap under the beads' load is ~1e-6 m).
+    # <= R_m - r_b + 0.1 mm (the wall's overlap under the beads' load is ~1e-5 m).
     jobs = [("3d_membrane_unjammed", v, twin, str(tmp_path / f"v{v}{'_dF' if twin else ''}"))
             for v in (0.0, 0.5, 1.0) for twin in (False, True)]
     with ProcessPoolExecutor(max_workers=2) as pool:
@@ -280,6 +280,34 @@ def test_membrane_stiffens_the_segment_in_the_experimental_band(tmp_path):
         core, beads = traj.select(type=1).positions, traj.select(type=2).positions
         worst = max(analysis.distance_to_polyline(beads[f], core[f]).max() for f in range(traj.n_frames))
         assert worst <= p["membrane_radius"] - p["bead_radius"] + 1e-4
+
+
+def test_half_jammed_soft_half_carries_the_bare_moment(tmp_path):
+    # 3d_membrane_half_jammed (chambers, proximal v = 0, distal v = 1). Statics: the unpressed
+    # proximal beads float (no gravity, no pressure), so nothing but the core crosses a cut
+    # through the soft half and its moment there must be the tip load's, EI kappa = F (L - s):
+    # a rotational anchor (nodes integrated without their contact torques) broke exactly this.
+    # Tolerance 3 %: the discrete curvature 2 tan(phi/2)/l against the bare core's moment, the
+    # sag's shortening of the lever arm (tip x moves by 2 mm of 150) and the settling residue.
+    # The jammed half carries the rest of the moment in its sleeve: its mean curvature must be
+    # under a third of the soft half's (measured 0.25 against 2.29 1/m; the curvature figure).
+    from postproc import runner
+
+    p = cases.load_case("3d_membrane_half_jammed")
+    info = runner.run_case(p, run_dir=tmp_path / "half", quiet=True, plot=False)
+    assert info["status"] == "ok"
+    analysis.analyze_run(tmp_path / "half")
+    import pandas as pd
+
+    curv = pd.read_csv(tmp_path / "half" / "curvature.csv")
+    cols = [c for c in curv.columns if c.startswith("s_")]
+    s_nodes = np.array([float(c[2:]) for c in cols])
+    kappa = curv[cols].iloc[-1].to_numpy()
+    boundary = p["vacuum_boundary_x"]
+    soft = s_nodes < boundary - p["rest_length"]  # the node next to the septum feels its disc
+    bare = abs(p["tip_force"][1]) * (p["core_length"] - s_nodes) / p["bend_EI"]
+    assert kappa[soft] == pytest.approx(bare[soft], rel=0.03)
+    assert kappa[s_nodes >= boundary].mean() < kappa[soft].mean() / 3.0
 
 
 def test_newton_uses_the_membrane_law_for_membrane_cases(tmp_path):
