@@ -287,8 +287,8 @@ def test_half_jammed_soft_half_carries_the_bare_moment(tmp_path):
     # proximal beads float (no gravity, no pressure), so nothing but the core crosses a cut
     # through the soft half and its moment there must be the tip load's, EI kappa = F (L - s):
     # a rotational anchor (nodes integrated without their contact torques) broke exactly this.
-    # Tolerance 3 %: the discrete curvature 2 tan(phi/2)/l against the bare core's moment, the
-    # sag's shortening of the lever arm (tip x moves by 2 mm of 150) and the settling residue.
+    # Tolerance 1 % (measured: 0.12 %): the discrete curvature 2 tan(phi/2)/l against the moment,
+    # the sag's shortening of the lever arm (the tip moves 2 mm inward at most) and settling residue.
     # The jammed half carries the rest of the moment in its sleeve: its mean curvature must be
     # under a third of the soft half's (measured 0.25 against 2.29 1/m; the curvature figure).
     from postproc import runner
@@ -306,7 +306,7 @@ def test_half_jammed_soft_half_carries_the_bare_moment(tmp_path):
     boundary = p["vacuum_boundary_x"]
     soft = s_nodes < boundary - p["rest_length"]  # the node next to the septum feels its disc
     bare = abs(p["tip_force"][1]) * (p["core_length"] - s_nodes) / p["bend_EI"]
-    assert kappa[soft] == pytest.approx(bare[soft], rel=0.03)
+    assert kappa[soft] == pytest.approx(bare[soft], rel=0.01)
     assert kappa[s_nodes >= boundary].mean() < kappa[soft].mean() / 3.0
 
 
