@@ -6,6 +6,7 @@ Prints ratios measured side by side in one run (best of REPEAT timings each):
   without the fix -> cost per node-step and linearity in N; and the seed-size
   scene (21 core nodes + 126 beads, 3d_jammed) with and without the fix ->
   the fix's share of a plain LIGGGHTS step (target < 15%).
+  With `sections yes` (core nodes as cross-sections): the extra cost per node-step.
 * vacuum/contact: the same scene with the fix against plain pair gran, for
   the seed-size sleeve (126 beads) and a 10,002-bead sleeve (1,667 core
   nodes, 6 beads each) -> step-cost ratio (target <= 1.15).
@@ -63,7 +64,7 @@ def loop_instructions(deck_text: str, workdir: Path, steps: int) -> float | None
     return float(counts[0] - counts[1])
 
 
-def bare_chain(n: int, steps: int, with_fix: bool) -> str:
+def bare_chain(n: int, steps: int, with_fix: bool, sections: bool = False) -> str:
     dx = 0.0075
     lines = ["units si", "atom_style sphere", "atom_modify map array sort 0 0", "boundary m m m",
              "newton off", "communicate single vel yes",
@@ -73,7 +74,8 @@ def bare_chain(n: int, steps: int, with_fix: bool) -> str:
              "create_atoms 1 region line", "set type 1 diameter 0.01 density 900",
              "velocity all set 0 1e-3 0"]
     if with_fix:
-        lines.append("fix core all chain/kelvinvoigt kbond 524 cbond 0.1 bend 2.45e-5 cbend 4e-9")
+        lines.append("fix core all chain/kelvinvoigt kbond 524 cbond 0.1 bend 2.45e-5 cbend 4e-9"
+                     + (" sections yes" if sections else ""))
     lines += ["fix integ all nve", "timestep 5e-5", "thermo 0", f"variable steps index {steps}", "run ${steps}"]
     return "\n".join(lines) + "\n"
 
@@ -133,6 +135,11 @@ def main(argv=None) -> int:
               f"{1e6 * t_without / args.steps:8.2f} without -> fix {1e9 * cost / n:6.1f} ns per node-step")
     print(f"  linearity: cost per node at N=2000 / at N=21 = {per_node[2000] / per_node[21]:.2f} "
           "(1 = linear; the N=21 figure carries fixed per-step overhead)")
+    # sections yes: one forward communication of torques and one more pass over the edges
+    t_sec = loop_time(bare_chain(2000, args.steps, True, sections=True), tmp / "chain2000s", args.repeat)
+    t_plain = loop_time(bare_chain(2000, args.steps, True), tmp / "chain2000w", args.repeat)
+    print(f"  sections yes, N = 2000: {1e9 * (t_sec - t_plain) / args.steps / 2000:6.1f} ns per node-step more, "
+          f"whole step x {t_sec / t_plain:.3f}")
 
     t_one = loop_time(scene({}, args.steps), tmp / "seed_chain1", args.repeat)
     t_two = loop_time(scene({}, args.steps, two_half_chains), tmp / "seed_chain2", args.repeat)

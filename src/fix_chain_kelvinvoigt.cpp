@@ -419,8 +419,7 @@ void FixChainKelvinVoigt::transfer_section_couples() {
     const double wa = jamrod::node_edge_weight(st.k, n), wb = jamrod::node_edge_weight(st.k + 1, n);
     double C[3], fa[3] = {0, 0, 0}, fb[3] = {0, 0, 0}, w[3];
     for (int m = 0; m < 3; ++m) C[m] = wa * torque[a][m] + wb * torque[b][m];
-    jamrod::couple_to_edge_forces(x[a], x[b], C, fa, fb);
-    jamrod::edge_angular_velocity(x[a], x[b], v[a], v[b], w);
+    jamrod::section_edge(x[a], x[b], v[a], v[b], C, fa, fb, w);
     for (int m = 0; m < 3; ++m) {
       if (st.own[0]) { f[a][m] += fa[m]; omega[a][m] += wa * w[m]; }
       if (st.own[1]) { f[b][m] += fb[m]; omega[b][m] += wb * w[m]; }

@@ -22,27 +22,21 @@
 
 namespace jamrod {
 
-// Force pair of a couple C on edge a-b: adds -g to fa and +g to fb.
-inline void couple_to_edge_forces(const double *xa, const double *xb, const double *C, double *fa, double *fb) {
-  double e[3], g[3];
-  sub3(xb, xa, e);
-  const double l2 = dot3(e, e);
-  cross3(C, e, g);  // (C x t) / l = (C x e) / l^2
-  for (int m = 0; m < 3; ++m) {
-    fa[m] -= g[m] / l2;
-    fb[m] += g[m] / l2;
-  }
-}
-
-// Rotation rate of edge a-b: (e x de/dt) / |e|^2.
-inline void edge_angular_velocity(const double *xa, const double *xb, const double *va, const double *vb,
-                                  double *w) {
-  double e[3], de[3];
+// One edge a-b: the force pair of the couple C on it (adds -g to fa, +g to fb,
+// g = (C x e) / |e|^2 = (C x t) / l) and its rotation rate w = (e x de/dt) / |e|^2.
+inline void section_edge(const double *xa, const double *xb, const double *va, const double *vb, const double *C,
+                         double *fa, double *fb, double *w) {
+  double e[3], de[3], g[3];
   sub3(xb, xa, e);
   sub3(vb, va, de);
-  const double l2 = dot3(e, e);
+  const double inv_l2 = 1.0 / dot3(e, e);
+  cross3(C, e, g);
   cross3(e, de, w);
-  for (int m = 0; m < 3; ++m) w[m] /= l2;
+  for (int m = 0; m < 3; ++m) {
+    fa[m] -= g[m] * inv_l2;
+    fb[m] += g[m] * inv_l2;
+    w[m] *= inv_l2;
+  }
 }
 
 // Share of node k's couple (and weight of each edge in its spin): a chain of n
