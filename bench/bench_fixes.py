@@ -10,6 +10,8 @@ Prints ratios measured side by side in one run (best of REPEAT timings each):
 * vacuum/contact: the same scene with the fix against plain pair gran, for
   the seed-size sleeve (126 beads) and a 10,002-bead sleeve (1,667 core
   nodes, 6 beads each) -> step-cost ratio (target <= 1.15).
+* vacuum/membrane: its cost per bead-step at 21 and 1,668 core nodes (the nearest-segment
+  grid keeps it independent of the core's length; a full scan would grow 80x).
 
 Two measures, side by side: LIGGGHTS' own "Loop time" (best of REPEAT runs;
 wall clock on a shared 2-core machine jitters by ~10%), and, when valgrind is
@@ -80,12 +82,12 @@ def bare_chain(n: int, steps: int, with_fix: bool, sections: bool = False) -> st
     return "\n".join(lines) + "\n"
 
 
-def scene(overrides: dict, steps: int, transform=None, warm: int = 0) -> str:
-    """The 3d_jammed deck (uniform v = 1), dumps off, thermo rare, optionally rewritten.
+def scene(overrides: dict, steps: int, transform=None, warm: int = 0, case: str = "3d_jammed") -> str:
+    """The 3d_jammed deck (uniform v = 1; or `case`), dumps off, thermo rare, optionally rewritten.
 
     With `warm` > 0 a first run of that many steps lets the sleeve settle into
     contact; the timed run (the last Loop time) follows it."""
-    p = cases.load_case("3d_jammed", dict(overrides))
+    p = cases.load_case(case, dict(overrides))
     text = decks.render_case(p)
     text = re.sub(r"^dump .*$|^dump_modify .*$", "", text, flags=re.M)
     text = re.sub(r"^thermo_style custom .*$", "thermo_style custom step ke", text, flags=re.M)
@@ -114,6 +116,17 @@ def plain_pair_at_full_vacuum(text: str) -> str:
     text = re.sub(r"^variable contact_k_base index \S+", f"variable contact_k_base index {k_base * (1 + gain)!r}",
                   text, flags=re.M)
     return re.sub(r"^fix vac .*$", "", text, flags=re.M)
+
+
+def without_membrane(text: str) -> str:
+    """The same deck without fix vacuum/membrane (the beads are then unconfined: timed over
+    a few hundred steps from the packing, they barely move, so the rest of the step is the same)."""
+    return re.sub(r"^fix mem .*$", "", text, flags=re.M)
+
+
+def membrane_scene(n_core: int) -> dict:
+    """3d_membrane_jammed stretched to n_core nodes at the same spacing and ring density."""
+    return {"n_core": n_core, "core_length": (n_core - 1) * 0.0075, "sleeve_rings": round(23 * (n_core - 1) / 20) + 1}
 
 
 def main(argv=None) -> int:
@@ -170,6 +183,15 @@ def main(argv=None) -> int:
         if i_fix is not None:
             i_plain = loop_instructions(plain_deck, tmp / f"vac{tag}_plain", isteps)
             print(f"  {label:>12}: ratio {i_fix / i_plain:.3f} in instructions ({isteps} steps, callgrind)")
+    print("vacuum/membrane (3d_membrane_jammed at 21 nodes / 144 beads and stretched to 1,668 nodes), fix cost per"
+          " bead-step: with the fix minus without it:")
+    for n_core, steps in ((21, args.steps), (1668, max(200, args.steps // 20))):
+        deck = scene(membrane_scene(n_core), steps, case="3d_membrane_jammed")
+        t_fix = loop_time(deck, tmp / f"mem{n_core}_fix", args.repeat)
+        t_none = loop_time(without_membrane(deck), tmp / f"mem{n_core}_none", args.repeat)
+        n_beads = cases.load_case("3d_membrane_jammed", membrane_scene(n_core))["n_beads"]
+        print(f"  {n_core:5d} nodes, {n_beads:6d} beads: {t_fix:.3f} s with, {t_none:.3f} s without over {steps} steps"
+              f" -> {1e9 * (t_fix - t_none) / steps / n_beads:6.1f} ns per bead-step, step x {t_fix / t_none:.3f}")
     print(f"(work files in {tmp})")
     return 0
 

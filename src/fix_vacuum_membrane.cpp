@@ -61,24 +61,6 @@ const double DEFAULT_FADE_OVER_BAND = 0.25;
 // "No septum on this side" (m).
 const double BIG = 1e300;
 
-// Nearest point of segment a-b to x: parameter t in [0,1] and squared distance.
-inline double nearest_on_segment(const double *x, const double *a, const double *b, double &t) {
-  double ab[3], ax[3];
-  for (int m = 0; m < 3; ++m) {
-    ab[m] = b[m] - a[m];
-    ax[m] = x[m] - a[m];
-  }
-  const double ab2 = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2];
-  t = ab2 > 0.0 ? (ax[0] * ab[0] + ax[1] * ab[1] + ax[2] * ab[2]) / ab2 : 0.0;
-  t = std::min(1.0, std::max(0.0, t));
-  double d2 = 0.0;
-  for (int m = 0; m < 3; ++m) {
-    const double dm = ax[m] - t * ab[m];
-    d2 += dm * dm;
-  }
-  return d2;
-}
-
 // Pressure weight w(s) and its integral g(s) (see the file comment).
 inline double pressure_weight(double s, double H, double W, double &g) {
   if (s >= -H) {
@@ -347,6 +329,7 @@ void FixVacuumMembrane::gather_core() {
     }
   std::copy(all.begin(), all.begin() + 3 * n, core_x.begin());
   std::copy(all.begin() + 3 * n, all.begin() + 6 * n, core_v.begin());
+  core_grid.build(&core_x[0], n, radius_m);
 }
 
 void FixVacuumMembrane::update_zone_levels() {
@@ -373,24 +356,12 @@ void FixVacuumMembrane::arc_lengths() {
 }
 
 // Nearest point of the polyline to x: segment index, parameter t, squared distance.
-// A full scan of the segments: cost per step = beads x core nodes, negligible for the
-// seed-size scenes (144 x 21); a scene with thousands of nodes would want a windowed
-// search around each bead's previous segment (not needed yet, noted in docs/membrane.md).
+// Through the grid of segments (segment_grid.h, exact within its reach R_m); a bead
+// farther than R_m from the axis (outside the membrane) falls back to the full scan.
 double FixVacuumMembrane::nearest_on_core(const double *x, int &kbest, double &tbest) const {
-  const int n = (int)chain.size();
-  kbest = 0;
-  tbest = 0.0;
-  double d2best = 1e300;
-  for (int k = 0; k + 1 < n; ++k) {
-    double t;
-    const double d2 = nearest_on_segment(x, &core_x[3 * k], &core_x[3 * k + 3], t);
-    if (d2 < d2best) {
-      d2best = d2;
-      kbest = k;
-      tbest = t;
-    }
-  }
-  return d2best;
+  const double d2 = core_grid.nearest(x, kbest, tbest);
+  if (d2 >= 0.0) return d2;
+  return jamrod::nearest_on_polyline(&core_x[0], (int)chain.size(), x, kbest, tbest);
 }
 
 // Chamber of every bead from its set-up arc coordinate sigma_0 (chamber c lies between septa

@@ -67,6 +67,7 @@ FixStyle(vacuum/membrane,FixVacuumMembrane)
 #include <vector>
 
 #include "fix.h"
+#include "segment_grid.h"
 #include "vacuum_zones.h"
 
 namespace LAMMPS_NS {
@@ -105,6 +106,7 @@ class FixVacuumMembrane : public Fix {
 
   std::vector<int> chain;                    // core atom IDs, ascending
   std::vector<double> core_x, core_v, core_f;
+  jamrod::SegmentGrid core_grid;             // nearest-segment search over core_x, rebuilt with it
   std::vector<double> gather_mine, gather_all, core_f_total;  // per-step MPI buffers, kept allocated  // (3 n) gathered / reaction buffers
 
   // pressure work bookkeeping: per zone, sum of A_i g(s_i) and the level used

@@ -30,7 +30,7 @@ def membrane_line(p=400.0, level="1", kwall=2000.0, extra="", radius=RM, core="c
             f"kwall {kwall} {extra}\n")
 
 
-def static_deck(core_pts, bead_pts, fix_line: str, pair: bool = False) -> str:
+def static_deck(core_pts, bead_pts, fix_line: str, pair: bool = False, box=(-0.1, 0.1, -0.1, 0.1, -0.1, 0.1)) -> str:
     """Core nodes (type 1) and beads (type 2), nothing integrated: `run 0` gives the fix's forces."""
     body = (atoms(1, core_pts) + atoms(2, bead_pts)
             + f"set type 1 diameter {2 * RC} density 1000\nset type 2 diameter {2 * RB} density {RHO_B}\n"
@@ -38,7 +38,7 @@ def static_deck(core_pts, bead_pts, fix_line: str, pair: bool = False) -> str:
             + "dump f all custom 1 dump.f id type x y z fx fy fz\n"
             + 'dump_modify f sort id format "%d %d' + " %.17g" * 6 + '"\n'
             + thermo("f_mem", "f_mem[2]", "f_mem[3]", "f_mem[4]") + "run 0\n")
-    head = header(ntypes=2, sort=pair)
+    head = header(box=box, ntypes=2, sort=pair)
     return head + (materials(500.0, ntypes=2) if pair else "") + body
 
 
@@ -178,6 +178,34 @@ def energy_deck(level: str, processors: str = "", steps: int = 20000) -> str:
             + thermo("ke", "c_erot", "f_chain", "f_vac", "f_mem", "f_mem[4]", "f_mem[2]", every=200)
             + f"run {steps}\n")
     return header(ntypes=2, processors=processors) + materials(500.0, ntypes=2) + body
+
+
+def test_coiled_core_nearest_segment_matches_a_full_scan(run_deck):
+    # A 300-node helix (radius 40 mm, pitch 60 mm: turns pass within 2 R_m of each other, so a
+    # bead sees several candidate segments) and 400 beads around it: most inside the membrane,
+    # some penetrating it, a few outside R_m (the fix's grid misses them and falls back to the
+    # scan). The fix finds nearest segments through a grid (src/segment_grid.h); the reference
+    # scans every segment in numpy. Tolerance 1e-9 relative: same formulas, round-off only.
+    rng = np.random.default_rng(5)
+    u = np.linspace(0.0, 5 * 2 * np.pi, 300)
+    core = np.stack([0.04 * np.cos(u), 0.04 * np.sin(u), 0.06 * u / (2 * np.pi)], axis=1)
+    k = rng.integers(0, len(core) - 1, size=400)
+    t = rng.random(400)[:, None]
+    axis_pts = core[k] + t * (core[k + 1] - core[k])
+    direction = rng.normal(size=(400, 3))
+    direction -= (direction * (core[k + 1] - core[k])).sum(1, keepdims=True) * (core[k + 1] - core[k]) / (
+        (core[k + 1] - core[k]) ** 2).sum(1, keepdims=True)
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    dist = rng.uniform(RC + RB, RM + 0.006, size=(400, 1))  # up to 6 mm beyond the membrane's centre reach
+    beads = axis_pts + dist * direction
+    run = run_deck(static_deck(core, beads, membrane_line(p=300.0, kwall=2000.0),
+                               box=(-0.1, 0.1, -0.1, 0.1, -0.05, 0.35)))
+    f, types = read_forces(run)
+    assert (types == 2).sum() == len(beads) and (types == 1).sum() == len(core)
+    fb_ref, fc_ref = reference_forces(core, beads, p=300.0, kwall=2000.0)
+    scale = np.abs(fb_ref).max()
+    assert np.abs(f[types == 2] - fb_ref).max() < 1e-9 * scale
+    assert np.abs(f[types == 1] - fc_ref).max() < 1e-9 * scale
 
 
 def test_energy_accounting_closes(run_deck):
