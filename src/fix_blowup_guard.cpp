@@ -108,9 +108,7 @@ void FixBlowupGuard::stop(const char *msg) {
 }
 
 void FixBlowupGuard::check() {
-  // static: on 2+ ranks LIGGGHTS 3.8 prints the error text a second time after this frame is
-  // gone (seen in the log as garbage); a static buffer keeps that pointer valid.
-  static char msg[640];
+  char msg[640];
   const int nlocal = atom->nlocal;
   const int *mask = atom->mask, *tag = atom->tag;
   double **x = atom->x, **v = atom->v;

@@ -238,7 +238,9 @@ def test_guard_stop_is_collective_on_two_ranks(tmp_path):
     info = runner.run_case("3d_jammed", {"core_youngs_modulus": 1.0e9}, run_dir=tmp_path / "np2", np=2,
                            force=True, quiet=True, analyze=False, plot=False, variables={"steps": 200})
     assert info["status"] == "unstable", info["message"]
-    log = (tmp_path / "np2" / "log.liggghts").read_bytes().decode("utf-8")  # strict: no garbage bytes
+    # strict decoding: LIGGGHTS 3.8 appends a random "tip of the day" through a dangling pointer
+    # after 1 error in 5 (garbage bytes); the launcher switches it off (src/main.cpp)
+    log = (tmp_path / "np2" / "log.liggghts").read_bytes().decode("utf-8")
     assert "ERROR: Fix guard/blowup: run blew up at step" in log
 
 
