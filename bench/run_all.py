@@ -1,7 +1,7 @@
 """`make bench`: every benchmark of the project, one after the other (not tests).
 
 Each prints its own ratios measured side by side in one run:
-  bench_fixes.py          cost of fix chain/kelvinvoigt and fix vacuum/contact in a step
+  bench_fixes.py          cost of fix chain/kelvinvoigt (sections too), vacuum/contact and vacuum/membrane in a step
   bench_postproc.py       dump read throughput (MB/s) on a generated ~1 GB dump
   bench_newton.py         Newton solve time for N = 21, 201, 2001
   bench_newton_vs_dem.py  Newton against the DEM core_only run to the same equilibrium

@@ -10,6 +10,13 @@ The scene's modes, each against its lightest mass:
 - contact: the stiffest bead contact, k(v_max) = k_base (1 + gain v_max), against
   the lightest pair it can join (bead-bead m/2 or bead-core m_b m_n / (m_b + m_n)),
   zeta from the largest normal dashpot of the pair matrices (as fix vacuum/contact);
+- tangential (static friction, ``contact_tangential = "history"``): the tangential
+  spring kt = k_base of a sticking contact moves the contact point by translation and
+  by rolling, so its mass is 1/m* = 1/m_i + 1/m_j + r_i^2/I_i + r_j^2/I_j
+  (I = 2/5 m r^2 for a bead; a core node adds translation only): for two beads
+  omega^2 = 3.5 x that of the normal spring, the fastest mode of a packed frictional
+  sleeve (3d_membrane_jammed: 5900 rad/s; at the step the membrane wall alone allowed,
+  1.67e-4 s, the sleeve buzzed and never jammed: bench/membrane_timestep.py);
 - ground: k_ground against the lightest particle (a wall has infinite mass);
 - chain: the core's zig-zag mode, omega^2 = (4 k_bond + 16 EI / dx^3) / m_node
   (axial and bending zig-zag stiffness of a node, as fix chain/kelvinvoigt),
@@ -70,6 +77,8 @@ def modes(p: dict) -> list[Mode]:
         if p["ground"]:
             c = max(c, p["ground_damping_normal"])
         out.append(_mode("contact", k, m_eff, c, f"{pair} contact at v = {v:g}: k = {k:.4g} N/m, m* = {m_eff:.4g} kg"))
+        if p["contact_tangential"] == "history":
+            out.append(_tangential_mode(p, k, m_b, m_n))
     if p["sleeve"] and p["vacuum_model"] in ("membrane", "both"):
         m_eff = m_b * m_n / (m_b + m_n)  # the wall spring couples a bead to its segment's nodes
         out.append(_mode("membrane", p["membrane_kwall"], m_eff, p["membrane_cwall"],
@@ -84,6 +93,17 @@ def modes(p: dict) -> list[Mode]:
     out.append(_mode("chain", k_chain, m_n, c_chain,
                      f"core zig-zag: 4 k_bond + 16 EI/dx^3 = {k_chain:.4g} N/m on a node of {m_n:.4g} kg"))
     return out
+
+
+def _tangential_mode(p: dict, kt: float, m_b: float, m_n: float) -> Mode:
+    """The sticking contact's tangential spring, translation plus rolling (module docstring)."""
+    rolling = 2.5 / m_b if p["rotation"] else 0.0  # r^2 / I = 5 / (2 m) for a solid sphere
+    inverse = {"bead-bead": 2.0 / m_b + 2.0 * rolling, "bead-core": 1.0 / m_b + 1.0 / m_n + rolling}
+    pair, inv = max(inverse.items(), key=lambda kv: kv[1])
+    m_eff = 1.0 / inv
+    return _mode("tangential", kt, m_eff, p["contact_damping_tangential"],
+                 f"{pair} tangential spring (static friction, rolling included): kt = {kt:.4g} N/m, "
+                 f"m* = {m_eff:.4g} kg")
 
 
 @dataclass

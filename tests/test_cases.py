@@ -105,3 +105,27 @@ def test_stability_numbers_match_formula():
     assert rep.dt_crit == pytest.approx(2 * (math.sqrt(1 + zeta ** 2) - zeta) / math.sqrt(k / m))
     # jammed contact is stiffer: the unjammed case allows a larger step
     assert stability.assess(cases.load_case("3d_unjammed")).dt_crit > rep.dt_crit
+
+
+def test_stability_includes_the_rolling_tangential_spring_of_static_friction():
+    # A sticking contact's tangential spring kt = k_base moves the contact point by translation
+    # and rolling: for two equal solid spheres 1/m* = 2/m + 2 r^2/I = 7/m, i.e. omega^2 = 3.5 x the
+    # normal spring's (2 k/m). Exact formula; it is the membrane scenes' limiting mode, and the
+    # time step at which the jammed probe never settled (1.67e-4 s) is refused.
+    p = cases.load_case("3d_membrane_jammed")
+    rep = stability.assess(p)
+    assert rep.limiting.name == "tangential"
+    k, m = p["contact_k_base"], p["bead_mass"]
+    normal = next(md for md in rep.modes if md.name == "contact")
+    assert rep.limiting.omega == pytest.approx(math.sqrt(3.5) * math.sqrt(2 * k / m), rel=1e-12)
+    assert normal.omega == pytest.approx(math.sqrt(2 * k / m), rel=1e-12)
+    zeta = p["contact_damping_tangential"] / (2 * math.sqrt(k * m / 7))
+    assert rep.dt_crit == pytest.approx(2 * (math.sqrt(1 + zeta ** 2) - zeta) / rep.limiting.omega, rel=1e-12)
+    with pytest.raises(stability.StabilityError, match="tangential spring"):
+        stability.check(cases.load_case("3d_membrane_jammed", {"dt": 1.67e-4}))
+    # the membrane cases refuse above 0.25 dt_crit (a packed sticking sleeve buzzes at 0.5)
+    assert rep.safety == 0.25 and rep.ok
+    with pytest.raises(stability.StabilityError, match="exceeds 0.25 x the critical step"):
+        stability.check(cases.load_case("3d_membrane_jammed", {"dt": 0.3 * rep.dt_crit}))
+    # without static friction (the report's scenes) there is no such mode
+    assert "tangential" not in [md.name for md in stability.assess(cases.load_case("3d_jammed")).modes]
