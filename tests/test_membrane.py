@@ -289,7 +289,7 @@ def test_membrane_stiffens_the_segment_in_the_experimental_band(tmp_path):
     # at v = 0, 0.5, 1, each with its F + dF twin: k_eff must rise monotonically with v and
     # k_eff(1)/k_eff(0) at the documented p_max = 800 Pa must lie in the experimental band 4-8x
     # (Wall et al. 2015: up to ~8x; hybrid jamming 5.5x). The band is the tolerance: the measured
-    # 5.08x moves with the packing and the loading path (docs/membrane.md, "Measured"), so a
+    # 5.09x moves with the packing and the loading path (docs/membrane.md, "Measured"), so a
     # tighter bound would test one packing's details, not the model.
     # Every bead stays inside the membrane in every frame: distance to the core polyline
     # <= R_m - r_b + 0.1 mm (the wall's overlap under the beads' load is ~1e-5 m).
@@ -315,7 +315,7 @@ def test_half_jammed_soft_half_carries_the_bare_moment(tmp_path):
     # proximal beads float (no gravity, no pressure), so nothing but the core crosses a cut
     # through the soft half and its moment there must be the tip load's, EI kappa = F (L - s):
     # a rotational anchor (nodes integrated without their contact torques) broke exactly this.
-    # Tolerance 1 % (measured: 0.12 %): the discrete curvature 2 tan(phi/2)/l against the moment,
+    # Tolerance 1 % (measured: 0.09 %): the discrete curvature 2 tan(phi/2)/l against the moment,
     # the sag's shortening of the lever arm (the tip moves 2 mm inward at most) and settling residue.
     # The jammed half carries the rest of the moment in its sleeve: its mean curvature must be
     # under a third of the soft half's (measured 0.25 against 2.29 1/m; the curvature figure).
