@@ -60,6 +60,7 @@ bench: setup build
 
 bench-tradeoff: setup build
 	$(PY) bench/tradeoff.py
+	$(PY) bench/tradeoff_ensemble.py
 	$(PY) bench/membrane_timestep.py
 
 clean:
