@@ -6,8 +6,10 @@
 // lies within reach + h of p (|mid - q| <= h), i.e. in p's cell or one of its 26
 // neighbours: the minimum over those candidates is the true minimum whenever it is
 // within reach. nearest() reports a miss (-1) otherwise, and the caller scans all
-// segments. Cost: O(n) to build, O(segments per cell) per query, against O(n) per
-// query for a scan. Pure C++, no LIGGGHTS includes.
+// segments. Each cell keeps the list of segments of its 3 x 3 x 3 neighbourhood (built
+// once per step, compressed rows), so a query reads one list: O(27 n) to build, O(that
+// list) per query (~7 segments for the scenes' cores), against O(n) per query for a
+// scan. Pure C++, no LIGGGHTS includes.
 #ifndef JAMROD_SEGMENT_GRID_H
 #define JAMROD_SEGMENT_GRID_H
 
@@ -65,11 +67,20 @@ class SegmentGrid {
         lo_[m] = std::min(lo_[m], x[3 * k + m]);
         hi[m] = std::max(hi[m], x[3 * k + m]);
       }
-    for (int k = 0; k + 1 < n; ++k) {
+    const int nseg = std::max(0, n - 1);
+    mid_.resize(3 * nseg);
+    half_.resize(nseg);
+    for (int k = 0; k < nseg; ++k) {
       double l2 = 0.0;
-      for (int m = 0; m < 3; ++m) l2 += (x[3 * k + 3 + m] - x[3 * k + m]) * (x[3 * k + 3 + m] - x[3 * k + m]);
-      h = std::max(h, 0.5 * std::sqrt(l2));
+      for (int m = 0; m < 3; ++m) {
+        const double dm = x[3 * k + 3 + m] - x[3 * k + m];
+        l2 += dm * dm;
+        mid_[3 * k + m] = x[3 * k + m] + 0.5 * dm;
+      }
+      half_[k] = 0.5 * std::sqrt(l2);
+      h = std::max(h, half_[k]);
     }
+    hmax_ = h;
     // Wider cells than needed when the box is large for the polyline (a coiled core):
     // at most ~8 cells per segment, so building stays O(n).
     double volume = 1.0;
@@ -81,55 +92,72 @@ class SegmentGrid {
       dims_[m] = (int)((hi[m] - lo_[m]) / cell_) + 2;
       ncells *= dims_[m];
     }
-    head_.assign(ncells, -1);
-    next_.assign(std::max(0, n - 1), -1);
-    for (int k = 0; k + 1 < n; ++k) {
-      double mid[3];
-      for (int m = 0; m < 3; ++m) mid[m] = 0.5 * (x[3 * k + m] + x[3 * k + 3 + m]);
-      const long c = cell_of(mid);
-      next_[k] = head_[c];
-      head_[c] = k;
+    // Candidate lists: segment k joins the list of every cell around its midpoint's cell.
+    std::vector<int> home(3 * nseg);
+    start_.assign(ncells + 1, 0);
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int k = 0; k < nseg; ++k) {
+        int *c = &home[3 * k];
+        if (pass == 0) cell_coords(&mid_[3 * k], c);
+        for (int i = std::max(0, c[0] - 1); i <= std::min(dims_[0] - 1, c[0] + 1); ++i)
+          for (int j = std::max(0, c[1] - 1); j <= std::min(dims_[1] - 1, c[1] + 1); ++j)
+            for (int l = std::max(0, c[2] - 1); l <= std::min(dims_[2] - 1, c[2] + 1); ++l) {
+              const long cell = ((long)i * dims_[1] + j) * dims_[2] + l;
+              if (pass == 0) ++start_[cell + 1];
+              else list_[fill_[cell]++] = k;
+            }
+      }
+      if (pass == 0) {
+        for (long c = 0; c < ncells; ++c) start_[c + 1] += start_[c];
+        list_.resize(start_[ncells]);
+        fill_.assign(start_.begin(), start_.end() - 1);
+      }
     }
   }
 
   // Nearest segment to p within reach: squared distance, or -1 when none is within reach.
+  // A candidate is skipped when it cannot be closer than the best so far
+  // (|p - mid| > best + half: an exact lower bound; a margin of 1e-12 cell keeps
+  // round-off from skipping a tie).
   double nearest(const double *p, int &kbest, double &tbest) const {
-    int ic[3];
+    long cell = 0;
     for (int m = 0; m < 3; ++m) {
       const double u = std::floor((p[m] - lo_[m]) / cell_);
       if (u < 0.0 || u >= dims_[m]) return -1.0;  // outside the grid: farther than reach from every segment
-      ic[m] = (int)u;
+      cell = cell * dims_[m] + (long)u;
     }
-    double d2best = 1e300;
+    double d2best = 1e300, dbest = 1e300;
     kbest = -1;
     tbest = 0.0;
-    for (int i = std::max(0, ic[0] - 1); i <= std::min(dims_[0] - 1, ic[0] + 1); ++i)
-      for (int j = std::max(0, ic[1] - 1); j <= std::min(dims_[1] - 1, ic[1] + 1); ++j)
-        for (int l = std::max(0, ic[2] - 1); l <= std::min(dims_[2] - 1, ic[2] + 1); ++l)
-          for (int k = head_[((long)i * dims_[1] + j) * dims_[2] + l]; k >= 0; k = next_[k]) {
-            double t;
-            const double d2 = nearest_on_segment(p, &x_[3 * k], &x_[3 * k + 3], t);
-            // ties to the lower index, as the scan's first strict minimum
-            if (d2 < d2best || (d2 == d2best && k < kbest)) {
-              d2best = d2;
-              kbest = k;
-              tbest = t;
-            }
-          }
+    for (int idx = start_[cell]; idx < start_[cell + 1]; ++idx) {
+      const int k = list_[idx];
+      const double *c = &mid_[3 * k];
+      const double dm2 = (p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) + (p[2] - c[2]) * (p[2] - c[2]);
+      const double bound = dbest + half_[k] + 1e-12 * cell_;
+      if (kbest >= 0 && dm2 > bound * bound) continue;
+      double t;
+      const double d2 = nearest_on_segment(p, &x_[3 * k], &x_[3 * k + 3], t);
+      // ties to the lower index, as the scan's first strict minimum
+      if (kbest < 0 || d2 < d2best || (d2 == d2best && k < kbest)) {
+        d2best = d2;
+        dbest = std::sqrt(d2);
+        kbest = k;
+        tbest = t;
+      }
+    }
     return (kbest >= 0 && d2best <= reach_ * reach_) ? d2best : -1.0;
   }
 
  private:
-  long cell_of(const double *p) const {
-    int ic[3];
+  void cell_coords(const double *p, int *ic) const {
     for (int m = 0; m < 3; ++m) ic[m] = std::min(dims_[m] - 1, std::max(0, (int)std::floor((p[m] - lo_[m]) / cell_)));
-    return ((long)ic[0] * dims_[1] + ic[1]) * dims_[2] + ic[2];
   }
 
   const double *x_ = nullptr;
-  double reach_ = 0.0, cell_ = 1.0, lo_[3] = {0, 0, 0};
+  double reach_ = 0.0, cell_ = 1.0, hmax_ = 0.0, lo_[3] = {0, 0, 0};
+  std::vector<double> mid_, half_;  // per segment: midpoint, half length
   int dims_[3] = {1, 1, 1};
-  std::vector<int> head_, next_;
+  std::vector<int> start_, fill_, list_;  // compressed rows: candidates of cell c are list_[start_[c] .. start_[c+1])
 };
 
 }  // namespace jamrod

@@ -1,5 +1,7 @@
 #include "vacuum_zones.h"
 
+#include <algorithm>
+
 #include <cstdio>
 #include <cstring>
 
@@ -13,6 +15,9 @@
 #include "variable.h"
 
 namespace jamrod {
+
+// Tolerance of a level variable's value around [0, 1] (absolute): round-off of the deck's formula.
+static const double LEVEL_ROUNDOFF = 1e-12;
 
 VacuumZones::VacuumZones(LAMMPS_NS::LAMMPS *lmp, const char *style_)
     : Pointers(lmp), style(style_), have_default(false), dynamic_tag(false) {
@@ -126,13 +131,15 @@ void VacuumZones::evaluate() {
       continue;
     }
     const double v = input->variable->compute_equal(s.ivar);
-    if (!(v >= 0.0 && v <= 1.0)) {
+    // A formula's round-off (a clamped ramp evaluates to 1 + 2e-16) is not a user error:
+    // within LEVEL_ROUNDOFF of [0, 1] the level is clamped, beyond it the run stops.
+    if (!(v >= -LEVEL_ROUNDOFF && v <= 1.0 + LEVEL_ROUNDOFF)) {
       char msg[512];
-      snprintf(msg, sizeof(msg), "%s: variable '%s' gives level %g at step " BIGINT_FORMAT ", outside [0, 1]",
+      snprintf(msg, sizeof(msg), "%s: variable '%s' gives level %.10g at step " BIGINT_FORMAT ", outside [0, 1]",
                style.c_str(), s.variable.c_str(), v, update->ntimestep);
       error->all(FLERR, msg);
     }
-    values[z] = v;
+    values[z] = std::min(1.0, std::max(0.0, v));
   }
 }
 

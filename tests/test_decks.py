@@ -72,7 +72,7 @@ def test_set_override_reaches_the_deck(tmp_path):
 
 def test_vacuum_ramp_renders_a_variable_level():
     text = decks.render_case(cases.load_case("3d_jammed", {"vacuum_ramp_time": 0.1}))
-    assert "variable vacuum_now equal v_vacuum_level*v_vacuum_ramp" in text
+    assert "variable vacuum_now equal ${vacuum_level}*0.5*(1.0+time/${vacuum_ramp_time}-abs(time/${vacuum_ramp_time}-1.0))" in text
     assert "level v_vacuum_now" in text
 
 

@@ -283,6 +283,18 @@ def test_variable_leaving_range_stops_the_run(run_deck):
     assert "variable 'ramp' gives level 1.2 at step 3, outside [0, 1]" in run.error
 
 
+def test_level_round_off_is_clamped_not_fatal(run_deck):
+    # The template's ramp, level x 0.5 (1 + t/T - |t/T - 1|), gives 1 + 2e-16 once t > T: round-off
+    # within 1e-12 of [0, 1] is clamped (the run goes on), 1e-9 beyond it still stops the run.
+    for excess, ok in ((2e-16, True), (1e-9, False)):
+        deck = error_deck("kbase 1000 gain 20 level v_ramp").replace(
+            "fix vac", f"variable ramp equal 1.0+{excess!r}*(step>=1)\nfix vac").replace("run 2", "run 4")
+        run = run_deck(deck, expect_ok=False)
+        assert (run.returncode == 0) == ok, run.error
+        if not ok:
+            assert "variable 'ramp' gives level 1.000000001 at step 1, outside [0, 1]" in run.error
+
+
 def test_wrong_pair_style(run_deck):
     run = run_deck(error_deck("kbase 1000 gain 20 level 0",
                               pair="pair_style gran model hooke/stiffness tangential history absolute_damping on"),
