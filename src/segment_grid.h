@@ -80,7 +80,6 @@ class SegmentGrid {
       half_[k] = 0.5 * std::sqrt(l2);
       h = std::max(h, half_[k]);
     }
-    hmax_ = h;
     // Wider cells than needed when the box is large for the polyline (a coiled core):
     // at most ~8 cells per segment, so building stays O(n).
     double volume = 1.0;
@@ -93,11 +92,11 @@ class SegmentGrid {
       ncells *= dims_[m];
     }
     // Candidate lists: segment k joins the list of every cell around its midpoint's cell.
-    std::vector<int> home(3 * nseg);
+    home_.resize(3 * nseg);
     start_.assign(ncells + 1, 0);
     for (int pass = 0; pass < 2; ++pass) {
       for (int k = 0; k < nseg; ++k) {
-        int *c = &home[3 * k];
+        int *c = &home_[3 * k];
         if (pass == 0) cell_coords(&mid_[3 * k], c);
         for (int i = std::max(0, c[0] - 1); i <= std::min(dims_[0] - 1, c[0] + 1); ++i)
           for (int j = std::max(0, c[1] - 1); j <= std::min(dims_[1] - 1, c[1] + 1); ++j)
@@ -154,9 +153,10 @@ class SegmentGrid {
   }
 
   const double *x_ = nullptr;
-  double reach_ = 0.0, cell_ = 1.0, hmax_ = 0.0, lo_[3] = {0, 0, 0};
+  double reach_ = 0.0, cell_ = 1.0, lo_[3] = {0, 0, 0};
   std::vector<double> mid_, half_;  // per segment: midpoint, half length
   int dims_[3] = {1, 1, 1};
+  std::vector<int> home_;                 // per segment: the cell of its midpoint
   std::vector<int> start_, fill_, list_;  // compressed rows: candidates of cell c are list_[start_[c] .. start_[c+1])
 };
 
