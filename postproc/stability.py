@@ -13,7 +13,8 @@ The scene's modes, each against its lightest mass:
 - tangential (static friction, ``contact_tangential = "history"``): the tangential
   spring kt = k_base of a sticking contact moves the contact point by translation and
   by rolling, so its mass is 1/m* = 1/m_i + 1/m_j + r_i^2/I_i + r_j^2/I_j
-  (I = 2/5 m r^2 for a bead; a core node adds translation only): for two beads
+  (I = 2/5 m r^2 for a sphere; a core node that is a cross-section adds translation
+  only, its spin being the rod's bending rate): for two beads
   omega^2 = 3.5 x that of the normal spring, the fastest mode of a packed frictional
   sleeve (3d_membrane_jammed: 5900 rad/s; at the step the membrane wall alone allowed,
   1.67e-4 s, the sleeve buzzed and never jammed: bench/membrane_timestep.py);
@@ -98,7 +99,8 @@ def modes(p: dict) -> list[Mode]:
 def _tangential_mode(p: dict, kt: float, m_b: float, m_n: float) -> Mode:
     """The sticking contact's tangential spring, translation plus rolling (module docstring)."""
     rolling = 2.5 / m_b if p["rotation"] else 0.0  # r^2 / I = 5 / (2 m) for a solid sphere
-    inverse = {"bead-bead": 2.0 / m_b + 2.0 * rolling, "bead-core": 1.0 / m_b + 1.0 / m_n + rolling}
+    core_rolling = 2.5 / m_n if p["rotation"] and p["core_nodes"] == "spheres" else 0.0
+    inverse = {"bead-bead": 2.0 / m_b + 2.0 * rolling, "bead-core": 1.0 / m_b + 1.0 / m_n + rolling + core_rolling}
     pair, inv = max(inverse.items(), key=lambda kv: kv[1])
     m_eff = 1.0 / inv
     return _mode("tangential", kt, m_eff, p["contact_damping_tangential"],
