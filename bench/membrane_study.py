@@ -5,13 +5,14 @@ figures and numbers the docs quote.
 
 1. the membrane vacuum sweep (decks/3d_membrane_sweep.toml, k_eff twin runs) -> sweep.csv;
 2. the half-jammed scene (decks/3d_membrane_half_jammed.toml) -> curvature with boundary;
-3. the scaling check: the jammed/unjammed ratio at the case's scale and with pressure,
-   contact and wall stiffness, core modulus and tip loads all x4 (statics are invariant under
-   that force scaling; the damping is not scaled, so the dynamics, and the settled state
-   reached through them, are a real test);
-4. the pressure scan at v = 1 (ratio vs p_max: the stick/slip threshold);
+3. the scaling check: the jammed/unjammed ratio at the case's scale and with every stress x4
+   (pressure, contact and wall stiffness, core modulus, tip loads; damping x2, times /2: an
+   exact similarity of m x'' = F(x, x'), see scaled()), run as its own simulations;
+4. the pressure scan at v = 1 beyond p_max (ratio against the pressure);
 5. the Newton law fitted to sweep.csv -> decks/membrane_law.json (used by `jamrod newton`
-   for membrane cases), and a Newton prediction of the jammed scene with its wall time.
+   for membrane cases), and Newton predictions of the jammed and half-jammed scenes.
+
+21 runs, ~4 min on 2 workers.
 
 Outputs: runs/membrane_study/ (runs), docs/figures/membrane/*.png, docs/membrane_results.json.
 --reuse skips runs whose folder already has a summary.json.
