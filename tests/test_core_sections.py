@@ -2,7 +2,7 @@
 
 A contact couple on a node must bend the rod, not vanish (a node integrated without its
 torques is a rotational anchor to the world: the jammed sleeve then carries bending moment
-out of the segment, docs/membrane.md "Core nodes"). References, independent of the kernels:
+out of the segment: docs/membrane.md, the `core_nodes` key). References, independent of the kernels:
 the force pair of each edge solved from its moment equation with numpy's least squares, the
 edges' rotation rate by central finite differences of their directions, the pair system's
 zero net force and its moment = the perpendicular couples (angular momentum balance), the
