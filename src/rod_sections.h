@@ -12,7 +12,7 @@
 // weights on both sides (a node's couple split equally over its edges, its spin
 // the equal-weight mean of their rates) the couple's power C.w equals the power
 // of the force pairs, sum g.(v_b - v_a): the transfer neither makes nor loses
-// energy (tests/test_chain_fix.py checks it in a run).
+// energy (tests/test_core_sections.py checks it on a run).
 //
 // Pure kernels, no LIGGGHTS includes (see rod_kernels.h for conventions).
 #ifndef JAMROD_ROD_SECTIONS_H
