@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import re
 
+import numpy as np
 import pytest
 
 from postproc import cases, decks, engine
@@ -99,6 +100,27 @@ def test_rendered_deck_runs_a_few_hundred_steps(name, run_deck):
 
 
 @pytest.mark.liggghts
+@pytest.mark.liggghts
+@pytest.mark.parametrize("name", ["2d_jammed", "3d_half_jammed"])
+def test_core_sections_compose_with_every_scene_block(name, run_deck):
+    # core_nodes = "sections" in scenes with the contact fix, the ground wall and (2-D) enforce2d:
+    # the chain fix must come after every fix that adds torques (it refuses otherwise) and the
+    # nodes' spin is set from their edges: in 2-D about z only (exactly), and not all zero.
+    _launcher_or_skip()
+    p = cases.load_case(name, {"core_nodes": "sections"})
+    text = decks.render_case(p).replace("dump.atoms id type x y z vx vy vz radius",
+                                        "dump.atoms id type x y z vx vy vz radius omegax omegay omegaz")
+    run = run_deck(text, variables={"steps": 300, "thermo_every": 100})
+    assert "Loop time" in run.log
+    from postproc import read_dump
+
+    traj = read_dump(run.path("dump.atoms")).select(type=1)
+    w = np.stack([traj["omegax"][-1], traj["omegay"][-1], traj["omegaz"][-1]], axis=-1)
+    assert np.abs(w).max() > 0.0
+    if p["dim"] == 2:
+        assert np.abs(w[:, :2]).max() == 0.0
+
+
 def test_var_override_reaches_the_run(run_deck):
     _launcher_or_skip()
     text = decks.render_case(cases.load_case("core_only"))
