@@ -199,19 +199,16 @@ def main(argv=None) -> int:
 
     from postproc import plots
 
-    analysis.analyze_run(OUT / "half")
-    analysis.analyze_run(OUT / "sweep_v0")
-    analysis.analyze_run(OUT / "sweep_v1")
-    import pandas as pd
+    for tag in ("half", "sweep_v0", "sweep_v1"):
+        analysis.analyze_run(OUT / tag)
+    profiles = {tag: analysis.final_curvature(OUT / tag) for tag in ("sweep_v0", "sweep_v1", "half")}
+    bx = base["vacuum_boundary_fraction"] * base["core_length"]
 
     fig, ax = plt.subplots(figsize=(6.5, 4))
     for tag, label in (("sweep_v0", "uniform v = 0"), ("sweep_v1", f"uniform v = 1 ({p_max:g} Pa)"),
                        ("half", "half jammed: x < L/2 v = 0, x >= L/2 v = 1")):
-        cv = pd.read_csv(OUT / tag / "curvature.csv")
-        cols = [c for c in cv.columns if c.startswith("s_")]
-        ax.plot([float(c[2:]) for c in cols], cv[cols].iloc[-1].to_numpy(), "o-", ms=3, label=label)
-    bx0 = base["vacuum_boundary_fraction"] * base["core_length"]
-    ax.axvline(bx0, color="k", ls="--", lw=1, label="soft/stiff boundary (params.json vacuum.boundary_x)")
+        ax.plot(*profiles[tag], "o-", ms=3, label=label)
+    ax.axvline(bx, color="k", ls="--", lw=1, label="soft/stiff boundary (params.json vacuum.boundary_x)")
     ax.set_xlabel("position along the core at rest, x (m)")
     ax.set_ylabel("curvature (1/m)")
     ax.set_title("Curvature along the core, final frame (membrane probe)")
@@ -224,13 +221,7 @@ def main(argv=None) -> int:
     plt.close(fig)
 
     cu = analysis.load_summary(OUT / "half")
-    import pandas as pd
-
-    curv = pd.read_csv(OUT / "half" / "curvature.csv")
-    cols = [c for c in curv.columns if c.startswith("s_")]
-    s_nodes = np.array([float(c[2:]) for c in cols])
-    kap = curv[cols].iloc[-1].to_numpy()
-    bx = base["vacuum_boundary_fraction"] * base["core_length"]
+    s_nodes, kap = profiles["half"]
     soft, stiff = kap[s_nodes < bx].mean(), kap[s_nodes >= bx].mean()
 
     results = {

@@ -328,6 +328,20 @@ def load_summary(run_dir, *, refresh: bool = False) -> dict:
     return _read_json(path, required=True)
 
 
+def final_curvature(run_dir) -> tuple[np.ndarray, np.ndarray]:
+    """(s_i, kappa_i) of curvature.csv's last frame: rest arc position (m) and curvature (1/m)
+    of every interior node (analyses the run first if the table is missing)."""
+    run_dir = _run_dir(run_dir)
+    path = run_dir / "curvature.csv"
+    if not path.is_file():
+        analyze_run(run_dir)
+    import pandas as pd
+
+    table = pd.read_csv(path)
+    cols = [c for c in table.columns if c.startswith("s_")]
+    return np.array([float(c[2:]) for c in cols]), table[cols].iloc[-1].to_numpy()
+
+
 def effective_stiffness(run_dir_low, run_dir_high) -> float:
     """k_eff = |F_y,high - F_y,low| / |tip_y_mean_last,high - tip_y_mean_last,low|, N/m.
 

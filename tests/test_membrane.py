@@ -324,13 +324,7 @@ def test_half_jammed_soft_half_carries_the_bare_moment(tmp_path):
     p = cases.load_case("3d_membrane_half_jammed")
     info = runner.run_case(p, run_dir=tmp_path / "half", quiet=True, plot=False)
     assert info["status"] == "ok"
-    analysis.analyze_run(tmp_path / "half")
-    import pandas as pd
-
-    curv = pd.read_csv(tmp_path / "half" / "curvature.csv")
-    cols = [c for c in curv.columns if c.startswith("s_")]
-    s_nodes = np.array([float(c[2:]) for c in cols])
-    kappa = curv[cols].iloc[-1].to_numpy()
+    s_nodes, kappa = analysis.final_curvature(tmp_path / "half")
     boundary = p["vacuum_boundary_x"]
     soft = s_nodes < boundary - p["rest_length"]  # the node next to the septum feels its disc
     bare = abs(p["tip_force"][1]) * (p["core_length"] - s_nodes) / p["bend_EI"]
