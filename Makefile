@@ -44,7 +44,7 @@ build/liggghts-jamrod: $(SOURCES) $(HEADERS) | apt
 	$(CXX) $(CXXFLAGS) -isystem $(LIGGGHTS_INC) -Isrc $(SOURCES) -o $@ -lliggghts
 
 decks: venv
-	$(PY) -m postproc render --all
+	$(VENV)/bin/jamrod render --all
 
 run-case: setup build
 	$(VENV)/bin/jamrod run $(CASE) --np $(NP)

@@ -28,7 +28,7 @@ TARGET_S = 60.0
 
 
 def _scene(name: str, out: str) -> dict:
-    from postproc import runner
+    from jamrod.run import runner
 
     t0 = time.time()
     info = runner.run_case(name, run_dir=Path(out) / name, quiet=True)
@@ -41,7 +41,8 @@ def main(argv=None) -> int:
     ap.add_argument("-j", "--jobs", type=int, default=2)
     ap.add_argument("--out", default=str(REPO / "bench" / "out" / "seed_set"))
     args = ap.parse_args(argv)
-    from postproc import engine, sweeps
+    from jamrod.run import engine
+    from jamrod.run import sweeps
 
     engine.find_launcher()
     out = Path(args.out)

@@ -3,13 +3,13 @@ figures and numbers the docs quote.
 
     .venv/bin/python bench/membrane_study.py [-j 2] [--reuse]
 
-1. the membrane vacuum sweep (decks/3d_membrane_sweep.toml, k_eff twin runs) -> sweep.csv;
-2. the half-jammed scene (decks/3d_membrane_half_jammed.toml) -> curvature with boundary;
+1. the membrane vacuum sweep (cases/3d_membrane_sweep.toml, k_eff twin runs) -> sweep.csv;
+2. the half-jammed scene (cases/3d_membrane_half_jammed.toml) -> curvature with boundary;
 3. the scaling check: the jammed/unjammed ratio at the case's scale and with every stress x4
    (pressure, contact and wall stiffness, core modulus, tip loads; damping x2, times /2: an
    exact similarity of m x'' = F(x, x'), see scaled()), run as its own simulations;
 4. the pressure scan at v = 1 beyond p_max (ratio against the pressure);
-5. the Newton law fitted to sweep.csv -> decks/membrane_law.json (used by `jamrod newton`
+5. the Newton law fitted to sweep.csv -> docs/membrane_law.json (used by `jamrod newton`
    for membrane cases), and Newton predictions of the jammed and half-jammed scenes.
 
 21 runs, ~4 min on 2 workers.

@@ -3,7 +3,7 @@
     .venv/bin/python bench/membrane_timestep.py [-j 2] [--reuse]
 
 Runs 3d_membrane_jammed (v = 1) and its F + dF twin at dt = f x dt_crit (dt_crit of the scene
-from postproc.stability: the rolling tangential spring of a sticking bead pair, 2.4e-4 s) for
+from jamrod.case.stability: the rolling tangential spring of a sticking bead pair, 2.4e-4 s) for
 f = 0.495 (the largest step jamrod accepts), 0.25, the case's own 0.106, 0.05 and the reference
 0.025. Prints, side by
 side, the tip deflection and k_eff of each against the reference, and the wall time.

@@ -32,7 +32,7 @@ def run(script: str, *args: str) -> None:
 def analysis_vs_simulation(out: Path) -> None:
     """jamrod analyze on the default 3-D case's run against that run's LIGGGHTS time."""
     from bench_postproc import time_analyze
-    from postproc import runner
+    from jamrod.run import runner
 
     print("\n===== analysis of 3d_half_jammed against its simulation", flush=True)
     run_dir = out / "3d_half_jammed"

@@ -6,12 +6,12 @@ rotation, 2-D vs 3-D, and the quasi-static Newton solver in place of dynamics.
 
 For each scene (3d_half_jammed: tip on the ground; 2d_jammed: tip hangs free) it runs
 
-- the time step dt = f x dt_crit (dt_crit: postproc.stability, the smallest of the contact,
+- the time step dt = f x dt_crit (dt_crit: jamrod.case.stability, the smallest of the contact,
   ground and chain limits of that discretisation) for f = 0.495 (the largest step jamrod
   accepts: 0.99 x its 0.5 safety), 0.25, 0.1, 0.05, 0.025 (1/20 of the limit);
 - n_core = 11, 21, 41, 81 with the same sleeve (sleeve_rings = 21: the same beads per length);
 - particle rotation on (nve/sphere) and off (nve), at every n_core and f;
-- the fidelity presets (postproc.cases.FIDELITY_PRESETS);
+- the fidelity presets (jamrod.case.cases.FIDELITY_PRESETS);
 - the Newton solver (postproc.newton) for the static equilibrium.
 
 The reference is the finest run: n_core = 81, f = 0.025, rotation on. Errors against it:

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from postproc import engine
+from jamrod.run import engine
 
 
 class DeckRun:

@@ -5,7 +5,8 @@ import math
 
 import pytest
 
-from postproc import cases, stability
+from jamrod.case import cases
+from jamrod.case import stability
 from postproc.errors import UserError
 
 NEWTON_KEYS = ["n_core", "core_length", "core_radius", "core_density", "core_youngs_modulus", "bend",
@@ -71,7 +72,7 @@ def test_broken_case_file_names_file_and_key(tmp_path, text, match):
     path = tmp_path / "broken.toml"
     path.write_text(text)
     # The base lookup is relative to the case file: give it the defaults.
-    (tmp_path / "defaults.toml").write_text((cases.DECKS_DIR / "defaults.toml").read_text())
+    (tmp_path / "defaults.toml").write_text((cases.CASES_DIR / "defaults.toml").read_text())
     with pytest.raises(UserError, match=match) as err:
         cases.load_case(path)
     assert "broken.toml" in str(err.value)

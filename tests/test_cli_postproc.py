@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from postproc.cli import main
+from jamrod.cli import main
 from test_analysis import core_frame, write_run
 
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -7,8 +7,10 @@ import re
 import numpy as np
 import pytest
 
-from postproc import cases, decks, engine
-from postproc.cli import main as cli_main
+from jamrod.case import cases
+from jamrod.deck import render as decks
+from jamrod.run import engine
+from jamrod.cli import main as cli_main
 
 SCENES = ["2d_unjammed", "2d_jammed", "3d_unjammed", "3d_jammed", "3d_half_jammed", "core_only"]
 PARAMS_KEYS = {"case", "dim", "n_core", "core_type", "bead_type", "kbond", "cbond", "bend_EI", "rest_length",

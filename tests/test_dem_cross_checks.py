@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from postproc import cases, read_dump, runner
+from postproc import read_dump
+from jamrod.case import cases
+from jamrod.run import runner
 from postproc.log import column, read_log
 from postproc.newton import solve
 from postproc.newton.case import problem_from_case

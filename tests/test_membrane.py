@@ -14,7 +14,10 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
-from postproc import analysis, cases, decks, read_dump
+from postproc import analysis, read_dump
+from jamrod import paths
+from jamrod.case import cases
+from jamrod.deck import render as decks
 from postproc.log import column, read_log
 
 from deckkit import atoms, bead_mass, header, materials, thermo
@@ -274,7 +277,7 @@ def test_both_models_compose_in_a_rendered_scene(tmp_path):
 
 def _probe(args):
     name, level, twin, out = args
-    from postproc import runner
+    from jamrod.run import runner
 
     p = cases.load_case(name, {"vacuum_level": level})
     if twin:
@@ -285,7 +288,7 @@ def _probe(args):
 
 
 def test_membrane_stiffens_the_segment_in_the_experimental_band(tmp_path):
-    # The real probe scene (decks/3d_membrane_unjammed.toml, 10 s simulated, 400000 steps each)
+    # The real probe scene (cases/3d_membrane_unjammed.toml, 10 s simulated, 400000 steps each)
     # at v = 0, 0.5, 1, each with its F + dF twin: k_eff must rise monotonically with v and
     # k_eff(1)/k_eff(0) at the documented p_max = 800 Pa must lie in the experimental band 4-8x
     # (Wall et al. 2015: up to ~8x; hybrid jamming 5.5x). The band is the tolerance: the measured
@@ -319,7 +322,7 @@ def test_half_jammed_soft_half_carries_the_bare_moment(tmp_path):
     # the sag's shortening of the lever arm (the tip moves 2 mm inward at most) and settling residue.
     # The jammed half carries the rest of the moment in its sleeve: its mean curvature must be
     # under a third of the soft half's (measured 0.25 against 2.29 1/m; the curvature figure).
-    from postproc import runner
+    from jamrod.run import runner
 
     p = cases.load_case("3d_membrane_half_jammed")
     info = runner.run_case(p, run_dir=tmp_path / "half", quiet=True, plot=False)
@@ -333,16 +336,16 @@ def test_half_jammed_soft_half_carries_the_bare_moment(tmp_path):
 
 
 def test_newton_uses_the_membrane_law_for_membrane_cases(tmp_path):
-    # `jamrod newton` on a membrane case takes decks/membrane_law.json (fitted by
+    # `jamrod newton` on a membrane case takes docs/membrane_law.json (fitted by
     # bench/membrane_study.py to the membrane sweep's tip deflections) and predicts the jammed
     # scene in milliseconds. Reference: the DEM tip of the same scene recorded with the law
     # (docs/membrane_results.json); tolerance: the fit's own largest relative error over the sweep.
     import json
 
-    from postproc.cli import main
+    from jamrod.cli import main
 
-    law = json.loads((cases.DECKS_DIR / "membrane_law.json").read_text())
-    results = json.loads((cases.DECKS_DIR.parent / "docs" / "membrane_results.json").read_text())
+    law = json.loads((paths.MEMBRANE_LAW).read_text())
+    results = json.loads((paths.REPO_ROOT / "docs" / "membrane_results.json").read_text())
     assert main(["newton", "3d_membrane_jammed", "-o", str(tmp_path)]) == 0
     out = json.loads((tmp_path / "newton.json").read_text())
     assert out["model"]["law"] == law["law"]

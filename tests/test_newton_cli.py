@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from postproc.cli import main
+from jamrod.cli import main
 from postproc.newton import Rod, solve
 
 
@@ -69,16 +69,3 @@ def test_calibrate_cli_fits_and_writes_the_law(tmp_path, capsys):
     assert main(["newton", "core_only", "--set", "n_core=11", "--law", str(law), "-o", str(out)]) == 0
     assert json.loads((out / "newton.json").read_text())["model"]["law"]["gain"] == pytest.approx(8.0, rel=1e-5)
     assert main(["calibrate", str(tmp_path / "none.csv")]) == 1
-
-
-def test_toml_fallback_reader_builds_the_same_problem():
-    # the adapter used when postproc.cases is missing must read the same keys as load_case
-    from postproc.cases import load_case
-    from postproc.cli.newton import _read_case_toml
-    from postproc.newton.case import problem_from_case
-
-    for case in ("core_only", "3d_half_jammed", "2d_jammed"):
-        a = problem_from_case(load_case(case, {"n_core": 11}))
-        b = problem_from_case(_read_case_toml(case, {"n_core": 11}))
-        assert a.info == b.info
-        assert a.kwargs["gravity"] == b.kwargs["gravity"] and a.kwargs["tip_force"] == b.kwargs["tip_force"]

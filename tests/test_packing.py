@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from postproc import cases, packing
+from jamrod.case import cases
+from jamrod.case import packing
 
 
 @pytest.mark.parametrize("name", ["3d_unjammed", "2d_unjammed"])

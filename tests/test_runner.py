@@ -7,8 +7,11 @@ import math
 
 import pytest
 
-from postproc import cases, engine, runner, sweeps
-from postproc.cli import main as cli_main
+from jamrod.case import cases
+from jamrod.run import engine
+from jamrod.run import runner
+from jamrod.run import sweeps
+from jamrod.cli import main as cli_main
 
 
 @pytest.fixture
@@ -63,8 +66,8 @@ def test_force_passes_jamrod_check_then_engine_refuses(tmp_path, launcher_or_ski
 def test_cli_broken_case_is_one_clear_line(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
     bad.write_text('base = "3d_jammed"\nfriction = "high"\n')
-    (tmp_path / "3d_jammed.toml").write_text((cases.DECKS_DIR / "3d_jammed.toml").read_text())
-    (tmp_path / "defaults.toml").write_text((cases.DECKS_DIR / "defaults.toml").read_text())
+    (tmp_path / "3d_jammed.toml").write_text((cases.CASES_DIR / "3d_jammed.toml").read_text())
+    (tmp_path / "defaults.toml").write_text((cases.CASES_DIR / "defaults.toml").read_text())
     assert cli_main(["run", str(bad), "-o", str(tmp_path / "r")]) == 1
     err = capsys.readouterr().err
     assert "bad.toml" in err and "'friction'" in err and "must be a number" in err

@@ -19,7 +19,8 @@ import re
 import numpy as np
 import pytest
 
-from postproc import read_dump, runner
+from postproc import read_dump
+from jamrod.run import runner
 from postproc.log import column, read_log
 
 from deckkit import atom, bead_mass, critical_dt, header, materials, thermo
@@ -147,7 +148,7 @@ def _frames_finite(run_dir) -> tuple[int, np.ndarray, np.ndarray]:
 
 @pytest.mark.parametrize("name,case,overrides,force,expected", EXTREMES, ids=[e[0] for e in EXTREMES])
 def test_extreme_scene_completes_bounded_or_stops_clearly(tmp_path, name, case, overrides, force, expected):
-    from postproc import cases
+    from jamrod.case import cases
 
     p = cases.load_case(case, overrides)
     steps = max(STEPS, 2 * p["dump_every"] + 1)  # at least 3 dump frames, even at a small preset dt
@@ -189,7 +190,8 @@ def test_fidelity_fast_makes_the_1GPa_core_stable_automatically():
     # The chain's own limit binds at 1 GPa (zig-zag mode, dt_crit = 5.9e-6 s at 21 nodes, far below
     # the contact's 2.65e-4 s): stability.py refuses dt = 5e-5 s naming both numbers, and a fidelity
     # preset picks dt as a fraction of exactly that limit.
-    from postproc import cases, stability
+    from jamrod.case import cases
+    from jamrod.case import stability
 
     p = cases.load_case("3d_jammed", {"core_youngs_modulus": 1.0e9})
     rep = stability.assess(p)
@@ -248,7 +250,8 @@ def test_fidelity_presets_resolve_from_the_scene_limit():
     # Each preset: its n_core, the case's sleeve kept (21 rings x 6 = 126 beads whatever n_core),
     # dt = its fraction (capped at 0.99 x the refusal thresholds) of the scene's dt_crit, which
     # the stability check then accepts; a preset with an explicit dt or n_core is refused.
-    from postproc import cases, stability
+    from jamrod.case import cases
+    from jamrod.case import stability
     from postproc.errors import UserError
 
     for name, preset in cases.FIDELITY_PRESETS.items():

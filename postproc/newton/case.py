@@ -1,4 +1,4 @@
-"""Build a Newton problem from a resolved case (``postproc.cases.load_case``).
+"""Build a Newton problem from a resolved case (``jamrod.case.cases.load_case``).
 
 The Newton rod copies the DEM core's discretisation node for node: ``n_core`` nodes
 at x_k = k dx_dem, dx_dem = core_length / (n_core - 1) (``packing.core_positions``),

@@ -1,8 +1,8 @@
 """Case files: the parameters of one scene, read, checked and resolved to SI units.
 
-A case file is TOML in ``decks/`` (``decks/<name>.toml``) with flat keys, one per
+A case file is TOML in ``cases/`` (``cases/<name>.toml``) with flat keys, one per
 parameter, every one with its unit in a comment. ``base = "other_case"`` inherits
-another case's values (``decks/defaults.toml`` is the root of every case), so a
+another case's values (``cases/defaults.toml`` is the root of every case), so a
 case file states only what makes its scene different.
 
 ``load_case(name_or_path, overrides)`` returns a flat dict of resolved parameters
@@ -26,9 +26,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .errors import UserError
+from postproc.errors import UserError
 
-DECKS_DIR = Path(__file__).resolve().parent.parent / "decks"
+from ..paths import CASES_DIR
+
 DEFAULTS = "defaults"
 
 CORE_TYPE = 1
@@ -134,22 +135,22 @@ META_KEYS = {"base"}
 
 
 def case_path(name_or_path: str | Path) -> Path:
-    """decks/<name>.toml for a bare name, else the path itself; UserError if missing."""
+    """cases/<name>.toml for a bare name, else the path itself; UserError if missing."""
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.parent != Path("."):
         path = p
     else:
-        path = DECKS_DIR / f"{p}.toml"
+        path = CASES_DIR / f"{p}.toml"
     if not path.is_file():
         known = ", ".join(sorted(list_cases())) or "none"
-        raise UserError(f"case file {path} not found (cases in {DECKS_DIR}: {known})")
+        raise UserError(f"case file {path} not found (cases in {CASES_DIR}: {known})")
     return path
 
 
-def list_cases(decks_dir: Path = DECKS_DIR) -> list[str]:
-    """Names of the case files in decks/ (sweep files and defaults excluded)."""
+def list_cases(cases_dir: Path = CASES_DIR) -> list[str]:
+    """Names of the case files in cases/ (sweep files and defaults excluded)."""
     names = []
-    for p in sorted(Path(decks_dir).glob("*.toml")):
+    for p in sorted(Path(cases_dir).glob("*.toml")):
         if p.stem == DEFAULTS:
             continue
         try:
@@ -272,7 +273,7 @@ def load_case(name_or_path: str | Path, overrides: dict | None = None) -> dict:
 
 
 # Fidelity presets (docs/tradeoff.md, measured by bench/tradeoff.py): core nodes and the
-# time step as a fraction of the scene's critical step (postproc.stability, the smallest of
+# time step as a fraction of the scene's critical step (jamrod.case.stability, the smallest of
 # contact, ground and chain limits), so a preset stays stable whatever the stiffnesses.
 # The sleeve is kept: its rings stay those of the case (sleeve_rings = the case's n_core).
 # Measured (docs/tradeoff.md): below the refusal limit the time step hardly matters (errors of

@@ -3,7 +3,7 @@
     jamrod render CASE [--set key=value]... [-o DIR]
     jamrod render --all            re-render every checked-in deck in decks/<case>/
 
-CASE is a name in decks/ (decks/CASE.toml) or a path to a case file; a sweep
+CASE is a name in cases/ (cases/CASE.toml) or a path to a case file; a sweep
 file renders one deck per sweep run under DIR. Without -o, a case renders into
 decks/<case>/ when there are no --set overrides, else into ./<case>/.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("case", nargs="?", help="case name (decks/NAME.toml), case file or sweep file")
+    parser.add_argument("case", nargs="?", help="case name (cases/NAME.toml), case file or sweep file")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a case key (TOML value syntax), repeatable")
     parser.add_argument("-o", "--output", metavar="DIR", help="folder to write in.deck and params.json into")
@@ -21,8 +21,10 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from pathlib import Path
 
-    from .. import cases, decks, sweeps
-    from ..errors import UserError
+    from ..case import cases
+    from ..deck import render as decks
+    from ..run import sweeps
+    from postproc.errors import UserError
 
     if args.all:
         if args.case or args.overrides or args.output:

@@ -10,14 +10,14 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from .errors import UserError
+from postproc.errors import UserError
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
+from ..paths import LAUNCHER, REPO_ROOT
 
 
 def find_launcher() -> Path:
     """Path of build/liggghts-jamrod ($JAMROD_LAUNCHER overrides); UserError if it is not built."""
-    path = Path(os.environ.get("JAMROD_LAUNCHER", REPO_ROOT / "build" / "liggghts-jamrod"))
+    path = Path(os.environ.get("JAMROD_LAUNCHER", LAUNCHER))
     if not path.is_file():
         raise UserError(f"launcher {path} not found: run `make build` first")
     return path

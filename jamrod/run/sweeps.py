@@ -1,6 +1,6 @@
 """Sweeps: a family of runs of one case over a swept key, run in parallel, aggregated.
 
-A sweep file (``decks/3d_vacuum_sweep.toml``)::
+A sweep file (``cases/3d_vacuum_sweep.toml``)::
 
     sweep = "vacuum_level"          # the swept case key
     base = "3d_unjammed"            # the case every point starts from
@@ -35,8 +35,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import cases
-from .errors import UserError
+from ..case import cases
+from postproc.errors import UserError
 
 DEFAULT_KEY = "vacuum_level"
 DEFAULT_VALUES = [round(0.1 * i, 10) for i in range(11)]
@@ -55,7 +55,7 @@ class SweepPoint:
 
 def _sweep_path(name_or_path) -> Path | None:
     p = Path(name_or_path)
-    path = p if (p.suffix == ".toml" or p.parent != Path(".")) else cases.DECKS_DIR / f"{p}.toml"
+    path = p if (p.suffix == ".toml" or p.parent != Path(".")) else cases.CASES_DIR / f"{p}.toml"
     return path if path.is_file() else None
 
 

@@ -3,11 +3,11 @@
     jamrod newton CASE [--set key=value]... [--nodes N] [--law law.json] [--json]
                        [--run RUN_DIR] [-o OUT_DIR]
 
-CASE is a case name (decks/<case>.toml) or a path. The core is the case's rod
+CASE is a case name (cases/<case>.toml) or a path. The core is the case's rod
 (same nodes and spacing as the DEM, clamp at the midpoint of the held first edge),
 loaded by gravity, the tip force and, with a sleeve, the beads' weight; its
 stiffness follows the effective-stiffness law at the case's vacuum levels
-(default gain = the case's vacuum_gain; membrane cases: decks/membrane_law.json, fitted to the
+(default gain = the case's vacuum_gain; membrane cases: docs/membrane_law.json, fitted to the
 membrane sweep; `jamrod calibrate` fits one). Writes
 OUT_DIR/newton.json and OUT_DIR/newton.png (default OUT_DIR: RUN_DIR, else
 runs/<case>). With --run, the DEM core's final frame (RUN_DIR/dump.atoms, core
@@ -17,14 +17,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-
 # The stiffness law fitted to the membrane vacuum sweep (`jamrod calibrate
-# runs/3d_membrane_sweep/sweep.csv -o decks/membrane_law.json`): the default for membrane cases.
-MEMBRANE_LAW = Path(__file__).resolve().parents[2] / "decks" / "membrane_law.json"
+# runs/3d_membrane_sweep/sweep.csv -o docs/membrane_law.json`): the default for membrane cases.
+from ..paths import MEMBRANE_LAW
 
 
 def add_arguments(parser):
-    parser.add_argument("case", metavar="CASE", help="case name (decks/<case>.toml) or path to a case file")
+    parser.add_argument("case", metavar="CASE", help="case name (cases/<case>.toml) or path to a case file")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override a case key (TOML value syntax), repeatable")
     parser.add_argument("--nodes", type=int, default=None, help="node count of the Newton rod (default: n_core)")
@@ -36,69 +35,21 @@ def add_arguments(parser):
 
 
 def load_case_params(case: str, overrides: dict) -> dict:
-    """Resolved case parameters: ``postproc.cases.load_case`` when present, else the TOML itself.
+    """The resolved case (``jamrod.case.cases.load_case``): schema-checked, SI units."""
+    from ..case.cases import load_case
 
-    The fallback reads decks/<case>.toml (and its ``base`` chain) with tomllib and
-    merges the overrides; no schema check.
-    """
-    try:
-        from ..cases import load_case
-    except ImportError:  # pragma: no cover - the cases module exists in this tree
-        return _read_case_toml(case, overrides)
     return load_case(case, overrides)
-
-
-def _read_case_toml(case: str, overrides: dict) -> dict:
-    import tomllib
-
-    from ..errors import UserError
-
-    decks = Path(__file__).resolve().parents[2] / "decks"
-    path = Path(case) if case.endswith(".toml") else decks / f"{case}.toml"
-
-    def chain(p: Path, depth=0) -> dict:
-        if not p.is_file():
-            raise UserError(f"case file {p} not found")
-        data = tomllib.loads(p.read_text())
-        base = data.pop("base", None if p.stem == "defaults" else "defaults")
-        out = chain(p.parent / f"{base}.toml", depth + 1) if base and depth < 20 and (p.parent / f"{base}.toml").is_file() else {}
-        out.update(data)
-        return out
-
-    p = chain(path)
-    p.update(overrides)
-    p["case"] = path.stem
-    if not p.get("ground", True):
-        p["ground_y"] = None
-    return p
-
-
-def _parse_sets(items) -> dict:
-    import tomllib
-
-    from ..errors import UserError
-
-    out = {}
-    for text in items:
-        if "=" not in text:
-            raise UserError(f"--set {text!r}: expected key=value")
-        key, raw = (s.strip() for s in text.split("=", 1))
-        try:
-            out[key] = tomllib.loads(f"v = {raw}")["v"]
-        except tomllib.TOMLDecodeError:
-            out[key] = raw
-    return out
 
 
 def _dem_core(run_dir: Path):
     """Final-frame DEM core positions ``(n, 3)`` and first-frame ones, or (None, None, message)."""
-    from ..errors import UserError
+    from postproc.errors import UserError
 
     dump = next((run_dir / n for n in ("dump.atoms", "dump.atoms.gz") if (run_dir / n).is_file()), None)
     if dump is None:
         return None, None, f"no dump.atoms in {run_dir}: overlay skipped"
     try:
-        from .. import read_dump
+        from postproc import read_dump
     except ImportError:
         return None, None, "postproc.read_dump is not available: overlay skipped"
     try:
@@ -138,11 +89,13 @@ def run(args) -> int:
 
     import numpy as np
 
-    from ..errors import UserError
-    from ..newton import ConvergenceError, StiffnessLaw, solve
-    from ..newton.case import problem_from_case
+    from postproc.errors import UserError
+    from postproc.newton import ConvergenceError, StiffnessLaw, solve
+    from postproc.newton.case import problem_from_case
 
-    params = load_case_params(args.case, _parse_sets(args.set))
+    from ..case.cases import parse_override
+
+    params = load_case_params(args.case, dict(parse_override(t) for t in args.set))
     law = None
     if args.law:
         try:

@@ -47,8 +47,8 @@ def table(summaries) -> str:
 def run(args) -> int:
     from pathlib import Path
 
-    from ..analysis import effective_stiffness, load_summary
-    from ..errors import UserError
+    from postproc.analysis import effective_stiffness, load_summary
+    from postproc.errors import UserError
 
     summaries = [load_summary(d) for d in args.run_dirs]
     print(table(summaries))
@@ -58,7 +58,7 @@ def run(args) -> int:
         k = effective_stiffness(*args.run_dirs)
         print(f"k_eff = {k:.6g} N/m")
     if not args.no_plots:
-        from ..plots import plot_compare
+        from postproc.plots import plot_compare
 
         out = Path(args.out) if args.out else Path(args.run_dirs[0]).resolve().parent / "compare"
         for path in plot_compare(args.run_dirs, out):

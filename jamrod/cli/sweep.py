@@ -12,7 +12,7 @@ from __future__ import annotations
 
 def add_arguments(parser) -> None:
     parser.add_argument("sweep", metavar="CASE_OR_SWEEPFILE",
-                        help="sweep file (decks/NAME.toml with a 'sweep' key) or a case (vacuum sweep of it)")
+                        help="sweep file (cases/NAME.toml with a 'sweep' key) or a case (vacuum sweep of it)")
     parser.add_argument("-j", "--jobs", type=int, default=1, help="runs at a time (worker processes)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a case key for every point, repeatable")
@@ -21,8 +21,9 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from .. import cases, sweeps
-    from ..errors import UserError
+    from ..case import cases
+    from ..run import sweeps
+    from postproc.errors import UserError
 
     if args.jobs < 1:
         raise UserError(f"-j {args.jobs}: need at least 1")

@@ -16,7 +16,7 @@ def add_arguments(parser):
 def run(args) -> int:
     from pathlib import Path
 
-    from ..plots import plot_run
+    from postproc.plots import plot_run
 
     for d in args.run_dirs:
         out = None

@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from .errors import UserError
+from postproc.errors import UserError
 
 
 class StabilityError(UserError):

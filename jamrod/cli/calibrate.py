@@ -24,8 +24,8 @@ def run(args) -> int:
     import json
     from pathlib import Path
 
-    from ..errors import UserError
-    from ..newton.stiffness_law import fit_law
+    from postproc.errors import UserError
+    from postproc.newton.stiffness_law import fit_law
 
     path = Path(args.csv)
     if not path.is_file():

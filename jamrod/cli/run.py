@@ -3,14 +3,14 @@
     jamrod run CASE [--set key=value]... [--np N] [--force] [-o RUN_DIR]
 
 Before running, the time step is checked against the scene's critical step
-(postproc/stability.py); --force runs anyway. An existing run folder is renamed
+(jamrod/case/stability.py); --force runs anyway. An existing run folder is renamed
 <folder>.<timestamp>, never overwritten. Exit code 0 only when the run is ok.
 """
 from __future__ import annotations
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("case", help="case name (decks/NAME.toml) or case file")
+    parser.add_argument("case", help="case name (cases/NAME.toml) or case file")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a case key (TOML value syntax), repeatable")
     parser.add_argument("--np", type=int, default=1, help="MPI ranks (mpirun -np N)")
@@ -21,8 +21,9 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from .. import cases, runner
-    from ..errors import UserError
+    from ..case import cases
+    from ..run import runner
+    from postproc.errors import UserError
 
     if args.np < 1:
         raise UserError(f"--np {args.np}: need at least 1 rank")

@@ -1,6 +1,6 @@
 """Rendering case files into LIGGGHTS decks (templates/scene.j2 and its blocks).
 
-``render_case(p)`` turns a resolved case dict (``postproc.cases.load_case``) into
+``render_case(p)`` turns a resolved case dict (``jamrod.case.cases.load_case``) into
 the deck text; ``write_case(p, out_dir)`` writes ``in.deck`` and ``params.json``
 there. The checked-in decks live in ``decks/<case>/`` and are re-made by
 ``render_all()`` (``jamrod render --all``, ``make decks``); a test fails when one
@@ -15,10 +15,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from . import cases, packing
-from .errors import UserError
+from ..case import cases, packing
+from postproc.errors import UserError
 
-TEMPLATES_DIR = Path(__file__).resolve().parent.parent / "templates"
+from ..paths import DECKS_DIR, TEMPLATES_DIR
 SCENE_TEMPLATE = "scene.j2"
 
 
@@ -112,7 +112,7 @@ def write_case(p: dict, out_dir: Path | str) -> Path:
 
 
 def checked_in_dir(name: str) -> Path:
-    return cases.DECKS_DIR / name
+    return DECKS_DIR / name
 
 
 def render_all(decks_dir: Path | None = None) -> list[Path]:
@@ -120,5 +120,5 @@ def render_all(decks_dir: Path | None = None) -> list[Path]:
     written = []
     for name in cases.list_cases():
         p = cases.load_case(name)
-        written.append(write_case(p, (decks_dir or cases.DECKS_DIR) / name))
+        written.append(write_case(p, (decks_dir or DECKS_DIR) / name))
     return written

@@ -1,6 +1,6 @@
 """The `jamrod` command line: one module per subcommand (ASE style).
 
-Each module ``postproc.cli.<name>`` has a docstring whose first line is its
+Each module ``jamrod.cli.<name>`` has a docstring whose first line is its
 help text, ``add_arguments(parser)`` and ``run(args) -> int``. Modules are
 imported only when their subcommand runs, so ``jamrod --help`` stays fast.
 
@@ -15,14 +15,14 @@ import importlib
 import sys
 
 SUBCOMMANDS = [
-    ("render", "postproc.cli.render"),
-    ("run", "postproc.cli.run"),
-    ("sweep", "postproc.cli.sweep"),
-    ("analyze", "postproc.cli.analyze"),
-    ("plot", "postproc.cli.plot"),
-    ("compare", "postproc.cli.compare"),
-    ("newton", "postproc.cli.newton"),
-    ("calibrate", "postproc.cli.calibrate"),
+    ("render", "jamrod.cli.render"),
+    ("run", "jamrod.cli.run"),
+    ("sweep", "jamrod.cli.sweep"),
+    ("analyze", "jamrod.cli.analyze"),
+    ("plot", "jamrod.cli.plot"),
+    ("compare", "jamrod.cli.compare"),
+    ("newton", "jamrod.cli.newton"),
+    ("calibrate", "jamrod.cli.calibrate"),
 ]
 
 # One-line help for --help without importing every module.
@@ -48,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ..errors import UserError
+    from postproc.errors import UserError
 
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()

@@ -27,10 +27,12 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from . import cases, decks, engine, stability
-from .errors import UserError
+from ..case import cases, stability
+from ..deck import render as decks
+from . import engine
+from postproc.errors import UserError
 
-RUNS_DIR = engine.REPO_ROOT / "runs"
+from ..paths import RUNS_DIR
 LOG = "log.liggghts"
 
 
@@ -277,7 +279,7 @@ def _finish(run_dir: Path, info: dict, analyze: bool, plot: bool, say) -> None:
     summary_done = False
     if analyze and info["status"] == "ok":
         try:
-            from . import analysis  # written by the analysis engineer
+            from postproc import analysis
         except ImportError as exc:
             info["analysis"] = f"unavailable: {exc}"
         else:
@@ -293,7 +295,7 @@ def _finish(run_dir: Path, info: dict, analyze: bool, plot: bool, say) -> None:
     figures_note = ""
     if plot and info["status"] == "ok":
         try:
-            from . import plots
+            from postproc import plots
         except ImportError:
             figures_note = f"figures: not drawn (postproc.plots missing); later: jamrod plot {run_dir}"
         else:

@@ -20,7 +20,7 @@ def _fmt(v, spec=".4g"):
 def run(args) -> int:
     import json
 
-    from ..analysis import analyze_run
+    from postproc.analysis import analyze_run
 
     worst = 0
     for d in args.run_dirs:
