@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import names
 from .errors import UserError
 
 DUMP_NAMES = ("dump.atoms", "dump.atoms.gz")
@@ -66,8 +67,8 @@ def load_params(run_dir) -> dict:
     """params.json of a run folder (required), with defaults for the optional keys."""
     run_dir = _run_dir(run_dir)
     params = _read_json(run_dir / "params.json", required=True)
-    params.setdefault("core_type", 1)
-    params.setdefault("bead_type", 2)
+    params.setdefault("core_type", names.CORE_TYPE)
+    params.setdefault("bead_type", names.BEAD_TYPE)
     params.setdefault("bend_EI", 0.0)
     params.setdefault("case", run_dir.name)
     return params
@@ -130,18 +131,10 @@ def _nanstat(fn, a):
 
 # ---------------------------------------------------------------------------- thermo
 def thermo_table(log_path: Path):
-    """All thermo rows of a log as one DataFrame, one row per step (a repeated step keeps its last row)."""
-    import pandas as pd
+    """All thermo rows of a log as one DataFrame, one row per step (``postproc.log.thermo``)."""
+    from .log import thermo
 
-    from .log import read_log
-
-    tables = read_log(log_path)
-    if not tables:
-        return pd.DataFrame()
-    df = pd.concat(tables, ignore_index=True, sort=False)
-    if "Step" in df.columns:
-        df = df.drop_duplicates("Step", keep="last").sort_values("Step").reset_index(drop=True)
-    return df
+    return thermo(log_path)
 
 
 def _on_steps(df, keyword: str, steps: np.ndarray) -> np.ndarray:
@@ -263,7 +256,9 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
         from .log import column
 
         fix = {}
-        for key, kw in (("stretch", "f_core[1]"), ("bend", "f_core[2]"), ("total", "f_core")):
+        chain = names.CHAIN_FIX
+        for key, kw in (("stretch", names.fix_output(chain, 1)), ("bend", names.fix_output(chain, 2)),
+                        ("total", names.fix_output(chain))):
             c = column(thermo, kw) if len(thermo) else None
             fix[key] = _finite(c.iloc[-1]) if c is not None and len(c) else None
         if any(v is not None for v in fix.values()):
@@ -271,7 +266,7 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
             summary["bond_energy_fix"] = fix
     else:
         summary["notes"].append(f"no {LOG_NAME}: no contact energy")
-    contact = _on_steps(thermo, "f_vac", steps)
+    contact = _on_steps(thermo, names.fix_output(names.CONTACT_FIX), steps)
     summary["contact_energy_final"] = _finite(contact[-1])
 
     if n_core >= 3:
@@ -316,7 +311,9 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
+    from .jsonio import write_json
+
+    write_json(path, data)
 
 
 def load_summary(run_dir, *, refresh: bool = False) -> dict:

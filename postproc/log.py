@@ -92,11 +92,37 @@ def column(df, keyword: str):
     return None
 
 
-def thermo(path) -> "object":
-    """All thermo tables of a log concatenated into one DataFrame (rows of repeated steps kept)."""
+def thermo(path):
+    """All thermo rows of a log as one DataFrame, one row per step, in step order.
+
+    A step printed twice (the last row of one ``run`` and the first of the next) keeps its
+    last row. An empty DataFrame when the log has no table (or does not exist yet, while a
+    run starts).
+    """
     import pandas as pd
 
+    path = Path(path)
+    if not path.is_file():
+        return pd.DataFrame()
     tables = read_log(path)
     if not tables:
         return pd.DataFrame()
-    return pd.concat(tables, ignore_index=True, sort=False)
+    df = pd.concat(tables, ignore_index=True, sort=False)
+    if "Step" in df.columns:
+        df = df.drop_duplicates("Step", keep="last").sort_values("Step").reset_index(drop=True)
+    return df
+
+
+def loop_time(path) -> float | None:
+    """Wall time of the time-step loops (s): the sum of the log's ``Loop time of T`` lines; None if none."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    total = None
+    for line in path.read_text(errors="replace").splitlines():
+        if line.startswith("Loop time of "):
+            try:
+                total = (total or 0.0) + float(line.split()[3])
+            except (IndexError, ValueError):
+                pass
+    return total

@@ -13,7 +13,7 @@ from jamrod.run import engine
 from jamrod.cli import main as cli_main
 
 SCENES = ["2d_unjammed", "2d_jammed", "3d_unjammed", "3d_jammed", "3d_half_jammed", "core_only"]
-PARAMS_KEYS = {"case", "dim", "n_core", "core_type", "bead_type", "kbond", "cbond", "bend_EI", "rest_length",
+PARAMS_KEYS = {"case", "dim", "n_core", "core_type", "bead_type", "kbond", "bend_EI", "rest_length",
                "core_length", "core_radius", "bead_radius", "dt", "steps", "dump_every", "tip_force", "vacuum",
                "ground_y"}
 VACUUM_KEYS = {"model", "level", "profile", "level_proximal", "level_distal", "boundary_x"}

@@ -21,6 +21,7 @@ import pytest
 
 from postproc import read_dump
 from jamrod.run import runner
+from postproc import log
 from postproc.log import column, read_log
 
 from deckkit import atom, bead_mass, critical_dt, header, materials, thermo
@@ -163,8 +164,7 @@ def test_extreme_scene_completes_bounded_or_stops_clearly(tmp_path, name, case, 
         # Energy: kinetic energy never exceeds the work the loads can do (initial elastic energy
         # is zero: no overlaps, straight rod; every dashpot dissipates) -- an independent physical
         # bound, 10x tighter than the guard's ke_max.
-        cols, rows = runner.read_thermo(tmp_path / name / "log.liggghts")
-        ke = np.array(rows)[:, cols.index("KinEng")]
+        ke = log.thermo(tmp_path / name / "log.liggghts")["KinEng"].to_numpy()
         assert ke.max() <= p["guard_load_work"], f"kinetic energy {ke.max():.3g} J above the loads' work"
         n, x0, x1 = _frames_finite(tmp_path / name)
         assert n >= 2

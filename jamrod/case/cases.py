@@ -5,24 +5,20 @@ parameter, every one with its unit in a comment. ``base = "other_case"`` inherit
 another case's values (``cases/defaults.toml`` is the root of every case), so a
 case file states only what makes its scene different.
 
-``load_case(name_or_path, overrides)`` returns a flat dict of resolved parameters
-(SI units) that the templates, the runner, the stability check and the Newton
-solver all read. The schema below is the single list of allowed keys: a
-misspelt key, a wrong type or a value out of range raises ``UserError`` naming
-the file, the key and the problem.
-
-Resolved keys added on top of the file's (derived, never set in a file):
-``case``, ``source`` (path), ``rest_length`` (m), ``core_area`` (m^2),
-``kbond`` (N/m), ``bend_EI`` (N m^2, 0 when ``bend`` is false), ``core_node_mass``
-(kg), ``bead_mass`` (kg), ``n_beads``, ``sleeve_inner_radius``,
-``sleeve_outer_radius`` (m), ``vacuum_boundary_x`` (m), ``vacuum_level_max``,
-``steps``, ``dump_every``, ``thermo_every``, ``clamped_ids``, ``tip_id``.
+``load_case(name_or_path, overrides)`` returns a ``Case``: a frozen dataclass with one
+field per key of ``SCHEMA`` (the inputs) and of ``DERIVED`` (values computed from them,
+once), each field's unit and meaning in its metadata (``Case.describe(name)``). The
+templates, the runner, the stability check and the Newton solver all read it, by
+attribute (``case.n_core``) or as a read-only mapping (``case["n_core"]``). A misspelt
+key, a wrong type or a value out of range raises ``UserError`` naming the file, the key
+and the problem.
 """
 from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,9 +28,7 @@ from ..paths import CASES_DIR
 
 DEFAULTS = "defaults"
 
-CORE_TYPE = 1
-BEAD_TYPE = 2
-GROUND_TYPE = 3
+from postproc.names import BEAD_TYPE, CORE_TYPE, GROUND_TYPE  # noqa: F401  (re-exported)
 
 
 @dataclass(frozen=True)
@@ -248,8 +242,71 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
-def load_case(name_or_path: str | Path, overrides: dict | None = None) -> dict:
-    """Read, check and resolve a case: a flat dict of parameters in SI units.
+# Values computed from the inputs, once, by ``_derive`` (never set in a case file).
+DERIVED: dict[str, Key] = {
+    "case": Key("str", "-", "case name: the case file's stem"),
+    "source": Key("str", "-", "path of the case file"),
+    "overrides": Key("dict", "-", "the --set values applied over the file's"),
+    "sleeve_ring_count": Key("int", "-", "bead rings along the core (sleeve_rings, or n_core when 0)"),
+    "rest_length": Key("float", "m", "rest spacing dx = L / (n_core - 1)"),
+    "core_area": Key("float", "m^2", "core cross-section A = pi r_c^2"),
+    "kbond": Key("float", "N/m", "axial bond stiffness E A / dx"),
+    "bend_EI": Key("float", "N m^2", "bending stiffness E pi r_c^4 / 4 (0 when bend is false)"),
+    "core_node_mass": Key("float", "kg", "lumped node mass rho A dx"),
+    "bead_mass": Key("float", "kg", "bead mass rho 4/3 pi r^3 (a sphere in 2-D too)"),
+    "n_beads": Key("int", "-", "number of beads"),
+    "sleeve_inner_radius": Key("float?", "m", "annulus inner radius r_c + sleeve_gap (None without a sleeve)"),
+    "sleeve_outer_radius": Key("float?", "m", "annulus outer radius r_c + sleeve_outer_beads r_b (None without a sleeve)"),
+    "membrane_work_bound": Key("float", "J", "bound of the membrane pressure's work (0 without a membrane)"),
+    "vacuum_level_max": Key("float", "-", "highest vacuum level of the scene"),
+    "vacuum_boundary_x": Key("float", "m", "proximal/distal boundary x = vacuum_boundary_fraction L"),
+    "steps": Key("int", "-", "time steps: duration / dt"),
+    "dump_every": Key("int", "-", "steps between dump frames"),
+    "thermo_every": Key("int", "-", "steps between thermo lines"),
+    "clamped_ids": Key("list", "-", "atom IDs held by the clamp (1 and 2 with bending, else 1)"),
+    "tip_id": Key("int", "-", "atom ID of the tip node (n_core)"),
+    "guard_load_work": Key("float", "J", "upper bound of the work the loads can do (_guard_load_work)"),
+    "guard_ke_max": Key("float", "J", "fix guard/blowup's kinetic-energy bound: guard_ke_factor x guard_load_work"),
+    "fidelity_preset": Key("dict?", "-", "the preset's n_core, dt fraction and resulting dt (None for custom)"),
+}
+
+_PY_TYPES = {"int": int, "float": float, "bool": bool, "str": str, "vec3": list, "dict": dict, "list": list,
+             "float?": float | None, "dict?": dict | None}
+
+
+class _CaseMapping(Mapping):
+    """Read-only mapping access to a Case's fields (templates and dict-style readers)."""
+
+    def __getitem__(self, key):
+        if key not in self.__dataclass_fields__:
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def __iter__(self):
+        return iter(self.__dataclass_fields__)
+
+    def __len__(self):
+        return len(self.__dataclass_fields__)
+
+    @classmethod
+    def describe(cls, name: str) -> str:
+        """'meaning (unit)' of field ``name``."""
+        meta = cls.__dataclass_fields__[name].metadata
+        return f"{meta['doc']} ({meta['unit']})"
+
+
+Case = make_dataclass(
+    "Case",
+    [(name, _PY_TYPES[key.type], field(metadata={"unit": key.unit, "doc": key.doc, "derived": name in DERIVED}))
+     for name, key in {**SCHEMA, **DERIVED}.items()],
+    bases=(_CaseMapping,), frozen=True, eq=False,
+    namespace={"__doc__": "A resolved case: every input of SCHEMA and every derived value of DERIVED, SI units."},
+)
+Case.__module__ = __name__  # importable by name, so sweeps can pickle it to worker processes
+
+
+def load_case(name_or_path: str | Path, overrides: dict | None = None) -> Case:
+    """Read, check and resolve a case: a frozen ``Case`` in SI units.
 
     ``overrides`` ({key: value}, e.g. from ``--set``) are checked like file values
     and win over them. Raises UserError naming the file and key for an unknown
@@ -262,14 +319,10 @@ def load_case(name_or_path: str | Path, overrides: dict | None = None) -> dict:
     missing = [k for k in SCHEMA if k not in values]
     if missing:
         raise UserError(f"{path}: missing keys {', '.join(missing)} (and not in {DEFAULTS}.toml)")
-    p = dict(values)
-    p["case"] = path.stem
-    p["source"] = str(path)
-    p["overrides"] = dict(overrides or {})
-    _derive(p, path)
-    if p["fidelity"] != "custom":
-        _apply_fidelity(p, path)
-    return p
+    values.update(case=path.stem, source=str(path), overrides=dict(overrides or {}))
+    if values["fidelity"] != "custom":
+        values = _apply_fidelity(values, path)
+    return Case(**_derive(values, path), fidelity_preset=values.get("fidelity_preset"))
 
 
 # Fidelity presets (docs/tradeoff.md, measured by bench/tradeoff.py): core nodes and the
@@ -287,30 +340,33 @@ FIDELITY_PRESETS: dict[str, dict] = {
 }
 
 
-def _apply_fidelity(p: dict, path: Path) -> None:
-    """Set n_core and dt from the preset named by p['fidelity'] (dt = fraction x dt_crit)."""
-    from . import stability  # late: stability reads resolved case dicts
+def _apply_fidelity(values: dict, path: Path) -> dict:
+    """The inputs with n_core and dt of the preset named by values['fidelity'] (dt = fraction x dt_crit)."""
+    from . import stability  # late: stability reads resolved cases
 
-    name = p["fidelity"]
-    clash = [k for k in ("dt", "n_core") if k in p["overrides"]]
+    name = values["fidelity"]
+    clash = [k for k in ("dt", "n_core") if k in values["overrides"]]
     if clash:
         raise UserError(f"--set {', '.join(clash)}: fidelity = {name!r} sets dt and n_core itself; "
                         f"use fidelity = \"custom\" to choose them")
     preset = FIDELITY_PRESETS[name]
-    if p["sleeve_rings"] == 0:
-        p["sleeve_rings"] = p["n_core"]
-    p["n_core"] = preset["n_core"]
-    _derive(p, path)
+    out = dict(values, n_core=preset["n_core"], sleeve_rings=values["sleeve_rings"] or values["n_core"])
     # never above 0.99 x the refusal thresholds (jamrod's and fix vacuum/contact's): rounding of the
     # deck's numbers must not tip a preset over its own limit
-    fraction = min(preset["dt_fraction"], 0.99 * p["stability_safety"], 0.99 * p["vacuum_safety"])
-    p["dt"] = fraction * stability.assess(p).dt_crit
-    _derive(p, path)
-    p["fidelity_preset"] = dict(preset, dt=p["dt"], dt_fraction_used=fraction)
+    fraction = min(preset["dt_fraction"], 0.99 * out["stability_safety"], 0.99 * out["vacuum_safety"])
+    at_preset_nodes = Case(**_derive(out, path), fidelity_preset=None)
+    out["dt"] = fraction * stability.assess(at_preset_nodes).dt_crit
+    out["fidelity_preset"] = dict(preset, dt=out["dt"], dt_fraction_used=fraction)
+    return out
 
 
-def _derive(p: dict, path: Path) -> None:
-    """Add the derived quantities (see module docstring); check cross-key consistency."""
+def _derive(values: dict, path: Path) -> dict:
+    """Inputs (membrane_radius and ground_y resolved) plus every DERIVED value but fidelity_preset.
+
+    Checks the cross-key consistency; a pure function of ``values``.
+    """
+    p = {k: values[k] for k in SCHEMA}
+    p.update(case=values["case"], source=values["source"], overrides=values["overrides"])
     p["sleeve_ring_count"] = p["sleeve_rings"] or p["n_core"]
     n = p["n_core"]
     L = p["core_length"]
@@ -340,6 +396,7 @@ def _derive(p: dict, path: Path) -> None:
         if p["vacuum_model"] != "none":
             raise UserError(f"{path}: key 'vacuum_model' = {p['vacuum_model']!r} needs a sleeve "
                             f"(sleeve = false): set vacuum_model = \"none\"")
+    p["membrane_work_bound"] = 0.0
     if p["vacuum_model"] in ("membrane", "both"):
         _derive_membrane(p, path)
     if p["contact_tangential"] == "history" and p["vacuum_model"] in ("contact", "both"):
@@ -367,18 +424,21 @@ def _derive(p: dict, path: Path) -> None:
                 raise UserError(f"{path}: key '{key}' has a z component {p[key][2]} in a 2-D case")
     if not p["ground"]:
         p["ground_y"] = None
-    _derive_guard(p)
+    p["guard_load_work"] = _guard_load_work(p)
+    p["guard_ke_max"] = p["guard_ke_factor"] * p["guard_load_work"]
+    return p
 
 
-def _derive_guard(p: dict) -> None:
-    """guard_ke_max (J): guard_ke_factor x an upper bound of the work the loads can do.
+def _guard_load_work(p: dict) -> float:
+    """An upper bound of the work the loads can do on the particles (J); guard_ke_max = factor x this.
 
     The loads can give the particles at most: gravity on the whole mass over the
     largest drop of a particle attached to the rod (L + sleeve radius) plus a
     free fall over the run (g T^2 / 2, a bead that leaves the sleeve, no ground),
-    the tip force over 2 L, and a floor of everything moving at 0.1 m/s (so that
-    a load-free scene still has a bound). Energy is dissipated, never created:
-    a physical run stays far below; an explicit blow-up grows exponentially past it.
+    the tip force over 2 L, the membrane pressure's work bound, and a floor of
+    everything moving at 0.1 m/s (so that a load-free scene still has a bound).
+    Energy is dissipated, never created: a physical run stays far below; an
+    explicit blow-up grows exponentially past it.
     """
     mass = p["n_core"] * p["core_node_mass"] + p["n_beads"] * p["bead_mass"]
     g = math.sqrt(sum(c * c for c in p["gravity"]))
@@ -386,13 +446,15 @@ def _derive_guard(p: dict) -> None:
     work = mass * g * (reach + 0.5 * g * p["duration"] ** 2)
     work += math.sqrt(sum(c * c for c in p["tip_force"])) * 2.0 * p["core_length"]
     work += 0.5 * mass * 0.1 ** 2
-    work += p.get("membrane_work_bound", 0.0)  # fix vacuum/membrane's pressure (issue 8)
-    p["guard_load_work"] = work
-    p["guard_ke_max"] = p["guard_ke_factor"] * work
+    work += p["membrane_work_bound"]
+    return work
 
 
 def _derive_membrane(p: dict, path: Path) -> None:
-    """membrane_radius (0 -> sleeve outer radius) and its checks (fix vacuum/membrane repeats them)."""
+    """membrane_radius (0 -> sleeve outer radius), the pressure's work bound and their checks.
+
+    fix vacuum/membrane repeats the checks at set-up.
+    """
     if p["dim"] != 3:
         raise UserError(f"{path}: key 'vacuum_model' = {p['vacuum_model']!r}: the membrane is a 3-D tube (dim = 3)")
     if p["membrane_chambers"] and p["vacuum_profile"] != "half":
@@ -410,6 +472,7 @@ def _derive_membrane(p: dict, path: Path) -> None:
     if p["membrane_radius"] < p["sleeve_outer_radius"] - 1e-12:
         raise UserError(f"{path}: key 'membrane_radius' = {p['membrane_radius']:.4g} m cuts the sleeve (outer radius "
                         f"{p['sleeve_outer_radius']:.4g} m): beads would start outside the membrane")
+
 
 def resolved_params_json(p: dict) -> dict:
     """The params.json the analysis reads: its fixed keys first, then everything resolved."""
@@ -437,7 +500,6 @@ def resolved_params_json(p: dict) -> dict:
         "core_type": CORE_TYPE,
         "bead_type": BEAD_TYPE,
         "kbond": p["kbond"],
-        "cbond": p["bond_damping"],
         "bend_EI": p["bend_EI"],
         "rest_length": p["rest_length"],
         "core_length": p["core_length"],

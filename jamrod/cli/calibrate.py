@@ -21,10 +21,10 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    import json
     from pathlib import Path
 
     from postproc.errors import UserError
+    from postproc.jsonio import write_json
     from postproc.newton.stiffness_law import fit_law
 
     path = Path(args.csv)
@@ -46,6 +46,6 @@ def run(args) -> int:
               "A tip resting on the ground makes k_eff noise: calibrate from a sweep whose tip hangs free.")
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
+        write_json(args.out, result)
         print(f"-> {args.out}")
     return 0

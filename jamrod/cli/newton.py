@@ -84,12 +84,13 @@ def _plot(path: Path, x_newton, x_dem, title: str, ground_y):
 
 
 def run(args) -> int:
-    import json
     import time
 
     import numpy as np
 
+    from postproc import jsonio
     from postproc.errors import UserError
+    from postproc.jsonio import write_json
     from postproc.newton import ConvergenceError, StiffnessLaw, solve
     from postproc.newton.case import problem_from_case
 
@@ -148,11 +149,11 @@ def run(args) -> int:
                 dem["note"] = f"DEM core has {len(x_dem)} nodes, Newton rod {len(x)}: no node-by-node comparison"
             result["dem"] = dem
 
-    (out / "newton.json").write_text(json.dumps(result, indent=2) + "\n")
+    write_json(out / "newton.json", result)
     title = f"{case}: Newton" + (" (NOT converged)" if status else f", tip y = {x[-1, 1]:.4g} m")
     _plot(out / "newton.png", x, x_dem, title, prob.info["ground_y"])
     if args.json:
-        print(json.dumps(result, indent=2))
+        print(jsonio.dumps(result), end="")
     elif status:
         print(f"jamrod newton: {case}: not converged: {result['message']} -> {out}/newton.json")
     else:

@@ -12,12 +12,12 @@ number in a deck is a LIGGGHTS variable, and undefined template names are errors
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from ..case import cases, packing
+from postproc import jsonio, names
 from postproc.errors import UserError
 
+from ..case import cases, packing
 from ..paths import DECKS_DIR, TEMPLATES_DIR
 SCENE_TEMPLATE = "scene.j2"
 
@@ -70,7 +70,7 @@ def render_case(p: dict) -> str:
     env = _environment()
     template = env.get_template(SCENE_TEMPLATE)
     text = template.render(
-        p=p, core=core.tolist(), beads=beads.tolist(), f=fmt, box=box_extent(p),
+        p=p, n=names.as_dict(), core=core.tolist(), beads=beads.tolist(), f=fmt, box=box_extent(p),
         skin=0.5 * p["bead_radius"] if p["sleeve"] else 0.5 * p["core_radius"], min_gap=min_gap,
     )
     # Blank-line hygiene: at most one empty line in a row.
@@ -98,7 +98,7 @@ def _align_comment(line: str) -> str:
 
 
 def params_json_text(p: dict) -> str:
-    return json.dumps(cases.resolved_params_json(p), indent=2, sort_keys=False) + "\n"
+    return jsonio.dumps(cases.resolved_params_json(p))
 
 
 def write_case(p: dict, out_dir: Path | str) -> Path:

@@ -19,20 +19,23 @@ LIGGGHTS flushes to its log.
 """
 from __future__ import annotations
 
-import json
-import math
 import sys
 import threading
+from collections.abc import Mapping
 import time
 from datetime import datetime
 from pathlib import Path
 
+import numpy as np
+
+from postproc import log, names
+from postproc.errors import UserError
+from postproc.jsonio import write_json
+
 from ..case import cases, stability
 from ..deck import render as decks
-from . import engine
-from postproc.errors import UserError
-
 from ..paths import RUNS_DIR
+from . import engine
 LOG = "log.liggghts"
 
 
@@ -67,60 +70,23 @@ def _archive(run_dir: Path) -> Path | None:
     return target
 
 
-def read_thermo(log_path: Path) -> tuple[list[str], list[list[float]]]:
-    """Columns and rows of every thermo block of a LIGGGHTS log (rows of floats; 'nan' kept)."""
-    cols: list[str] = []
-    rows: list[list[float]] = []
-    if not log_path.is_file():
-        return cols, rows
-    in_block = False
-    for line in log_path.read_text(errors="replace").splitlines():
-        parts = line.split()
-        if parts[:2] == ["Step", "Time"]:
-            cols, in_block = parts, True
-            continue
-        if in_block:
-            if len(parts) == len(cols):
-                try:
-                    rows.append([float(x) for x in parts])
-                    continue
-                except ValueError:
-                    pass
-            if line.startswith("Loop time") or (parts and not _is_number(parts[0])):
-                in_block = False
-    return cols, rows
-
-
-def _is_number(s: str) -> bool:
-    try:
-        float(s)
-        return True
-    except ValueError:
-        return False
-
-
 def thermo_figures(log_path: Path, p: dict) -> dict:
     """Tip position and energies at the end of the run, and over its last keff_window."""
-    cols, rows = read_thermo(log_path)
-    if not rows:
+    table = log.thermo(log_path)
+    if len(table) == 0 or "Time" not in table.columns:
         return {}
-    col = {c: i for i, c in enumerate(cols)}
-    t_end = rows[-1][col["Time"]]
-    t0 = t_end - p["keff_window"] * p["duration"]
-    last = [r for r in rows if r[col["Time"]] >= t0 - 1e-12] or rows[-1:]
-    out = {"thermo_rows": len(rows), "time_final": t_end}
-
-    def mean(name):
-        vals = [r[col[name]] for r in last]
-        return sum(vals) / len(vals)
-
-    for name, key in (("tip_y", "tip_y"), ("tip_x", "tip_x"), ("core", "bond_energy"),
-                      ("KinEng", "kinetic_energy"), ("vac", "contact_energy")):
-        if name in col:
-            out[f"{key}_final"] = rows[-1][col[name]]
-            out[f"{key}_mean_last"] = mean(name)
-    finite = all(math.isfinite(x) for r in rows for x in r)
-    out["finite"] = finite
+    t = table["Time"].to_numpy()
+    t_end = float(t[-1])
+    last = t >= t_end - p["keff_window"] * p["duration"] - 1e-12
+    out = {"thermo_rows": len(table), "time_final": t_end}
+    for keyword, key in (("v_tip_y", "tip_y"), ("v_tip_x", "tip_x"), (names.fix_output(names.CHAIN_FIX), "bond_energy"),
+                         ("KinEng", "kinetic_energy"), (names.fix_output(names.CONTACT_FIX), "contact_energy")):
+        col = log.column(table, keyword)
+        if col is not None:
+            v = col.to_numpy()
+            out[f"{key}_final"] = float(v[-1])
+            out[f"{key}_mean_last"] = float(v[last].mean())
+    out["finite"] = bool(np.isfinite(table.to_numpy(dtype=float)).all())
     return out
 
 
@@ -151,10 +117,10 @@ class _Progress:
         self.tty = hasattr(stream, "isatty") and stream.isatty()
 
     def poll(self) -> None:
-        cols, rows = read_thermo(self.log_path)
-        if not rows or "Step" not in cols:
+        table = log.thermo(self.log_path)
+        if len(table) == 0 or "Step" not in table.columns:
             return
-        step = int(rows[-1][0])
+        step = int(table["Step"].iloc[-1])
         total = self.p["steps"]
         frac = min(1.0, step / total) if total else 1.0
         el = time.time() - self.start
@@ -173,29 +139,17 @@ class _Progress:
             self.stream.flush()
 
 
-def _write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=2, default=_json_default) + "\n")
-
-
-def _json_default(o):
-    if hasattr(o, "tolist"):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def run_case(case: str | Path | dict, overrides: dict | None = None, np: int = 1, force: bool = False,
+def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int = 1, force: bool = False,
              run_dir: Path | str | None = None, analyze: bool = True, plot: bool = True,
              quiet: bool = False, variables: dict | None = None, timeout: float | None = None) -> dict:
     """Render, check, run and analyse one case; returns the run.json dict.
 
     ``case`` is a name/path (loaded with ``overrides``) or an already resolved
-    dict. ``variables`` are passed to LIGGGHTS as ``-var NAME VALUE`` (recorded
+    case (``cases.Case``). ``variables`` are passed to LIGGGHTS as ``-var NAME VALUE`` (recorded
     in run.json). Raises UserError only for problems before a run folder exists
     (a broken case file); everything after is reported through ``status``.
     """
-    p = case if isinstance(case, dict) else cases.load_case(case, overrides)
+    p = case if isinstance(case, Mapping) else cases.load_case(case, overrides)
     run_dir = Path(run_dir) if run_dir else default_run_dir(p)
     archived = _archive(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -250,7 +204,7 @@ def run_case(case: str | Path | dict, overrides: dict | None = None, np: int = 1
         info["returncode"] = proc.returncode
         figures = thermo_figures(run_dir / LOG, p)
         info["figures"] = figures
-        info["liggghts_loop_s"] = _loop_time(run_dir / LOG)
+        info["liggghts_loop_s"] = log.loop_time(run_dir / LOG)
         message = engine.error_message(run_dir, proc, LOG) if proc.returncode else ""
         status = _classify(proc.returncode, message, figures, p)
         if status == "unstable" and not message:
@@ -260,22 +214,9 @@ def run_case(case: str | Path | dict, overrides: dict | None = None, np: int = 1
     return info
 
 
-def _loop_time(log_path: Path) -> float | None:
-    if not log_path.is_file():
-        return None
-    total = None
-    for line in log_path.read_text(errors="replace").splitlines():
-        if line.startswith("Loop time of "):
-            try:
-                total = (total or 0.0) + float(line.split()[3])
-            except (IndexError, ValueError):
-                pass
-    return total
-
-
 def _finish(run_dir: Path, info: dict, analyze: bool, plot: bool, say) -> None:
     """Write run.json, then the analysis (or a fallback summary.json), then the figures."""
-    _write_json(run_dir / "run.json", info)
+    write_json(run_dir / "run.json", info)
     summary_done = False
     if analyze and info["status"] == "ok":
         try:
@@ -289,9 +230,9 @@ def _finish(run_dir: Path, info: dict, analyze: bool, plot: bool, say) -> None:
             except Exception as exc:  # the run's results stay; the failure is recorded
                 info["analysis"] = f"failed: {type(exc).__name__}: {exc}"
     if not summary_done:
-        _write_json(run_dir / "summary.json", info)
+        write_json(run_dir / "summary.json", info)
     if "analysis" in info:
-        _write_json(run_dir / "run.json", info)
+        write_json(run_dir / "run.json", info)
     figures_note = ""
     if plot and info["status"] == "ok":
         try:

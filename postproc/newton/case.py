@@ -7,14 +7,14 @@ edge, x = dx_dem / 2, and the free length is (n_core - 1.5) dx_dem (MODEL.md, "C
 The solver's frame has its clamp at the origin, so its positions are shifted by
 ``offset`` = (dx_dem / 2, 0, 0) into the DEM frame.
 
-Case keys read: n_core, core_length, core_radius, core_density, core_youngs_modulus,
-bend, dim, gravity, tip_force, ground, ground_y, ground_k, sleeve, bead_radius,
-bead_density, beads_per_node, vacuum_model, vacuum_gain, vacuum_profile,
-vacuum_level, vacuum_level_proximal, vacuum_level_distal, vacuum_boundary_fraction.
+Case keys read (every one required: the resolved case holds them all, this module has
+no defaults of its own): n_core, core_length, core_radius, core_density,
+core_youngs_modulus, bend, dim, gravity, tip_force, ground, ground_y, ground_k, sleeve,
+bead_mass, beads_per_node, sleeve_ring_count, vacuum_model, vacuum_gain, vacuum_profile,
+vacuum_level, vacuum_level_proximal, vacuum_level_distal, vacuum_boundary_x.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,7 +35,7 @@ class CaseProblem:
 
 def problem_from_case(p: dict, law: StiffnessLaw | None = None, n_nodes: int | None = None,
                       sleeve_mass: bool = True) -> CaseProblem:
-    """The Newton problem of case parameters ``p`` (a flat dict, SI units).
+    """The Newton problem of a resolved case ``p`` (a mapping of the keys above, SI units).
 
     ``law``: the effective-stiffness law (default: gain = the case's ``vacuum_gain``,
     exponent 1). ``n_nodes``: override the node count (the free length stays the DEM's).
@@ -49,31 +49,31 @@ def problem_from_case(p: dict, law: StiffnessLaw | None = None, n_nodes: int | N
     free_length = (n_dem - 1.5) * dx_dem
     n = int(n_nodes or n_dem)
     rod = Rod.from_material(n, free_length, p["core_radius"], p["core_density"],
-                            p["core_youngs_modulus"], dim=int(p.get("dim", 3)), bend=bool(p.get("bend", True)))
+                            p["core_youngs_modulus"], dim=int(p["dim"]), bend=bool(p["bend"]))
     offset = np.array([0.5 * dx_dem, 0.0, 0.0])
     sleeve = 0.0
-    if sleeve_mass and p.get("sleeve", False):
-        bead_mass = p["bead_density"] * 4.0 / 3.0 * math.pi * p["bead_radius"] ** 3
+    if sleeve_mass and p["sleeve"]:
+        bead_mass = p["bead_mass"]
         # beads_per_node per ring; sleeve_rings may differ from the core's node count
-        sleeve = p["beads_per_node"] * bead_mass / dx_dem * p.get("sleeve_ring_count", n_dem) / n_dem
-    law = law or StiffnessLaw(gain=float(p.get("vacuum_gain", 20.0)))
-    if p.get("vacuum_model", "contact") == "none" or not p.get("sleeve", True):
+        sleeve = p["beads_per_node"] * bead_mass / dx_dem * p["sleeve_ring_count"] / n_dem
+    law = law or StiffnessLaw(gain=float(p["vacuum_gain"]))
+    if p["vacuum_model"] == "none" or not p["sleeve"]:
         v_profile, v_desc = 0.0, "none"
-    elif p.get("vacuum_profile", "uniform") == "half":
+    elif p["vacuum_profile"] == "half":
         # boundary at x = fraction * L in the DEM frame, s = x - offset in the solver's
-        s_b = p.get("vacuum_boundary_fraction", 0.5) * p["core_length"] - offset[0]
+        s_b = p["vacuum_boundary_x"] - offset[0]
         v_profile = half_jammed(p["vacuum_level_proximal"], p["vacuum_level_distal"], 2.0 * s_b)
         v_desc = f"half: {p['vacuum_level_proximal']:g} for s < {s_b:.4g} m, {p['vacuum_level_distal']:g} beyond"
     else:
-        v_profile = float(p.get("vacuum_level", 0.0))
+        v_profile = float(p["vacuum_level"])
         v_desc = f"uniform {v_profile:g}"
-    ground_y = p.get("ground_y") if p.get("ground", p.get("ground_y") is not None) else None
-    kwargs = {"gravity": tuple(p.get("gravity", (0.0, -9.81, 0.0))),
-              "tip_force": tuple(p.get("tip_force", (0.0, 0.0, 0.0))),
+    ground_y = p["ground_y"] if p["ground"] else None
+    kwargs = {"gravity": tuple(p["gravity"]),
+              "tip_force": tuple(p["tip_force"]),
               "sleeve_line_density": sleeve, "v_profile": v_profile, "stiffness_law": law}
     if ground_y is not None:
         kwargs.update(ground=float(ground_y), contact_radius=float(p["core_radius"]),
-                      ground_stiffness=float(p.get("ground_k", 1e4)))
+                      ground_stiffness=float(p["ground_k"]))
     info = {"n_nodes": n, "free_length": free_length, "dx_dem": dx_dem, "EA": float(rod.EA_edge[0]),
             "EI": float(rod.EI_node[0]), "line_density": rod.line_density,
             "sleeve_line_density": sleeve, "vacuum": v_desc, "law": law.to_dict(),

@@ -1,0 +1,34 @@
+"""Names shared by the decks (templates/), the plugin's outputs and the Python that reads them.
+
+The templates render these constants into every deck and the analysis reads the same
+constants back, so a fix ID or an atom type is written down once. Atom types are
+LIGGGHTS types (1-based); fix IDs are what the deck's ``fix ID ...`` lines use, and
+therefore the names of their outputs: ``f_core`` (chain energies), ``f_vac`` (scaled
+contacts), ``f_mem`` (membrane).
+"""
+
+CORE_TYPE = 1     # core nodes (fix chain/kelvinvoigt's chain)
+BEAD_TYPE = 2     # sleeve beads
+GROUND_TYPE = 3   # material of the ground plane (fix wall/gran), no atoms of its own
+
+CORE_GROUP = "core"
+BEAD_GROUP = "beads"
+
+CHAIN_FIX = "core"        # fix chain/kelvinvoigt: scalar elastic energy, [1] stretch, [2] bend
+CONTACT_FIX = "vac"       # fix vacuum/contact: scalar contact energy, [1..3] diagnostics, per-atom level
+MEMBRANE_FIX = "mem"      # fix vacuum/membrane
+GUARD_FIX = "guard"       # fix guard/blowup
+
+# First word of the message a fix prints when it stops a run for a reason the runner reports
+# as a status (``jamrod-status: unstable ...``, ``jamrod-status: refused ...``).
+STATUS_PREFIX = "jamrod-status:"
+
+
+def fix_output(fix_id: str, index: int | None = None) -> str:
+    """The thermo/variable keyword of a fix's output: ``f_core``, ``f_core[2]``."""
+    return f"f_{fix_id}" if index is None else f"f_{fix_id}[{index}]"
+
+
+def as_dict() -> dict:
+    """Every name above, for the templates (``n.CORE_TYPE``)."""
+    return {k: v for k, v in globals().items() if k.isupper()}
