@@ -1,5 +1,5 @@
 /* fix chain/kelvinvoigt: the core as an ID-ordered chain with Kelvin-Voigt
-   axial bonds and discrete-elastic-rod bending. Physics: MODEL.md "Core";
+   axial bonds and discrete-elastic-rod bending. Physics: docs/model.md, "Core: Kelvin-Voigt bonds", "Core: bending", "Clamp";
    the formulas live in rod_kernels.h and match postproc/geometry.py.
 
    Parallel design: every rank walks the (short) chain, computes each bond or

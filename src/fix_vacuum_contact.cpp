@@ -1,6 +1,6 @@
 /* fix vacuum/contact: vacuum-scaled normal stiffness of granular contacts.
 
-   Physics (MODEL.md "Vacuum level", "Contacts"): a contact involving the
+   Physics (docs/model.md, "Contacts", "Vacuum level"): a contact involving the
    group has normal stiffness k(v) = kbase (1 + gain v), a linear dashpot, and
    a viscous tangential force capped by Coulomb friction on the FULL (scaled)
    normal force -- the cap is what makes jamming stiffen.

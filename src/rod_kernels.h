@@ -1,5 +1,5 @@
 // Pure kernels of the core's mechanics: no LIGGGHTS includes, so they can be
-// read (and checked) against MODEL.md and postproc/geometry.py on their own.
+// read (and checked) against docs/model.md and postproc/geometry.py on their own.
 //
 // Conventions: e = x_b - x_a and f = x_c - x_b are the edges at interior node b;
 // forces are -dE/dx (or -dR/dv for Rayleigh damping) and are ADDED to the
@@ -23,7 +23,7 @@ inline void sub3(const double *a, const double *b, double *c) {
   c[2] = a[2] - b[2];
 }
 
-// Kelvin-Voigt axial bond between a and b (MODEL.md "Core"):
+// Kelvin-Voigt axial bond between a and b (docs/model.md, "Core: Kelvin-Voigt bonds"):
 //   l = |x_b - x_a|, t = (x_b - x_a)/l, strain rate (v_b - v_a).t,
 //   f = k (l - l0) + c (v_b - v_a).t;  force on a: +f t, on b: -f t.
 // A stretched bond pulls a toward b; the dashpot only ever removes energy
