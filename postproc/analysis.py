@@ -155,27 +155,72 @@ def _on_steps(df, keyword: str, steps: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- the analysis
+SUMMARY_FIGURES = ("n_frames", "t_final", "n_core", "n_beads", "tip_initial", "tip_final", "tip_y_min",
+                   "tip_y_mean_last", "tip_y_std_last", "tip_mean_last", "bond_energy", "bond_energy_fix",
+                   "contact_energy_final", "curvature_max", "curvature_max_s", "curvature_max_all", "bead_spread")
+TABLES = ("tip.csv", "energy.csv", "curvature.csv", "centreline.csv")
+
+
 def analyze_run(run_dir, *, write: bool = True) -> dict:
     """Analyse one run folder; writes summary.json and the CSV tables (unless write=False).
 
     Returns the summary dict. A failed run (run.json status != "ok") is analysed
     as far as its files go, and keeps its status and message.
     """
-    import pandas as pd
-
     from .dump import read_dump
 
     run_dir = _run_dir(run_dir)
     params = load_params(run_dir)
     run = _read_json(run_dir / "run.json", required=False)
-    status = run.get("status", "unknown")
-    dt = run.get("dt", params.get("dt"))
+    summary = _summary_header(params, run)
+
+    dump_path = find_dump(run_dir)
+    if dump_path is None:
+        if summary["status"] == "ok":
+            raise UserError(f"{run_dir}: no {' or '.join(DUMP_NAMES)} (the run reports status ok)")
+        summary["notes"].append("no dump: nothing to analyse beyond run.json")
+        if write:
+            _write_json(run_dir / SUMMARY_NAME, summary)
+        return summary
+
+    traj = read_dump(dump_path, dt=summary["dt"])
+    core, beads = _split_bodies(traj, params, dump_path, summary["notes"])
+    steps = traj.steps
+    times = traj.times if traj.times is not None else steps.astype(float)
+    if traj.times is None:
+        summary["notes"].append("no dt in run.json or params.json: 'time' columns hold step numbers")
+    rest = _rest_lengths(core, params)
+    s_nodes = np.concatenate([[0.0], np.cumsum(rest)])
+    if summary["n_particles"] is None:
+        summary["n_particles"] = traj.n_atoms
+    summary.update(n_frames=traj.n_frames, t_final=_finite(times[-1]), n_core=core.n_atoms, n_beads=beads.n_atoms)
+    tip = core.tip()
+    summary.update(_tip_figures(tip, steps))
+    energy = _core_energies(core, params, rest, summary)
+    thermo = _thermo_figures(run_dir / LOG_NAME, summary)
+    contact = _on_steps(thermo, names.fix_output(names.CONTACT_FIX), steps)
+    summary["contact_energy_final"] = _finite(contact[-1])
+    kappa, s_int = _curvature_figures(core, rest, s_nodes, summary)
+    if beads.n_atoms:
+        summary["bead_spread"] = _bead_spread(beads, core.positions)
+    if summary["status"] != "ok" and not np.isfinite(core.positions[-1]).all():
+        summary["notes"].append("non-finite core positions in the last frame (the run blew up)")
+
+    if write:
+        _write_tables(run_dir, steps, times, tip, energy, contact, kappa, s_int, core.positions, s_nodes)
+        summary["files"] = [SUMMARY_NAME, *TABLES]
+        _write_json(run_dir / SUMMARY_NAME, summary)
+    return summary
+
+
+def _summary_header(params: dict, run: dict) -> dict:
+    """What the run folder says before any dump is read (run.json over params.json); figures None."""
     summary = {
         "case": run.get("case", params.get("case")),
-        "status": status,
+        "status": run.get("status", "unknown"),
         "message": run.get("message", ""),
         "n_particles": run.get("n_particles"),
-        "dt": _finite(dt),
+        "dt": _finite(run.get("dt", params.get("dt"))),
         "steps": run.get("steps", params.get("steps")),
         "wall_s": _finite(run.get("wall_s")),
         "tip_force": params.get("tip_force"),
@@ -183,21 +228,12 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
         "dim": params.get("dim"),
         "notes": [],
     }
-    for key in ("n_frames", "t_final", "n_core", "n_beads", "tip_initial", "tip_final", "tip_y_min",
-                "tip_y_mean_last", "tip_y_std_last", "tip_mean_last", "bond_energy", "bond_energy_fix",
-                "contact_energy_final", "curvature_max", "curvature_max_s", "curvature_max_all", "bead_spread"):
-        summary[key] = None
+    summary.update({key: None for key in SUMMARY_FIGURES})
+    return summary
 
-    dump_path = find_dump(run_dir)
-    if dump_path is None:
-        if status == "ok":
-            raise UserError(f"{run_dir}: no {' or '.join(DUMP_NAMES)} (the run reports status ok)")
-        summary["notes"].append("no dump: nothing to analyse beyond run.json")
-        if write:
-            _write_json(run_dir / SUMMARY_NAME, summary)
-        return summary
 
-    traj = read_dump(dump_path, dt=dt)
+def _split_bodies(traj, params: dict, dump_path: Path, notes: list):
+    """The core and the beads of a trajectory, by params.json's atom types; UserError without a core."""
     if "type" not in traj:
         raise UserError(f"{dump_path}: dump has no column 'type' (columns: {' '.join(traj.columns)})")
     traj.positions  # raises a UserError naming the file and column 'x' when positions are missing
@@ -206,108 +242,107 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
     if core.n_atoms == 0:
         raise UserError(f"{dump_path}: no atoms of core_type {core_type} (types present: "
                         f"{sorted(set(traj.types.tolist()))})")
-    beads = traj.select(type=bead_type)
     if params.get("n_core") is not None and int(params["n_core"]) != core.n_atoms:
-        summary["notes"].append(f"params.json n_core = {params['n_core']} but the dump has {core.n_atoms} core atoms")
+        notes.append(f"params.json n_core = {params['n_core']} but the dump has {core.n_atoms} core atoms")
+    return core, traj.select(type=bead_type)
 
-    steps = traj.steps
-    times = traj.times if traj.times is not None else steps.astype(float)
-    if traj.times is None:
-        summary["notes"].append("no dt in run.json or params.json: 'time' columns hold step numbers")
-    x = core.positions  # (F, n, 3)
+
+def _rest_lengths(core, params: dict) -> np.ndarray:
+    """Rest length of every bond (m): params.json's rest_length, else the first frame's spacing."""
     n_core = core.n_atoms
     if params.get("rest_length") is not None and n_core >= 2:
-        rest = np.full(n_core - 1, float(params["rest_length"]))
-    else:
-        rest = core.rest_lengths() if n_core >= 2 else np.zeros(0)
-    s_nodes = np.concatenate([[0.0], np.cumsum(rest)])
+        return np.full(n_core - 1, float(params["rest_length"]))
+    return core.rest_lengths() if n_core >= 2 else np.zeros(0)
 
-    tip = core.tip()
+
+def _tip_figures(tip: np.ndarray, steps: np.ndarray) -> dict:
+    """Tip position first, last, lowest and over the last quarter of the run (m)."""
     last = last_quarter_mask(steps)
-    summary.update({
-        "n_particles": summary["n_particles"] if summary["n_particles"] is not None else traj.n_atoms,
-        "n_frames": traj.n_frames,
-        "t_final": _finite(times[-1]),
-        "n_core": n_core,
-        "n_beads": beads.n_atoms,
+    return {
         "tip_initial": _vec(tip[0]),
         "tip_final": _vec(tip[-1]),
         "tip_y_min": _nanstat(np.min, tip[:, 1]),
         "tip_y_mean_last": _nanstat(np.mean, tip[last, 1]),
         "tip_y_std_last": _nanstat(np.std, tip[last, 1]),
         "tip_mean_last": [_nanstat(np.mean, tip[last, k]) for k in range(3)],
-    })
+    }
 
-    # core energies (same formulas as fix chain/kelvinvoigt, from postproc.geometry)
-    if params.get("kbond") is not None and n_core >= 2:
+
+def _core_energies(core, params: dict, rest: np.ndarray, summary: dict):
+    """Stretch, bend and total energy per frame (J), the formulas of fix chain/kelvinvoigt (postproc.geometry)."""
+    if params.get("kbond") is not None and core.n_atoms >= 2:
         energy = core.bond_energy(kbond=float(params["kbond"]), bend=float(params.get("bend_EI") or 0.0),
                                   rest_lengths=rest)
-        stretch, bend, total = energy.stretch, energy.bend, energy.total
-        summary["bond_energy"] = {"stretch": _finite(stretch[-1]), "bend": _finite(bend[-1]),
-                                  "total": _finite(total[-1])}
-    else:
-        stretch = bend = total = np.full(traj.n_frames, np.nan)
-        summary["notes"].append("no kbond in params.json (or fewer than 2 core nodes): no bond energy")
+        summary["bond_energy"] = {"stretch": _finite(energy.stretch[-1]), "bend": _finite(energy.bend[-1]),
+                                  "total": _finite(energy.total[-1])}
+        return energy.stretch, energy.bend, energy.total
+    summary["notes"].append("no kbond in params.json (or fewer than 2 core nodes): no bond energy")
+    nan = np.full(core.n_frames, np.nan)
+    return nan, nan, nan
 
-    thermo = None
-    log_path = run_dir / LOG_NAME
-    if log_path.is_file():
-        thermo = thermo_table(log_path)
-        from .log import column
 
-        fix = {}
-        chain = names.CHAIN_FIX
-        for key, kw in (("stretch", names.fix_output(chain, 1)), ("bend", names.fix_output(chain, 2)),
-                        ("total", names.fix_output(chain))):
-            c = column(thermo, kw) if len(thermo) else None
-            fix[key] = _finite(c.iloc[-1]) if c is not None and len(c) else None
-        if any(v is not None for v in fix.values()):
-            fix["step"] = int(thermo["Step"].iloc[-1])
-            summary["bond_energy_fix"] = fix
-    else:
+def _thermo_figures(log_path: Path, summary: dict):
+    """The log's thermo table (None without a log); the chain fix's own last energies into the summary."""
+    if not log_path.is_file():
         summary["notes"].append(f"no {LOG_NAME}: no contact energy")
-    contact = _on_steps(thermo, names.fix_output(names.CONTACT_FIX), steps)
-    summary["contact_energy_final"] = _finite(contact[-1])
+        return None
+    from .log import column
 
-    if n_core >= 3:
-        kappa = core.curvature(rest_lengths=rest)  # (F, n-2)
-        s_int = s_nodes[1:-1]
-        final = kappa[-1]
-        if np.isfinite(final).any():
-            i = int(np.nanargmax(np.where(np.isfinite(final), final, -np.inf)))
-            summary["curvature_max"] = _finite(final[i])
-            summary["curvature_max_s"] = _finite(s_int[i])
-        summary["curvature_max_all"] = _nanstat(np.max, kappa)
-    else:
-        kappa, s_int = np.zeros((traj.n_frames, 0)), np.zeros(0)
+    thermo = thermo_table(log_path)
+    chain = names.CHAIN_FIX
+    fix = {}
+    for key, keyword in (("stretch", names.fix_output(chain, 1)), ("bend", names.fix_output(chain, 2)),
+                         ("total", names.fix_output(chain))):
+        c = column(thermo, keyword) if len(thermo) else None
+        fix[key] = _finite(c.iloc[-1]) if c is not None and len(c) else None
+    if any(v is not None for v in fix.values()):
+        fix["step"] = int(thermo["Step"].iloc[-1])
+        summary["bond_energy_fix"] = fix
+    return thermo
 
-    if beads.n_atoms:
-        def spread(k):
-            d = distance_to_polyline(beads.positions[k], x[k][np.isfinite(x[k]).all(axis=1)])
-            return {"mean": _nanstat(np.mean, d), "max": _nanstat(np.max, d)}
-        fin, ini = spread(-1), spread(0)
-        summary["bead_spread"] = {"mean": fin["mean"], "max": fin["max"],
-                                  "initial_mean": ini["mean"], "initial_max": ini["max"]}
 
-    if status != "ok" and not np.isfinite(x[-1]).all():
-        summary["notes"].append("non-finite core positions in the last frame (the run blew up)")
+def _curvature_figures(core, rest: np.ndarray, s_nodes: np.ndarray, summary: dict):
+    """Curvature at the interior nodes per frame (1/m) and their arc length; its largest values into the summary."""
+    if core.n_atoms < 3:
+        return np.zeros((core.n_frames, 0)), np.zeros(0)
+    kappa = core.curvature(rest_lengths=rest)  # (F, n-2)
+    s_int = s_nodes[1:-1]
+    final = kappa[-1]
+    if np.isfinite(final).any():
+        i = int(np.nanargmax(np.where(np.isfinite(final), final, -np.inf)))
+        summary["curvature_max"] = _finite(final[i])
+        summary["curvature_max_s"] = _finite(s_int[i])
+    summary["curvature_max_all"] = _nanstat(np.max, kappa)
+    return kappa, s_int
 
-    if write:
-        pd.DataFrame({"time": times, "x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2], "step": steps}) \
-            .to_csv(run_dir / "tip.csv", index=False)
-        pd.DataFrame({"time": times, "stretch": stretch, "bend": bend, "total": total, "contact": contact,
-                      "step": steps}).to_csv(run_dir / "energy.csv", index=False)
-        curv = pd.DataFrame(kappa, columns=[f"s_{s:.6g}" for s in s_int])
-        curv.insert(0, "step", steps)
-        curv.insert(0, "time", times)
-        curv.to_csv(run_dir / "curvature.csv", index=False)
-        F, n = x.shape[:2]
-        pd.DataFrame({"step": np.repeat(steps, n), "time": np.repeat(times, n), "node": np.tile(np.arange(n), F),
-                      "s": np.tile(s_nodes, F), "x": x[..., 0].ravel(), "y": x[..., 1].ravel(),
-                      "z": x[..., 2].ravel()}).to_csv(run_dir / "centreline.csv", index=False)
-        summary["files"] = ["summary.json", "tip.csv", "energy.csv", "curvature.csv", "centreline.csv"]
-        _write_json(run_dir / SUMMARY_NAME, summary)
-    return summary
+
+def _bead_spread(beads, x: np.ndarray) -> dict:
+    """Mean and largest bead distance from the core's centreline (m), last and first frame."""
+    def spread(k):
+        d = distance_to_polyline(beads.positions[k], x[k][np.isfinite(x[k]).all(axis=1)])
+        return {"mean": _nanstat(np.mean, d), "max": _nanstat(np.max, d)}
+
+    fin, ini = spread(-1), spread(0)
+    return {"mean": fin["mean"], "max": fin["max"], "initial_mean": ini["mean"], "initial_max": ini["max"]}
+
+
+def _write_tables(run_dir: Path, steps, times, tip, energy, contact, kappa, s_int, x, s_nodes) -> None:
+    """tip.csv, energy.csv, curvature.csv and centreline.csv (schema in docs/postproc.md)."""
+    import pandas as pd
+
+    stretch, bend, total = energy
+    pd.DataFrame({"time": times, "x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2], "step": steps}) \
+        .to_csv(run_dir / "tip.csv", index=False)
+    pd.DataFrame({"time": times, "stretch": stretch, "bend": bend, "total": total, "contact": contact,
+                  "step": steps}).to_csv(run_dir / "energy.csv", index=False)
+    curv = pd.DataFrame(kappa, columns=[f"s_{s:.6g}" for s in s_int])
+    curv.insert(0, "step", steps)
+    curv.insert(0, "time", times)
+    curv.to_csv(run_dir / "curvature.csv", index=False)
+    F, n = x.shape[:2]
+    pd.DataFrame({"step": np.repeat(steps, n), "time": np.repeat(times, n), "node": np.tile(np.arange(n), F),
+                  "s": np.tile(s_nodes, F), "x": x[..., 0].ravel(), "y": x[..., 1].ravel(),
+                  "z": x[..., 2].ravel()}).to_csv(run_dir / "centreline.csv", index=False)
 
 
 def _write_json(path: Path, data: dict) -> None:
