@@ -64,7 +64,8 @@ def thermo(*keywords: str, every: int = 1) -> str:
 
 
 def linear_collision(k: float, c: float, m_eff: float, v0: float) -> dict:
-    """Linear spring-dashpot head-on collision, tensile tail included (VERIFICATION.md section 2).
+    """Linear spring-dashpot head-on collision, tensile tail included
+    (docs/verification.md, "Linear spring-dashpot collision").
 
     Returns contact duration t_c, restitution e and maximum overlap delta_max.
     """

@@ -2,8 +2,9 @@
 
 References: the discrete free-free chain's normal modes; finite differences
 of the fix's own reported energy; energy conservation of velocity Verlet
-(VERIFICATION.md section 7); linear cantilever theory and the tip-load
-elastica table (VERIFICATION.md section 5); decomposition independence.
+(docs/verification.md, "Conservation"); linear cantilever theory and the tip-load
+elastica table (docs/verification.md, "Linear cantilever", "Tip-load elastica");
+decomposition independence.
 """
 from __future__ import annotations
 
@@ -155,7 +156,7 @@ def free_bent_chain_deck(cbond: float, cbend: float, steps: int) -> str:
 
 def test_undamped_energy_bounded_without_drift(run_deck):
     # Velocity Verlet: |dE|/E0 ~ (omega dt)^2 / 4, bounded, no secular drift
-    # (VERIFICATION.md 7). omega_max dt ~ 0.15 here: bound 1e-2; drift over the
+    # (docs/verification.md, "Conservation"). omega_max dt ~ 0.15 here: bound 1e-2; drift over the
     # run (fitted slope x duration) below 1e-3 E0. 100k steps ~ 300 axial periods.
     run = run_deck(free_bent_chain_deck(0.0, 0.0, 100000))
     e = column(read_log(run.log_path)[-1], "v_etot").to_numpy()
@@ -180,7 +181,7 @@ def test_damped_energy_never_increases(run_deck):
 
 def cantilever_deck(n: int, length: float, EI: float, EA: float, tip_force: float,
                     duration: float, dt: float = 4e-6, procs: str = "", dump: str = "") -> str:
-    """Nodes 1 and 2 held: the clamp sits mid-way between them (MODEL.md), so the
+    """Nodes 1 and 2 held: the clamp sits mid-way between them (docs/model.md, "Clamp"), so the
     nodes are placed with spacing length / (n - 1.5) from x = 0."""
     dx = length / (n - 1.5)
     radius, density = 0.002, 1000.0
@@ -220,7 +221,7 @@ def test_cantilever_small_load_matches_linear_theory(run_deck):
 
 
 def test_cantilever_large_deflection_matches_elastica(run_deck):
-    # Tip-load elastica, alpha = 3 (VERIFICATION.md section 5 table): delta_v / L =
+    # Tip-load elastica, alpha = 3 (docs/verification.md, "Tip-load elastica"): delta_v / L =
     # 0.60325 and (L - x) / L = 0.25442. Axial strain P/EA ~ 1e-4 and N = 41 keep the
     # model error near 1e-3: tolerance 0.5%.
     n, length, EI = 41, 0.2, 1e-3

@@ -57,7 +57,7 @@ def test_regular_polygon_curvature_and_ring_energy(N, energy):
     np.testing.assert_allclose(core.curvature(), 2 * np.tan(np.pi / N) / edge, rtol=1e-12)
     e = core.bond_energy(kbond=1.0, bend=1.0)  # EI = R = 1; rest = current edges: no stretch
     np.testing.assert_allclose(e.stretch, 0.0, atol=1e-24)
-    assert e.bend[0] == pytest.approx(energy, abs=6e-5)  # VERIFICATION.md ring check, 4 decimals
+    assert e.bend[0] == pytest.approx(energy, abs=6e-5)  # docs/verification.md "Discrete curvature", 4 decimals
     assert e.bend[0] == pytest.approx(np.pi, rel=0.15 if N == 8 else 1e-2)  # -> pi EI / R
 
 

@@ -1,7 +1,7 @@
-"""Newton solver against cantilever references (VERIFICATION.md section 5).
+"""Newton solver against cantilever references (docs/verification.md, "Linear cantilever" to "Post-buckled column").
 
 Tolerance 0.5 % everywhere: the discretisation error of the clamp-at-midpoint
-convention is ~0.1 % at N = 41 (MODEL.md, "Clamp"), so 0.5 % separates a correct
+convention is ~0.1 % at N = 41 (docs/verification.md, "Clamp position"), so 0.5 % separates a correct
 solver from a wrong clamp convention (~4 %) or a wrong energy factor (>= 100 %).
 EA is chosen so that axial strain (P/EA <= 1e-4) is negligible against the tables,
 which are for an inextensible rod.
@@ -33,7 +33,7 @@ def test_small_uniform_load_matches_linear_theory():
     assert -sol.tip[1] == pytest.approx(w * L**4 / (8 * EI), rel=5e-3)
 
 
-# alpha = P L^2 / EI: (delta_v / L, (L - x_tip) / L), VERIFICATION.md tip-load elastica table
+# alpha = P L^2 / EI: (delta_v / L, (L - x_tip) / L), docs/verification.md "Tip-load elastica"
 TIP_ELASTICA = {1: (0.30172, 0.05643), 3: (0.60325, 0.25442), 5: (0.71379, 0.38763), 10: (0.81061, 0.55500)}
 # gamma = w L^3 / EI: (delta_v / L, (L - x_tip) / L), heavy elastica table
 HEAVY_ELASTICA = {1: (0.12347, 0.00875), 3: (0.33965, 0.06849), 8: (0.64063, 0.27558), 20: (0.82988, 0.55477)}

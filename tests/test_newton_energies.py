@@ -2,7 +2,7 @@
 
 References: central finite differences of the energy *values* of postproc.geometry
 (the shared definition, also used by the C++ fix), and the published mae-263F test
-vector (VERIFICATION.md section 4), which is rounded to 4-5 digits: rtol 2e-3.
+vector (docs/verification.md, "Discrete-elastic-rod test vector"), which is rounded to 4-5 digits: rtol 2e-3.
 """
 import numpy as np
 import pytest
@@ -79,7 +79,7 @@ def test_mae263f_bending_and_stretching_vector():
 
 
 def test_bending_hessian_at_straight_lifts_transverse_zero_modes():
-    # VERIFICATION.md section 6: a 6-node chain with two nodes clamped has 4 transverse
+    # docs/verification.md, "Straight chain spectrum": a 6-node chain with two nodes clamped has 4 transverse
     # zero modes with springs alone; bending (EI = 1e-3) makes the Hessian positive definite.
     rod = Rod(n_nodes=6, length=4.5, EA=10.0, EI=0.0, line_density=0.0)
     sys0 = _System(rod, np.zeros((6, 3)), None, 1.0, 0.0)
@@ -100,10 +100,9 @@ def test_bending_hessian_at_straight_lifts_transverse_zero_modes():
     rod_b = Rod(n_nodes=6, length=4.5, EA=10.0, EI=1e-3, line_density=0.0)
     sys_b = _System(rod_b, np.zeros((6, 3)), None, 1.0, 0.0)
     H = dense(sys_b)
-    # VERIFICATION.md quotes a lowest eigenvalue of 0.0206 "with EI = 1e-3". At the straight
-    # state transverse (bending) and axial (spring) modes decouple, so the transverse ones are
-    # exactly proportional to EI: we find 0.020636 * EI / (1 N m^2), i.e. the quoted figure is
-    # the EI = 1 value (a slip in the note); 2.06e-5 at EI = 1e-3.
+    # At the straight state transverse (bending) and axial (spring) modes decouple, so the
+    # transverse eigenvalues are exactly proportional to EI: the lowest is 0.020636 EI / (1 N m^2),
+    # 2.06e-5 at EI = 1e-3 (docs/verification.md, "Straight chain spectrum").
     lowest = np.linalg.eigvalsh(H).min()
     assert lowest == pytest.approx(0.0206 * 1e-3, rel=3e-3)
     # and the band assembly equals the dense assembly of both energies on the free DOFs

@@ -1,4 +1,4 @@
-"""The seed report's core (MODEL.md): far past small deflection, from the straight rod.
+"""The seed report's core (docs/model.md, "Scene"): far past small deflection, from the straight rod.
 
 L = 0.15 m, r = 5 mm, rho = 900 kg/m3, E = 50 kPa: gamma = w L^3 / EI ~ 95 under its own
 weight, ~ 550 with the sleeve's 126 beads (r = 4 mm, 1500 kg/m3) carried by the core.
@@ -97,7 +97,7 @@ def test_ground_contact_holds_the_rod_within_the_penalty_tolerance():
 
 
 def test_bending_free_chain_is_the_seeds_singular_case_but_still_solvable():
-    # EI = 0: transverse stiffness vanishes at the straight state (VERIFICATION.md section 6);
+    # EI = 0: transverse stiffness vanishes at the straight state (docs/model.md, "Quasi-static model");
     # the Levenberg-Marquardt fallback must still reach the hanging chain, which is vertical.
     rod = Rod.from_material(11, L, R, 900.0, 5e4, bend=False)
     sol = solve(rod)

@@ -1,10 +1,10 @@
 """fix vacuum/contact against analytic collisions, friction limits and conservation.
 
-References: the linear spring-dashpot collision (VERIFICATION.md section 2,
-tensile tail included: the pair does not clip the force), Coulomb saturation
-of the viscous tangential law, the sliding-to-rolling transition (5/7 of the
-launch speed for any friction law), velocity Verlet energy bounds
-(section 7), and decomposition independence.
+References (docs/verification.md): the linear spring-dashpot collision, tensile
+tail included: the pair does not clip the force; Coulomb saturation of the viscous
+tangential law and the sliding-to-rolling transition (5/7 of the launch speed for
+any friction law), "Friction and rolling"; velocity Verlet energy bounds,
+"Conservation"; and decomposition independence.
 """
 from __future__ import annotations
 
