@@ -1,4 +1,4 @@
-"""fix vacuum/membrane against independent references (issue 8, docs/membrane.md).
+"""fix vacuum/membrane against independent references (docs/membrane.md, docs/verification.md "Membrane").
 
 References: the force law written out in numpy from the documented formulas (a bead's
 penetration s = dist(x, core polyline) + r - R_m, wall kwall s, pressure p pi r^2 with the

@@ -1,7 +1,7 @@
-"""Numerical stability at the extremes (issue 7), through the real launcher.
+"""Numerical stability at the extremes, through the real launcher.
 
 1. The critical time step fix vacuum/contact predicts (the one it refuses above at
-   `safety 1`; VERIFICATION.md section 3: dt omega = 2 (sqrt(1 + zeta^2) - zeta), with
+   `safety 1`; docs/verification.md, "Critical time step": dt omega = 2 (sqrt(1 + zeta^2) - zeta), with
    omega = sqrt(k(v) / m*), zeta = c / (2 sqrt(k m*))) against the time step at which a
    two-bead contact is observed to blow up, found by bisection with `check no` and
    fix guard/blowup as the detector, for gain 0, 20, 100, 1000 and k_base 500, 5000 N/m.
@@ -83,7 +83,7 @@ CONFIGS = [(kb, g) for kb in (500.0, 5000.0) for g in (0.0, 20.0, 100.0, 1000.0)
 @pytest.mark.parametrize("kbase,gain", CONFIGS)
 def test_predicted_critical_step_against_observed_blowup(run_deck, kbase, gain):
     k = kbase * (1.0 + gain)
-    ref = critical_dt(k, C, M / 2)          # independent: VERIFICATION.md section 3 in Python
+    ref = critical_dt(k, C, M / 2)          # independent: the same formula in Python (tests/deckkit.py)
     # The fix's prediction, at safety 1: runs at 0.999 x, is refused at 1.001 x (naming the step).
     ok = run_deck(pressed_pair_deck(0.999 * ref, kbase, gain, check="yes", steps=300))
     assert ok.returncode == 0
@@ -107,7 +107,7 @@ def test_predicted_critical_step_against_observed_blowup(run_deck, kbase, gain):
     observed = 0.5 * (lo + hi)
     print(f"kbase {kbase:g} gain {gain:g}: predicted {predicted:.4g} s, observed {observed:.4g} s "
           f"({observed / predicted:.3f})")
-    # Issue 7 asks for 20 %; we hold 5 %: the bracket is 1.4 % wide and the formula is exact for
+    # The target is 20 %; the test holds 5 %: the bracket is 1.4 % wide and the formula is exact for
     # a linear damped mode (velocity Verlet, dashpot at the half-step velocity); the margin covers
     # the unilateral contact's nonlinearity. Measured: 1.004 (the bracket's midpoint) in all 8.
     # Every stable bisection point (all below the observed limit) stayed bounded (blows_up asserts it).
