@@ -1,4 +1,4 @@
-"""Cost of the plugin's fixes inside a LIGGGHTS step (issues 2 and 3). Not a test.
+"""Cost of the plugin's fixes inside a LIGGGHTS step. Not a test.
 
 Prints ratios measured side by side in one run (best of REPEAT timings each):
 

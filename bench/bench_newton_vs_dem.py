@@ -1,4 +1,4 @@
-"""Newton solver against the DEM for the same static equilibrium (issue 6). Not a test.
+"""Newton solver against the DEM for the same static equilibrium. Not a test.
 
 Runs the `core_only` case (the rod alone, damped to rest over 5 s of simulated
 time) through LIGGGHTS and solves the same rod with the Newton solver, then

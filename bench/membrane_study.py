@@ -1,4 +1,4 @@
-"""Membrane study (issue 8, docs/membrane.md): runs the membrane probe scenes and writes the
+"""Membrane study (docs/membrane.md): runs the membrane probe scenes and writes the
 figures and numbers the docs quote.
 
     .venv/bin/python bench/membrane_study.py [-j 2] [--reuse]

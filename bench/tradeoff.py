@@ -1,4 +1,4 @@
-"""Speed-accuracy trade-off of the DEM (issue 7): time step, core discretisation, particle
+"""Speed-accuracy trade-off of the DEM (docs/tradeoff.md): time step, core discretisation, particle
 rotation, 2-D vs 3-D, and the quasi-static Newton solver in place of dynamics.
 
     .venv/bin/python bench/tradeoff.py [-j 2] [--scenes 3d_half_jammed,2d_jammed] [--quick]

@@ -1,4 +1,4 @@
-"""Critical time step of a scene, estimated before it runs (VERIFICATION.md section 3).
+"""Critical time step of a scene, estimated before it runs (docs/model.md, "Critical time step").
 
 Explicit integration (velocity Verlet, dashpots at the half-step velocity) of a
 mode of angular frequency omega and damping ratio zeta is stable for

@@ -3,7 +3,7 @@
 The Newton rod copies the DEM core's discretisation node for node: ``n_core`` nodes
 at x_k = k dx_dem, dx_dem = core_length / (n_core - 1) (``packing.core_positions``),
 nodes 0 and 1 held when ``bend`` is on. The clamp is then the midpoint of the first
-edge, x = dx_dem / 2, and the free length is (n_core - 1.5) dx_dem (MODEL.md, "Clamp").
+edge, x = dx_dem / 2, and the free length is (n_core - 1.5) dx_dem (docs/model.md, "Clamp").
 The solver's frame has its clamp at the origin, so its positions are shifted by
 ``offset`` = (dx_dem / 2, 0, 0) into the DEM frame.
 

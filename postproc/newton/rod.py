@@ -1,6 +1,6 @@
 """The discrete rod of the Newton solver: geometry of the reference state, stiffness, masses.
 
-Clamp convention (MODEL.md, "Clamp"): nodes 0 and 1 are held, so the discrete
+Clamp convention (docs/model.md, "Clamp"): nodes 0 and 1 are held, so the discrete
 cantilever is clamped at the *midpoint of the first edge*. ``length`` is the
 free length from that clamp to the tip. With ``n_nodes = N`` the rest spacing is
 

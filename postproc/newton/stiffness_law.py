@@ -7,7 +7,7 @@ stiffness rises with the vacuum level:
     EA(v) = EA_core * (1 + axial_gain * v**exponent)
 
 Defaults: ``gain = 20, exponent = 1, axial_gain = 0``. They mirror the contact law
-of the DEM, k(v) = k_base (1 + gamma v) with gamma = 20 (MODEL.md, "Vacuum level"):
+of the DEM, k(v) = k_base (1 + gamma v) with gamma = 20 (docs/model.md, "Vacuum level"):
 the bending stiffness the sleeve adds is taken to scale like its contact stiffness,
 and the unjammed sleeve (no membrane, no cohesion) is taken to add nothing. These
 are a-priori values; ``fit_law`` calibrates ``gain`` and ``exponent`` against a DEM
@@ -76,7 +76,7 @@ def _check_v(v) -> np.ndarray:
 
 
 def half_jammed(v_proximal: float, v_distal: float, length: float):
-    """Vacuum profile v(s): ``v_proximal`` for s < length/2, ``v_distal`` beyond (MODEL.md)."""
+    """Vacuum profile v(s): ``v_proximal`` for s < length/2, ``v_distal`` beyond (the half-jammed profile)."""
     def profile(s):
         s = np.asarray(s, dtype=float)
         return np.where(s < 0.5 * length, float(v_proximal), float(v_distal))
