@@ -313,7 +313,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.report_only:
         rows = read_rows(RUNS / "tradeoff.csv")
-        for sc in SCENES:  # tables written before 'scale' was a column
+        for sc in SCENES:  # tables without a 'scale' column
             ref = next((r for r in rows if r["scene"] == sc and r.get("is_reference")), None)
             if ref is not None and "scale" not in ref:
                 length = cases.load_case(sc)["core_length"]

@@ -176,7 +176,8 @@ class _System:
         formula); the new edge is (|e_j| + t.de_j) times t so rotated, and nodes are
         rebuilt from the clamp. To first order this is q + dq, so the Newton direction
         and the Armijo test are unchanged, but a step that rotates the rod by a finite
-        angle no longer stretches its stiff bonds by O(angle^2): Newton then converges
+        angle does not stretch its stiff bonds by O(angle^2) (the plain update q + dq
+        does): Newton then converges
         in a few iterations even when EA L^2 / EI ~ 1e6.
         """
         return self.trial(self.direction(q, dq), 1.0)
