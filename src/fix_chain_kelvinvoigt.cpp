@@ -239,7 +239,7 @@ void FixChainKelvinVoigt::measure_rest_lengths() {
 }
 
 // Explicit integration of the chain is stable for dt < 2 (sqrt(1+z^2) - z) / w
-// (VERIFICATION.md section 3) with w the highest chain frequency: axial
+// (docs/model.md, "Critical time step") with w the highest chain frequency: axial
 // zig-zag w^2 = 4 k / m, bending zig-zag w^2 = 16 EI / (m dx^3) (a node
 // displaced by +-a turns by 4a/dx). Warn: a deck may hold the light nodes.
 void FixChainKelvinVoigt::check_time_step() {

@@ -264,7 +264,7 @@ void FixVacuumContact::read_pair_properties() {
   }
 }
 
-// Critical time step of the stiffest contact (VERIFICATION.md section 3):
+// Critical time step of the stiffest contact (docs/model.md, "Critical time step"):
 // omega = sqrt(k(v_max) / m*), m* of the two lightest group atoms, damping
 // ratio zeta = c / (2 sqrt(k m*)); velocity Verlet with the dashpot evaluated
 // at the half-step velocity is stable for dt omega < 2 (sqrt(1 + zeta^2) - zeta).
