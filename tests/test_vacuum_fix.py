@@ -9,6 +9,7 @@ any friction law), "Friction and rolling"; velocity Verlet energy bounds,
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -232,8 +233,17 @@ def test_time_step_refused_above_safety_limit_only(run_deck, c):
     ok = run_deck(stability_deck(0.99 * 0.5 * dt_crit, c))
     assert ok.returncode == 0
     bad = run_deck(stability_deck(1.01 * 0.5 * dt_crit, c), expect_ok=False)
-    assert "exceeds 0.5 x the critical step" in bad.error
-    assert f"{dt_crit:.6g}"[:5] in bad.error
+    # Every number of the message against the formula: printed with %g (6 significant
+    # digits), so each must be the formula's own %g string (relative error below 5e-6).
+    found = re.search(r"time step (\S+) s exceeds 0.5 x the critical step (\S+) s of the stiffest contact "
+                      r"\(k = (\S+) N/m at level 1, m\* = (\S+) kg, damping ratio (\S+)\): use dt <= (\S+) s",
+                      bad.error)
+    assert found, bad.error
+    k, m_eff = KBASE * (1 + GAIN), M / 2
+    zeta = c / (2 * math.sqrt(k * m_eff))
+    for text, ref in zip(found.groups(), (1.01 * 0.5 * dt_crit, dt_crit, k, m_eff, zeta, 0.5 * dt_crit)):
+        assert text == f"{ref:g}", (text, ref)
+        assert float(text) == pytest.approx(ref, rel=5e-6, abs=1e-300)
     assert "Step" not in bad.log.split("run 5")[-1]  # refused before the first step
     # a variable level counts as fully jammed
     bad_var = run_deck(stability_deck(1.01 * 0.5 * dt_crit, c, level="v_lv").replace(
