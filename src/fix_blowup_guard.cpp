@@ -1,6 +1,6 @@
 /* fix guard/blowup: a run that blows up stops at once, with a message naming
    the step, the atom and the quantity, instead of writing NaN or an exploded
-   state silently (issue 7).
+   state silently.
 
    Checks, over the group's owned atoms, every `every` steps at end_of_step
    (after the final integration, before thermo output of that step):
