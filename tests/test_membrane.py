@@ -153,7 +153,8 @@ def test_membrane_follows_a_bent_core(run_deck):
     assert d4 + RB < RM  # the fourth bead is inside the bent tube (a straight one would hold it at 0.03 m)
 
 
-def energy_deck(level: str, processors: str = "", steps: int = 20000) -> str:
+def energy_deck(level: str, processors: str = "", steps: int = 20000, box=(-0.1, 0.1, -0.1, 0.1, -0.1, 0.1),
+                extra: str = "") -> str:
     """Undamped, frictionless: a free 5-node chain (bending on) with 10 beads around it in the
     membrane; pressure ramps in; fix vacuum/contact with gain 0 reports the contact energy."""
     n = 5
@@ -178,9 +179,10 @@ def energy_deck(level: str, processors: str = "", steps: int = 20000) -> str:
             + "compute erot all erotate/sphere\n"
             + "dump d all custom 2000 dump.atoms id type x y z vx vy vz\n"
             + 'dump_modify d sort id format "%d %d' + " %.17g" * 6 + '"\n'
+            + extra
             + thermo("ke", "c_erot", "f_chain", "f_vac", "f_mem", "f_mem[4]", "f_mem[2]", every=200)
             + f"run {steps}\n")
-    return header(ntypes=2, processors=processors) + materials(500.0, ntypes=2) + body
+    return header(box=box, ntypes=2, processors=processors) + materials(500.0, ntypes=2) + body
 
 
 def test_coiled_core_nearest_segment_matches_a_full_scan(run_deck):
@@ -228,11 +230,22 @@ def test_energy_accounting_closes(run_deck):
 
 
 def test_one_and_two_ranks_give_the_same_trajectory(run_deck):
-    # Same undamped scene on 1 and 2 ranks (split along x): the fix sums core positions and
-    # reactions with MPI_Allreduce, so results may differ only by summation order: positions
-    # within 1e-10 m after 4000 steps (a bead moves ~1e-3 m), pressure work within 1e-9 relative.
-    one = run_deck(energy_deck("v_ramp", steps=4000))
-    two = run_deck(energy_deck("v_ramp", processors="processors 2 1 1", steps=4000), np=2)
+    # Same undamped scene on 1 and 2 ranks, split at x = 0.0115 m (box -0.0885 ... 0.1115 m): the
+    # left rank owns the nodes at x = 0 and 0.0075 and their 4 beads, the right rank the other 3
+    # nodes and 6 beads (checked from per-rank dumps at the first and last frame), so segments,
+    # beads and reactions cross the ranks. The fix sums core positions and reactions with
+    # MPI_Allreduce, so results may differ only by summation order: positions within 1e-10 m
+    # after 4000 steps (a bead moves ~1e-3 m), pressure work within 1e-9 relative.
+    box = (-0.0885, 0.1115, -0.1, 0.1, -0.1, 0.1)
+    one = run_deck(energy_deck("v_ramp", steps=4000, box=box))
+    two = run_deck(energy_deck("v_ramp", processors="processors 2 1 1", steps=4000, box=box,
+                               extra="dump r all custom 4000 dump.rank.% id type\n"), np=2)
+    for rank, (n_nodes, n_beads) in enumerate(((2, 4), (3, 6))):
+        frames = two.path(f"dump.rank.{rank}").read_text().split("ITEM: ATOMS id type")[1:]
+        assert len(frames) == 2
+        for rows in frames:
+            types = [int(ln.split()[1]) for ln in rows.split("ITEM:")[0].strip().splitlines()]
+            assert (types.count(1), types.count(2)) == (n_nodes, n_beads), (rank, types)
     a, b = read_dump(one.path("dump.atoms")), read_dump(two.path("dump.atoms"))
     assert np.abs(a.positions - b.positions).max() < 1e-10
     wa = column(read_log(one.log_path)[-1], "f_mem").to_numpy()
@@ -287,8 +300,9 @@ def _probe(args):
     return info["status"]
 
 
-def test_membrane_stiffens_the_segment_in_the_experimental_band(tmp_path):
-    # The real probe scene (cases/3d_membrane_unjammed.toml, 10 s simulated, 400000 steps each)
+def test_calibration_membrane_stiffening_in_the_experimental_band(tmp_path):
+    # Calibration check, not a prediction: p_max = 800 Pa was chosen so that this ratio lands in
+    # the experiments' band. The real probe scene (cases/3d_membrane_unjammed.toml, 10 s simulated, 400000 steps each)
     # at v = 0, 0.5, 1, each with its F + dF twin: k_eff must rise monotonically with v and
     # k_eff(1)/k_eff(0) at the documented p_max = 800 Pa must lie in the experimental band 4-8x
     # (Wall et al. 2015: up to ~8x; hybrid jamming 5.5x). The band is the tolerance: the measured
@@ -313,7 +327,18 @@ def test_membrane_stiffens_the_segment_in_the_experimental_band(tmp_path):
         assert worst <= p["membrane_radius"] - p["bead_radius"] + 1e-4
 
 
-def test_half_jammed_soft_half_carries_the_bare_moment(tmp_path):
+@pytest.fixture(scope="module")
+def half_jammed_run(tmp_path_factory):
+    """One DEM run of 3d_membrane_half_jammed (~20 s), shared by the statics and the Newton check."""
+    from jamrod.run import runner
+
+    p = cases.load_case("3d_membrane_half_jammed")
+    run_dir = tmp_path_factory.mktemp("membrane_half") / "half"
+    info = runner.run_case(p, run_dir=run_dir, quiet=True, plot=False)
+    return p, run_dir, info
+
+
+def test_half_jammed_soft_half_carries_the_bare_moment(half_jammed_run):
     # 3d_membrane_half_jammed (chambers, proximal v = 0, distal v = 1). Statics: the unpressed
     # proximal beads float (no gravity, no pressure), so nothing but the core crosses a cut
     # through the soft half and its moment there must be the tip load's, EI kappa = F (L - s):
@@ -322,12 +347,9 @@ def test_half_jammed_soft_half_carries_the_bare_moment(tmp_path):
     # the sag's shortening of the lever arm (the tip moves 2 mm inward at most) and settling residue.
     # The jammed half carries the rest of the moment in its sleeve: its mean curvature must be
     # under a third of the soft half's (measured 0.25 against 2.29 1/m; the curvature figure).
-    from jamrod.run import runner
-
-    p = cases.load_case("3d_membrane_half_jammed")
-    info = runner.run_case(p, run_dir=tmp_path / "half", quiet=True, plot=False)
+    p, run_dir, info = half_jammed_run
     assert info["status"] == "ok"
-    s_nodes, kappa = analysis.final_curvature(tmp_path / "half")
+    s_nodes, kappa = analysis.final_curvature(run_dir)
     boundary = p["vacuum_boundary_x"]
     soft = s_nodes < boundary - p["rest_length"]  # the node next to the septum feels its disc
     bare = abs(p["tip_force"][1]) * (p["core_length"] - s_nodes) / p["bend_EI"]
@@ -335,11 +357,46 @@ def test_half_jammed_soft_half_carries_the_bare_moment(tmp_path):
     assert kappa[s_nodes >= boundary].mean() < kappa[soft].mean() / 3.0
 
 
-def test_newton_uses_the_membrane_law_for_membrane_cases(tmp_path):
-    # `jamrod newton` on a membrane case takes docs/membrane_law.json (fitted by
-    # bench/membrane_study.py to the membrane sweep's tip deflections) and predicts the jammed
-    # scene in milliseconds. Reference: the DEM tip of the same scene recorded with the law
-    # (docs/membrane_results.json); tolerance: the fit's own largest relative error over the sweep.
+def test_newton_predicts_the_half_jammed_tip_out_of_sample(half_jammed_run, tmp_path):
+    # Out-of-sample check: the law was fitted to uniform levels only; here `jamrod newton` applies
+    # it per half (v = 0 proximal, v = 1 distal) and is compared with a fresh DEM run of the
+    # half-jammed scene (mean tip y over the last 20 %, the k_eff window). References that bound
+    # the answer: the bare core everywhere (Newton with the law's factor 1 on both halves, which
+    # matches the unjammed DEM to 0.01 %) and a rigid distal half (factor 1e6). The prediction must
+    # beat both: closer to the DEM than the rigid-distal limit (measured 2.9 % away) and the bare
+    # core (14 %). Tolerance 2.5 % on the tip: what separates the law from the rigid limit, and
+    # 2.5 x the DEM tip's own spread over the window (std 1 %); measured 1.4 %. The soft half
+    # carries most of the deflection (rigid distal: 97 % of it), so this checks the split of the
+    # rod more than the jammed factor: the distal half's own share (tip minus the rigid-distal
+    # tip) is 0.52 mm in the DEM and 0.26 mm from the law, which overrates the jammed half here.
+    import json
+
+    from jamrod.cli import main
+    from postproc.newton import StiffnessLaw, solve
+    from postproc.newton.case import problem_from_case
+
+    p, run_dir, info = half_jammed_run
+    assert info["status"] == "ok"
+    dem = json.loads((run_dir / "summary.json").read_text())["tip_y_mean_last"]
+    assert main(["newton", "3d_membrane_half_jammed", "-o", str(tmp_path)]) == 0
+    newton = json.loads((tmp_path / "newton.json").read_text())["tip_y"]
+    law = StiffnessLaw.load(paths.MEMBRANE_LAW)
+
+    def tip_with_gain(gain):
+        prob = problem_from_case(p, law=StiffnessLaw(gain=gain, exponent=law.exponent, axial_gain=0.0))
+        return float((solve(prob.rod, **prob.kwargs).positions + prob.offset)[-1, 1])
+
+    rigid, bare = tip_with_gain(1e6), tip_with_gain(0.0)
+    assert abs(newton - dem) < abs(rigid - dem) and abs(newton - dem) < abs(bare - dem)
+    assert newton == pytest.approx(dem, rel=0.025)
+
+
+def test_calibration_newton_membrane_law_reproduces_its_fit_points(tmp_path):
+    # Calibration check, not a prediction: `jamrod newton` on a membrane case takes
+    # docs/membrane_law.json (fitted by bench/membrane_study.py to the membrane sweep's tip
+    # deflections, these scenes among them) and reproduces the jammed scene in milliseconds.
+    # Reference: the DEM tip of the same scene recorded with the law (docs/membrane_results.json);
+    # tolerance: the fit's own largest relative error over the sweep.
     import json
 
     from jamrod.cli import main
