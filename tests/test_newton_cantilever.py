@@ -21,9 +21,15 @@ def test_small_tip_load_matches_linear_theory():
     sol = solve(rod, gravity=(0, 0, 0), tip_force=(0, -P, 0))
     assert sol.converged
     assert -sol.tip[1] == pytest.approx(P * L**3 / (3 * EI), rel=5e-3)
-    # tip slope P L^2 / (2 EI) from the last edge
+    # Slope of the last edge. Against the tip slope P L^2 / (2 EI) it is read half an edge early,
+    # O(dx / L): 0.07 % at N = 21, tolerance 0.5 %. Against the linear-theory slope
+    # P (L s - s^2 / 2) / EI at the edge's midpoint s = L - dx/2 it agrees to 9e-9 (measured):
+    # the 0.07 % is where the slope is read, not solver error. Tolerance 1e-6 (the geometric
+    # nonlinearity at alpha = 1e-3 is ~ alpha^2).
     e = sol.positions[-1] - sol.positions[-2]
-    assert -e[1] / e[0] == pytest.approx(P * L**2 / (2 * EI), rel=1e-2)  # one-sided slope: O(dx)
+    assert -e[1] / e[0] == pytest.approx(P * L**2 / (2 * EI), rel=5e-3)
+    s_mid = L - rod.dx / 2
+    assert -e[1] / e[0] == pytest.approx(P * (L * s_mid - s_mid**2 / 2) / EI, rel=1e-6)
 
 
 def test_small_uniform_load_matches_linear_theory():
