@@ -281,3 +281,10 @@ def test_septum_holds_beads_that_change_rank(run_deck):
     assert 0.01 < (x[:, 0] + RB).max() <= 0.01 + 1e-4
     assert 0.01 - 1e-4 <= (x[:, 1] - RB).min() < 0.01
     assert two["vx"][-1, 5] < -0.099 and two["vx"][-1, 6] > 0.0199
+
+
+def test_core_group_deleted_between_runs_is_named(run_deck):
+    # The fix keeps the core group's name: a later run must find it again or stop naming it.
+    deck = error_deck(f"beads vacuum/membrane {BASE}").replace("run 1\n", "run 0\ngroup core delete\nrun 0\n")
+    run = run_deck(deck, expect_ok=False)
+    assert "Fix vacuum/membrane: core group 'core' no longer exists" in run.error, run.error
