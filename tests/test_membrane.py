@@ -78,16 +78,16 @@ def read_forces(run):
 
 def test_single_bead_gets_pressure_times_exposed_area(run_deck):
     # A bead whose outer surface is 0.5 mm inside the membrane (within the drape band H = r/2):
-    # the fix's force must be p pi r^2 (independent reference: the formula), 1 % tolerance
-    # as specified (it is exact up to round-off); the reaction sits on the segment's nodes
-    # by the lever rule, and the total force on the system is zero.
+    # the fix's force must be p pi r^2 (independent reference: the formula), round-off only:
+    # tolerance 1e-9; the reaction sits on the segment's nodes by the lever rule, and the total
+    # force on the system is zero.
     p = 400.0
     core = [(0, 0, 0), (0.01, 0, 0), (0.02, 0, 0)]
     bead = [(0.0125, RM - RB - 5e-4, 0.0)]  # on segment 1 at t = 0.25
     run = run_deck(static_deck(core, bead, membrane_line(p=p)))
     f, types = read_forces(run)
     expect = p * math.pi * RB**2
-    assert np.linalg.norm(f[3]) == pytest.approx(expect, rel=1e-2)
+    assert np.linalg.norm(f[3]) == pytest.approx(expect, rel=1e-9)
     assert f[3, 1] < 0 and abs(f[3, 0]) < 1e-12 and abs(f[3, 2]) < 1e-12  # toward the axis
     assert f[1, 1] == pytest.approx(0.75 * expect, rel=1e-9)  # lever rule: (1 - t) on node 2
     assert f[2, 1] == pytest.approx(0.25 * expect, rel=1e-9)  # t on node 3
