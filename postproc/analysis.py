@@ -28,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import names
+from . import loading, names
+from .loading import Protocol
 from .errors import UserError
 
 DUMP_NAMES = ("dump.atoms", "dump.atoms.gz")
@@ -159,6 +160,8 @@ SUMMARY_FIGURES = ("n_frames", "t_final", "n_core", "n_beads", "tip_initial", "t
                    "tip_y_mean_last", "tip_y_std_last", "tip_mean_last", "bond_energy", "bond_energy_fix",
                    "contact_energy_final", "curvature_max", "curvature_max_s", "curvature_max_all", "bead_spread")
 TABLES = ("tip.csv", "energy.csv", "curvature.csv", "centreline.csv")
+FORCE_DEFLECTION = "force_deflection.csv"
+FORCE_DEFLECTION_COLUMNS = ("time_s", "deflection_m", "force_N", "phase")
 
 
 def analyze_run(run_dir, *, write: bool = True) -> dict:
@@ -203,14 +206,56 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
     kappa, s_int = _curvature_figures(core, rest, s_nodes, summary)
     if beads.n_atoms:
         summary["bead_spread"] = _bead_spread(beads, core.positions)
+    protocol = Protocol.from_params(params)
+    curve = _force_deflection(thermo, protocol) if protocol else None
+    if curve is not None:
+        summary.update(_protocol_figures(curve, protocol, params["load"], summary["notes"]))
     if summary["status"] != "ok" and not np.isfinite(core.positions[-1]).all():
         summary["notes"].append("non-finite core positions in the last frame (the run blew up)")
 
     if write:
         _write_tables(run_dir, steps, times, tip, energy, contact, kappa, s_int, core.positions, s_nodes)
         summary["files"] = [SUMMARY_NAME, *TABLES]
+        if curve is not None:
+            curve.to_csv(run_dir / FORCE_DEFLECTION, index=False, columns=list(FORCE_DEFLECTION_COLUMNS))
+            summary["files"].append(FORCE_DEFLECTION)
         _write_json(run_dir / SUMMARY_NAME, summary)
     return summary
+
+
+def _force_deflection(thermo, protocol: Protocol):
+    """The protocol's samples from the thermo table (DataFrame with FORCE_DEFLECTION_COLUMNS and KinEng), or None."""
+    import pandas as pd
+
+    from .log import column
+
+    if thermo is None or len(thermo) == 0:
+        return None
+    d = column(thermo, names.fix_output(names.LOAD_FIX, 1))
+    f = column(thermo, names.fix_output(names.LOAD_FIX, 2))
+    if d is None or f is None or "Time" not in thermo.columns:
+        return None
+    t = thermo["Time"].to_numpy(dtype=float)
+    phase = protocol.phase_names(t)
+    ke = column(thermo, "KinEng")
+    table = pd.DataFrame({"time_s": t, "deflection_m": d.to_numpy(dtype=float), "force_N": f.to_numpy(dtype=float),
+                          "phase": phase, "kinetic_energy_J": ke.to_numpy(dtype=float) if ke is not None else np.nan})
+    return table[phase != ""].reset_index(drop=True)
+
+
+def _protocol_figures(curve, protocol: Protocol, load: dict, notes: list) -> dict:
+    """Stiffness, yield, residual, hysteresis and the quasi-static check of a protocol run (postproc.loading)."""
+    resp = loading.analyse(curve["time_s"], curve["deflection_m"], curve["force_N"], curve["kinetic_energy_J"],
+                           protocol, secant_at=float(load.get("secant_at") or 0.0),
+                           ke_bound=float(load.get("ke_bound") or 0.01))
+    if not resp.quasi_static:
+        ratio = resp.ke_over_work_max
+        notes.append("not quasi-static: kinetic energy reached "
+                     + (f"{ratio:.3g}" if ratio is not None else "an unknown fraction")
+                     + f" of the load's work (bound {load.get('ke_bound')}): load more slowly (load_rate)")
+    if curve["time_s"].iloc[-1] < protocol.start + 2 * protocol.cycles * protocol.phase_time:
+        notes.append("the run ended before the protocol did: the later phases are missing")
+    return resp.as_dict()
 
 
 def _summary_header(params: dict, run: dict) -> dict:

@@ -256,6 +256,31 @@ def plot_sweep(sweep_csv, fig=None):
 
 
 # ---------------------------------------------------------------------------- writers
+def plot_force_deflection(runs, ax=None):
+    """Force (N) against deflection (m) along the load, one line per run, phases as line styles."""
+    import pandas as pd
+
+    ax = _new_ax(ax)
+    styles = {"load": "-", "unload": "--", "reload": ":"}
+    for i, r in enumerate(_runs(runs)):
+        path = r.dir / "force_deflection.csv"
+        if not path.is_file():
+            continue
+        df = pd.read_csv(path)
+        for phase, style in styles.items():
+            part = df[df["phase"] == phase]
+            ax.plot(part["deflection_m"], part["force_N"], style, color=f"C{i}", lw=1.2,
+                    label=f"{r.label} {phase}" if len(part) else None)
+        yf = r.summary.get("yield_force_N")
+        if yf is not None:
+            ax.axhline(yf, color=f"C{i}", lw=0.6, alpha=0.6)
+    ax.set_xlabel("tip deflection along the load (m)")
+    ax.set_ylabel("load (N)")
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title("force-deflection (horizontal line: yield force)")
+    return ax
+
+
 def _save(fig, path: Path, written: list):
     plt = _pyplot()
     fig.savefig(path, dpi=120, bbox_inches="tight")
@@ -287,6 +312,8 @@ def plot_run(run_dir, out_dir=None) -> list[Path]:
                      ("curvature.png", plot_curvature), ("energy.png", plot_energy_time)):
         ax = fn(r)
         _save(ax.figure, out / name, written)
+    if (run_dir / "force_deflection.csv").is_file():
+        _save(plot_force_deflection(r).figure, out / "force_deflection.png", written)
     return written
 
 

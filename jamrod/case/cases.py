@@ -87,6 +87,21 @@ SCHEMA: dict[str, Key] = {
     "tip_force_start": Key("float", "s", "the tip force is applied from this time on (0: from the start)", min=0),
     "tip_force_ramp": Key("float", "s", "the tip force ramps linearly to full over this time after tip_force_start", min=0),
     "tip_force_delta": Key("vec3", "N", "extra tip force of the second run of a k_eff pair (sweeps)"),
+    # loading protocol (jamrod.case.loading, docs/loading.md)
+    "load_mode": Key("str", "-", "force: a dead tip load in cycles; displacement: a stiff pusher driven at load_rate",
+                     choices=("force", "displacement")),
+    "load_max": Key("float", "N or m", "peak load (force) or pusher travel (displacement) of every cycle; 0 with "
+                    "load_mode force: the constant tip_force probe", min=0),
+    "load_rate": Key("float", "N/s or m/s", "loading and unloading rate", min=0, min_open=True),
+    "load_cycles": Key("int", "-", "load -> unload cycles (the first loads, the others reload)", min=1, max=1000),
+    "load_shape": Key("str", "-", "cosine: (1 - cos(pi s)) / 2 within each phase (mean rate load_rate, zero rate at "
+                      "the reversals); triangle: constant rate", choices=("cosine", "triangle")),
+    "load_direction": Key("vec3", "-", "direction of the load and of the measured deflection (normalised)"),
+    "load_hold": Key("float", "s", "rest at zero load after the last unloading", min=0),
+    "load_secant_at": Key("float", "m", "deflection of the secant stiffness; 0 = half the first loading's peak", min=0),
+    "load_pusher_stiffness": Key("float", "-", "displacement control: pusher spring = this x 3 EI / L^3 of the bare core",
+                                 min=0, min_open=True),
+    "load_ke_bound": Key("float", "-", "quasi-static bound: kinetic energy / work of the load", min=0, min_open=True),
     # vacuum
     "vacuum_model": Key("str", "-", "contact: fix vacuum/contact (stiffness scaling); membrane: fix vacuum/membrane (confining pressure); both; none: no vacuum fix", choices=("contact", "membrane", "both", "none")),
     "vacuum_gain": Key("float", "-", "gamma in k(v) = k_base (1 + gamma v)", min=0),
@@ -108,7 +123,8 @@ SCHEMA: dict[str, Key] = {
     "membrane_chambers": Key("bool", "-", "half profile: a septum at the boundary x = vacuum_boundary_x splits the sleeve into separate proximal/distal chambers (fix vacuum/membrane septum; needs vacuum_profile half)"),
     # run
     "dt": Key("float", "s", "time step", min=0, min_open=True),
-    "duration": Key("float", "s", "simulated time T", min=0, min_open=True),
+    "duration": Key("float", "s", "simulated time T; with a loading protocol (load_max > 0) it is set to "
+                    "tip_force_start + 2 load_cycles load_max / load_rate + load_hold", min=0, min_open=True),
     "dump_interval": Key("float", "s", "simulated time between dump frames", min=0, min_open=True),
     "thermo_count": Key("int", "-", "number of thermo lines over the run (progress and energies)", min=1, max=100000),
     "vtk": Key("bool", "-", "also write ParaView VTK files (dump custom/vtk)"),
@@ -268,6 +284,11 @@ DERIVED: dict[str, Key] = {
     "guard_load_work": Key("float", "J", "upper bound of the work the loads can do (_guard_load_work)"),
     "guard_ke_max": Key("float", "J", "fix guard/blowup's kinetic-energy bound: guard_ke_factor x guard_load_work"),
     "fidelity_preset": Key("dict?", "-", "the preset's n_core, dt fraction and resulting dt (None for custom)"),
+    "load_protocol": Key("bool", "-", "the tip follows the load -> unload cycles (load_max > 0)"),
+    "load_unit_direction": Key("list", "-", "load_direction normalised"),
+    "load_phase_time": Key("float?", "s", "duration of one load or unload phase, load_max / load_rate"),
+    "load_pusher_k": Key("float?", "N/m", "the pusher's spring (displacement control)"),
+    "load_end_time": Key("float?", "s", "end of the last unloading, tip_force_start + 2 cycles x phase time"),
 }
 
 _PY_TYPES = {"int": int, "float": float, "bool": bool, "str": str, "vec3": list, "dict": dict, "list": list,
@@ -410,10 +431,13 @@ def _derive(values: dict, path: Path) -> dict:
         levels = [p["vacuum_level_proximal"], p["vacuum_level_distal"]]
     p["vacuum_level_max"] = max(levels)
     p["vacuum_boundary_x"] = p["vacuum_boundary_fraction"] * L
+    if p["load_max"] > 0:  # the protocol sets the run's length: the cycles, then the hold at zero load
+        p["duration"] = p["tip_force_start"] + 2 * p["load_cycles"] * p["load_max"] / p["load_rate"] + p["load_hold"]
     steps = round(p["duration"] / p["dt"])
     if steps < 1:
         raise UserError(f"{path}: keys 'duration'/'dt': duration {p['duration']} s is shorter than one step")
     p["steps"] = steps
+    p.update(_derive_loading(p, path))
     p["dump_every"] = max(1, round(p["dump_interval"] / p["dt"]))
     p["thermo_every"] = max(1, steps // p["thermo_count"])
     p["clamped_ids"] = [1, 2] if p["bend"] else [1]
@@ -427,6 +451,36 @@ def _derive(values: dict, path: Path) -> dict:
     p["guard_load_work"] = _guard_load_work(p)
     p["guard_ke_max"] = p["guard_ke_factor"] * p["guard_load_work"]
     return p
+
+
+def _derive_loading(p: dict, path: Path) -> dict:
+    """The loading protocol's derived values (see DERIVED) and its checks."""
+    norm = math.sqrt(sum(c * c for c in p["load_direction"]))
+    if norm == 0.0:
+        raise UserError(f"{path}: key 'load_direction' = {p['load_direction']} is the zero vector")
+    unit = [c / norm for c in p["load_direction"]]
+    out = {"load_protocol": p["load_max"] > 0, "load_unit_direction": unit, "load_phase_time": None,
+           "load_pusher_k": None, "load_end_time": None}
+    if p["load_mode"] == "displacement" and p["load_max"] == 0:
+        raise UserError(f"{path}: key 'load_max' = 0 with load_mode = 'displacement': give the pusher's travel (m)")
+    if not out["load_protocol"]:
+        return out
+    free_length = (p["n_core"] - 1.5) * p["rest_length"] if p["bend"] else (p["n_core"] - 1) * p["rest_length"]
+    if p["load_mode"] == "displacement" and p["load_max"] >= free_length:
+        raise UserError(f"{path}: key 'load_max' = {p['load_max']:.4g} m: a tip displacement beyond the segment's "
+                        f"free length {free_length:.4g} m")
+    if p["dim"] == 2 and unit[2] != 0.0:
+        raise UserError(f"{path}: key 'load_direction' has a z component {unit[2]} in a 2-D case")
+    if p["vacuum_model"] != "none" and p["tip_force_start"] < p["vacuum_ramp_time"]:
+        raise UserError(f"{path}: key 'tip_force_start' = {p['tip_force_start']:g} s: the load starts before the vacuum "
+                        f"is pulled (vacuum_ramp_time = {p['vacuum_ramp_time']:g} s)")
+    if not p["bend"]:
+        raise UserError(f"{path}: key 'load_max' > 0 needs bend = true: a pure chain has no static response to load")
+    phase = p["load_max"] / p["load_rate"]
+    out.update(load_phase_time=phase, load_end_time=p["tip_force_start"] + 2 * p["load_cycles"] * phase)
+    if p["load_mode"] == "displacement":
+        out["load_pusher_k"] = p["load_pusher_stiffness"] * 3.0 * p["bend_EI"] / free_length ** 3
+    return out
 
 
 def _guard_load_work(p: dict) -> float:
@@ -445,6 +499,9 @@ def _guard_load_work(p: dict) -> float:
     reach = p["core_length"] + (p["sleeve_outer_radius"] if p["sleeve"] else p["core_radius"])
     work = mass * g * (reach + 0.5 * g * p["duration"] ** 2)
     work += math.sqrt(sum(c * c for c in p["tip_force"])) * 2.0 * p["core_length"]
+    if p["load_protocol"]:  # the cycles' load (force control; the pusher's largest force, displacement control)
+        peak = p["load_max"] if p["load_mode"] == "force" else p["load_pusher_k"] * p["load_max"]
+        work += p["load_cycles"] * peak * 2.0 * p["core_length"]
     work += 0.5 * mass * 0.1 ** 2
     work += p["membrane_work_bound"]
     return work
@@ -519,6 +576,10 @@ def resolved_params_json(p: dict) -> dict:
         "gravity": p["gravity"],
         "bend": p["bend"],
         "duration": p["duration"],
+        "load": {"protocol": p["load_protocol"], "mode": p["load_mode"], "max": p["load_max"], "rate": p["load_rate"],
+                 "cycles": p["load_cycles"], "shape": p["load_shape"], "direction": p["load_unit_direction"], "start": p["tip_force_start"],
+                 "phase_time": p["load_phase_time"], "end_time": p["load_end_time"], "hold": p["load_hold"],
+                 "pusher_k": p["load_pusher_k"], "secant_at": p["load_secant_at"], "ke_bound": p["load_ke_bound"]},
         "parameters": {k: p[k] for k in sorted(p) if k not in ("source",)},
     }
     return out

@@ -93,7 +93,46 @@ def modes(p: dict) -> list[Mode]:
         + p["viscous_damping"]
     out.append(_mode("chain", k_chain, m_n, c_chain,
                      f"core zig-zag: 4 k_bond + 16 EI/dx^3 = {k_chain:.4g} N/m on a node of {m_n:.4g} kg"))
+    if p["load_pusher_k"]:
+        out.append(_mode("pusher", p["load_pusher_k"], m_n, 0.0,
+                         f"displacement-control pusher: k = {p['load_pusher_k']:.4g} N/m on the tip node of {m_n:.4g} kg"))
     return out
+
+
+# A ramp of duration T drives a mode of period T1 quasi-statically when T >> T1: the
+# inertial part of the response is of order (T1 / (2 pi T)) of the static one for a
+# step in rate (the start and the reversals of each phase). T >= 3 T1 keeps it near 5 %
+# at the reversals and much smaller between them; the run's own check (kinetic over
+# the load's work, load_ke_bound) then judges the result.
+QUASI_STATIC_PERIODS = 3.0
+
+
+def first_mode_period(p: dict) -> float:
+    """Period (s) of the bare core's first bending mode carrying the sleeve's mass.
+
+    Clamped-free Euler-Bernoulli beam: omega_1 = 1.8751^2 sqrt(EI / (mu L^4)), L the free
+    length (n_core - 1.5) dx, mu the line density of the core plus the beads it carries
+    (docs/loading.md). A jammed sleeve stiffens the segment and shortens its period, so
+    this bound is conservative.
+    """
+    free_length = (p["n_core"] - 1.5) * p["rest_length"]
+    mu = p["core_node_mass"] / p["rest_length"] + p["n_beads"] * p["bead_mass"] / p["core_length"]
+    omega = 1.8751 ** 2 * math.sqrt(p["bend_EI"] / (mu * free_length ** 4))
+    return 2.0 * math.pi / omega
+
+
+def loading_rate_message(p: dict) -> str | None:
+    """Why the protocol's rate is too high to be quasi-static (both numbers), or None when it is slow enough."""
+    if not p["load_protocol"]:
+        return None
+    period = first_mode_period(p)
+    if p["load_phase_time"] >= QUASI_STATIC_PERIODS * period:
+        return None
+    unit = "N/s" if p["load_mode"] == "force" else "m/s"
+    slowest = p["load_max"] / (QUASI_STATIC_PERIODS * period)
+    return (f"load_rate {p['load_rate']:.4g} {unit} is too high to be quasi-static: a phase lasts "
+            f"{p['load_phase_time']:.4g} s, under {QUASI_STATIC_PERIODS:g} x the first bending period "
+            f"{period:.4g} s of the segment (load_rate <= {slowest:.4g} {unit}); lower it, or --force to run anyway")
 
 
 def _tangential_mode(p: dict, kt: float, m_b: float, m_n: float) -> Mode:

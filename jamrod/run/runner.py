@@ -11,14 +11,19 @@
                             status alone when the analysis is missing or fails
 
 status: ``ok``; ``refused`` (dt above the stability limit: by jamrod's check, or
-by fix vacuum/contact's own); ``unstable`` (fix guard/blowup stopped the run, or
-NaN/inf or a blown-up state in the thermo output, lost atoms; log and dumps kept); ``failed`` (any other LIGGGHTS error). An existing
+by a fix's own); ``unstable`` (fix guard/blowup stopped the run, or NaN/inf or a
+blown-up tip in the thermo output of a finished run; log and dumps kept);
+``failed`` (any other LIGGGHTS error). A stopped run's status is read from the
+prefix its fix puts before the message, ``jamrod-status: <status> ``
+(src/run_status.h), and from nothing else: an error line without it is
+``failed``. An existing
 run folder is never overwritten: it is renamed ``<folder>.<timestamp>`` first.
 Long runs print progress (step, simulated time, ETA) from the thermo lines
 LIGGGHTS flushes to its log.
 """
 from __future__ import annotations
 
+import re
 import sys
 import threading
 from collections.abc import Mapping
@@ -90,16 +95,23 @@ def thermo_figures(log_path: Path, p: dict) -> dict:
     return out
 
 
+STATUSES = ("ok", "refused", "unstable", "failed")
+# The statuses of a stopped run, each with its message prefix (src/run_status.h's JAMROD_STATUS_*).
+STOP_STATUSES = ("refused", "unstable", "failed")
+STATUS_PREFIX = "jamrod-status:"
+# The prefix opens the error line's message: "ERROR: " (error->all) or "ERROR on proc N: " (error->one) before it.
+_PREFIXED = re.compile(r"^ERROR(?: on proc \d+)?: " + re.escape(STATUS_PREFIX) + r" (\w+) ")
+
+
+def stop_status(message: str) -> str:
+    """The status a stopped run's error line names in its prefix; ``failed`` without one."""
+    m = _PREFIXED.match(message)
+    return m.group(1) if m and m.group(1) in STOP_STATUSES else "failed"
+
+
 def _classify(returncode: int, message: str, figures: dict, p: dict) -> str:
     if returncode != 0:
-        low = message.lower()
-        if "guard/blowup" in low:  # fix guard/blowup stopped a blown-up run (its message names step, atom, bound)
-            return "unstable"
-        if "time step" in low and ("exceeds" in low or "critical" in low):
-            return "refused"
-        if "lost atoms" in low or "nan" in low or "out of range" in low or "inf" in low.split():
-            return "unstable"
-        return "failed"
+        return stop_status(message)
     if figures and not figures.get("finite", True):
         return "unstable"
     tip = figures.get("tip_y_final")
@@ -166,8 +178,9 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
         info["steps"] = int(variables["steps"])
     rep = stability.assess(p)
     info["stability"] = rep.as_dict()
-    if not rep.ok and not force:
-        info.update(status="refused", message=rep.message())
+    refusal = rep.message() if not rep.ok else stability.loading_rate_message(p)
+    if refusal and not force:
+        info.update(status="refused", message=refusal)
         _finish(run_dir, info, analyze=False, plot=False, say=say)
         return info
     say(f"{p['case']}: {n_particles} particles, dt = {p['dt']:g} s "
