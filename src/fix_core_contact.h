@@ -1,0 +1,109 @@
+/* fix core/contact: beads touch the core's smooth surface, not its node spheres.
+
+   fix ID BEADS core/contact core CORE_GROUP radius R_C [law hooke/stiffness|hertz]
+       [tangential history|no_history]
+
+   The core's surface is the union of capsules of radius R_C (m) around the
+   current core polyline: the chain of CORE_GROUP's atoms in ascending atom-ID
+   order (as fix chain/kelvinvoigt joins them). A bead of radius r at distance
+   d from its nearest point q of the polyline overlaps the surface by
+   delta = R_C + r - d. Normal force, damping and friction follow the granular
+   law named by `law` (default hooke/stiffness) with the materials of the pair
+   (bead type, core node type) read from the same `fix property/global`
+   entries the pair style reads; `tangential history` (default) is a
+   tangential spring capped by Coulomb friction on the full normal force, its
+   displacement kept per bead (one contact per bead with the core), carried
+   with the atom between ranks and turned with the contact normal;
+   `no_history` is a viscous tangential force capped the same way. Torque on
+   the bead -(r - delta/2) n x F_t; on the core the reaction -F split on the
+   segment's nodes by the lever rule plus the couple -(R_C - delta/2) n x F_t
+   as node torques (with `sections yes` of fix chain/kelvinvoigt they bend the
+   rod). Force and torque of bead + core balance exactly. Geometry, laws and
+   the parallel design: docs/core_contact.md.
+
+   The pair style must not see bead-core pairs (the node spheres take no part):
+   `neigh_modify exclude type CORE_TYPE BEAD_TYPE` or `neigh_modify exclude
+   group CORE_GROUP BEADS` (checked at setup). Define this fix before fix
+   chain/kelvinvoigt (its sections read the node torques this fix adds).
+
+   Global scalar: elastic energy of the contacts (normal + tangential spring,
+   J). Vector: [1] beads in contact with the core, [2] largest delta / r,
+   [3] energy dissipated so far (J, damping and sliding), [4] sum of the
+   normal forces (N). Needs 3-D, newton off, atom IDs, a non-periodic box.
+*/
+#ifdef FIX_CLASS
+
+FixStyle(core/contact,FixCoreContact)
+
+#else
+
+#ifndef LMP_FIX_CORE_CONTACT_H
+#define LMP_FIX_CORE_CONTACT_H
+
+#include <string>
+#include <vector>
+
+#include "fix.h"
+#include "segment_grid.h"
+
+namespace LAMMPS_NS {
+
+class FixCoreContact : public Fix {
+ public:
+  FixCoreContact(class LAMMPS *, int, char **);
+  ~FixCoreContact();
+  int setmask();
+  void init();
+  void setup(int);
+  void post_force(int);
+  double compute_scalar();
+  double compute_vector(int);
+
+  void grow_arrays(int);
+  void copy_arrays(int, int, int);
+  int pack_exchange(int, double *);
+  int unpack_exchange(int, double *);
+  double memory_usage();
+
+ protected:
+  enum Law { LAW_HOOKE, LAW_HERTZ };
+  std::string core_name;
+  int core_group, core_bit;
+  double radius_c;
+  Law law;
+  bool history;
+
+  // per-atom contact history: spring displacement (3), normal it lies in (3), in contact (1)
+  double **hist;
+
+  std::vector<int> chain;                          // core atom IDs, ascending
+  std::vector<int> core_type;                      // per node: atom type (set at init)
+  std::vector<double> core_inv_mass;               // per node: 1 / mass (kg^-1, set at init)
+  std::vector<double> core_x, core_v, core_w;      // per node: position, velocity, spin (gathered)
+  std::vector<double> gather_mine, gather_all;     // per-step MPI buffers
+  std::vector<double> react, react_total;          // per node: force (3) and torque (3) reactions
+  jamrod::SegmentGrid grid;
+  double bead_rmax;
+
+  // materials per (bead type, core type): index ti * (ntypes + 1) + tj
+  int ntypes_mat;
+  std::vector<double> m_kn, m_kt, m_gn, m_gt, m_mu;  // hooke/stiffness
+  std::vector<double> m_Y, m_G, m_beta;              // hertz: Y*, G*, ln e / sqrt(ln^2 e + pi^2)
+
+  double dissipated;                  // accumulated on this rank (J)
+  double accum_local[4], accum_total[4];  // energy, contacts, max delta / r, normal force sum
+  double diss_total;
+  int accum_summed;
+
+  void build_chain();
+  void read_static();
+  void read_materials();
+  void check_fix_order();
+  void check_pair_exclusion();
+  void gather_core();
+};
+
+}  // namespace LAMMPS_NS
+
+#endif
+#endif
