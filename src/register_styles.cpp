@@ -18,6 +18,7 @@
 #include "register_styles.h"
 #include "fix_blowup_guard.h"
 #include "fix_chain_kelvinvoigt.h"
+#include "fix_core_contact.h"
 #include "fix_vacuum_contact.h"
 #include "fix_vacuum_membrane.h"
 
@@ -35,6 +36,7 @@ void register_styles(LAMMPS_NS::LAMMPS *lmp) {
   fixes["chain/kelvinvoigt"] = &create_fix<LAMMPS_NS::FixChainKelvinVoigt>;
   fixes["vacuum/contact"] = &create_fix<LAMMPS_NS::FixVacuumContact>;
   fixes["vacuum/membrane"] = &create_fix<LAMMPS_NS::FixVacuumMembrane>;
+  fixes["core/contact"] = &create_fix<LAMMPS_NS::FixCoreContact>;
   fixes["guard/blowup"] = &create_fix<LAMMPS_NS::FixBlowupGuard>;
 }
 
