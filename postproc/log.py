@@ -96,7 +96,9 @@ def thermo(path):
     """All thermo rows of a log as one DataFrame, one row per step, in step order.
 
     A step printed twice (the last row of one ``run`` and the first of the next) keeps its
-    last row. An empty DataFrame when the log has no table (or does not exist yet, while a
+    last row. A table that starts at step S replaces every earlier row from S on: the log of a
+    run resumed from its restart file at S (``jamrod run --resume``, the log appended to) reads
+    as one run, without the rows the interrupted part printed past S. An empty DataFrame when the log has no table (or does not exist yet, while a
     run starts).
     """
     import pandas as pd
@@ -107,10 +109,20 @@ def thermo(path):
     tables = read_log(path)
     if not tables:
         return pd.DataFrame()
-    df = pd.concat(tables, ignore_index=True, sort=False)
-    if "Step" in df.columns:
-        df = df.drop_duplicates("Step", keep="last").sort_values("Step").reset_index(drop=True)
-    return df
+    if any("Step" not in t.columns for t in tables):
+        df = pd.concat(tables, ignore_index=True, sort=False)
+        if "Step" in df.columns:
+            df = df.drop_duplicates("Step", keep="last").sort_values("Step").reset_index(drop=True)
+        return df
+    parts = []
+    for t in tables:
+        if len(t) == 0:
+            continue
+        first = int(t["Step"].iloc[0])
+        parts = [q[q["Step"] < first] for q in parts]
+        parts.append(t)
+    df = pd.concat(parts or tables[:1], ignore_index=True, sort=False)
+    return df.drop_duplicates("Step", keep="last").sort_values("Step").reset_index(drop=True)
 
 
 def loop_time(path) -> float | None:

@@ -19,6 +19,7 @@ CONTACT_FIX = "vac"       # fix vacuum/contact: scalar contact energy, [1..3] di
 MEMBRANE_FIX = "mem"      # fix vacuum/membrane
 GUARD_FIX = "guard"       # fix guard/blowup
 LOAD_FIX = "load"         # fix load/cycle: [1] tip deflection along the load, [2] load force, [3] the load's work
+RESTART_FIX = "resume"    # fix restart/verlet: carries forces, torques and spins through a restart file
 
 # First word of the message a fix prints when it stops a run for a reason the runner reports
 # as a status (``jamrod-status: unstable ...``, ``jamrod-status: refused ...``).

@@ -21,6 +21,7 @@
 #include "fix_core_contact.h"
 #include "fix_vacuum_contact.h"
 #include "fix_vacuum_membrane.h"
+#include "fix_restart_verlet.h"
 
 namespace {
 template <typename T>
@@ -37,6 +38,7 @@ void register_styles(LAMMPS_NS::LAMMPS *lmp) {
   fixes["vacuum/contact"] = &create_fix<LAMMPS_NS::FixVacuumContact>;
   fixes["vacuum/membrane"] = &create_fix<LAMMPS_NS::FixVacuumMembrane>;
   fixes["core/contact"] = &create_fix<LAMMPS_NS::FixCoreContact>;
+  fixes["restart/verlet"] = &create_fix<LAMMPS_NS::FixRestartVerlet>;
   fixes["guard/blowup"] = &create_fix<LAMMPS_NS::FixBlowupGuard>;
 }
 

@@ -127,6 +127,8 @@ SCHEMA: dict[str, Key] = {
                     "tip_force_start + 2 load_cycles load_max / load_rate + load_hold", min=0, min_open=True),
     "dump_interval": Key("float", "s", "simulated time between dump frames", min=0, min_open=True),
     "thermo_count": Key("int", "-", "number of thermo lines over the run (progress and energies)", min=1, max=100000),
+    "restart_interval": Key("float", "s", "simulated time between LIGGGHTS restart files restart.<step> (`jamrod run "
+                            "--resume` continues from the last one); 0 = none", min=0),
     "vtk": Key("bool", "-", "also write ParaView VTK files (dump custom/vtk)"),
     "stability_safety": Key("float", "-", "jamrod refuses dt above this fraction of the estimated critical step", min=0, max=1, min_open=True),
     "rotation": Key("bool", "-", "particles rotate (fix nve/sphere); false: translation only (fix nve), torques ignored"),
@@ -279,6 +281,7 @@ DERIVED: dict[str, Key] = {
     "steps": Key("int", "-", "time steps: duration / dt"),
     "dump_every": Key("int", "-", "steps between dump frames"),
     "thermo_every": Key("int", "-", "steps between thermo lines"),
+    "restart_every": Key("int", "-", "steps between restart files (0: none)"),
     "clamped_ids": Key("list", "-", "atom IDs held by the clamp (1 and 2 with bending, else 1)"),
     "tip_id": Key("int", "-", "atom ID of the tip node (n_core)"),
     "guard_load_work": Key("float", "J", "upper bound of the work the loads can do (_guard_load_work)"),
@@ -440,6 +443,7 @@ def _derive(values: dict, path: Path) -> dict:
     p.update(_derive_loading(p, path))
     p["dump_every"] = max(1, round(p["dump_interval"] / p["dt"]))
     p["thermo_every"] = max(1, steps // p["thermo_count"])
+    p["restart_every"] = max(1, round(p["restart_interval"] / p["dt"])) if p["restart_interval"] > 0 else 0
     p["clamped_ids"] = [1, 2] if p["bend"] else [1]
     p["tip_id"] = n
     if p["dim"] == 2:

@@ -1,6 +1,12 @@
 """Render, run and analyse one case into runs/<case>/.
 
     jamrod run CASE [--set key=value]... [--np N] [--force] [-o RUN_DIR]
+    jamrod run CASE --resume [RUN_DIR]
+
+--resume continues an interrupted run (Ctrl-C, a kill, a time limit) in RUN_DIR (default
+runs/<case>[__overrides]) from its last restart file, appending to its dump and log; without
+--set/--var it takes the run's own from its run.json, and a case that changed since is refused,
+naming the keys. A finished run is left as it is; a run without a restart file starts over.
 
 Before running, the time step is checked against the scene's critical step
 (jamrod/case/stability.py); --force runs anyway. An existing run folder is renamed
@@ -18,6 +24,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", metavar="RUN_DIR", help="run folder (default runs/<case>)")
     parser.add_argument("--var", dest="variables", action="append", default=[], metavar="NAME=VALUE",
                         help="pass -var NAME VALUE to LIGGGHTS (e.g. steps=200), repeatable")
+    parser.add_argument("--resume", nargs="?", const=True, default=None, metavar="RUN_DIR",
+                        help="continue the interrupted run in RUN_DIR (default: the case's run folder)")
 
 
 def run(args) -> int:
@@ -34,6 +42,21 @@ def run(args) -> int:
             raise UserError(f"--var {s!r}: expected NAME=VALUE")
         k, v = s.split("=", 1)
         variables[k.strip()] = v.strip()
-    info = runner.run_case(args.case, overrides, np=args.np, force=args.force, run_dir=args.output,
-                           variables=variables or None)
+    run_dir = args.output
+    if args.resume is not None:
+        from ..run import resume
+
+        if isinstance(args.resume, str):
+            if args.output and args.output != args.resume:
+                raise UserError(f"--resume {args.resume} and -o {args.output}: give the run folder once")
+            run_dir = args.resume
+        if run_dir is None:
+            run_dir = runner.default_run_dir(cases.load_case(args.case, overrides))
+        old = resume.read_run_json(run_dir)
+        if not args.overrides:
+            overrides = dict(old.get("overrides") or {})
+        if not args.variables:
+            variables = dict(old.get("variables") or {})
+    info = runner.run_case(args.case, overrides, np=args.np, force=args.force, run_dir=run_dir,
+                           variables=variables or None, resume=args.resume is not None)
     return 0 if info["status"] == "ok" else 1

@@ -60,8 +60,13 @@ def box_extent(p: dict) -> dict:
             "zlo": zlo, "zhi": zhi}
 
 
-def render_case(p: dict) -> str:
-    """Deck text for a resolved case dict; UserError if the beads do not fit."""
+def render_case(p: dict, resume: dict | None = None) -> str:
+    """Deck text for a resolved case dict; UserError if the beads do not fit.
+
+    ``resume`` ({"restart": file, "step": S, "log": log file}) renders the deck that continues a
+    run from its restart file: ``read_restart`` instead of the box and the atoms, the same fixes,
+    the log and the dump appended to, ``run steps upto``.
+    """
     try:
         core, beads = packing.pack_case(p)
         min_gap = packing.check_no_overlaps(core, p["core_radius"], beads, p["bead_radius"]) if len(beads) else 0.0
@@ -72,6 +77,7 @@ def render_case(p: dict) -> str:
     text = template.render(
         p=p, n=names.as_dict(), core=core.tolist(), beads=beads.tolist(), f=fmt, box=box_extent(p),
         skin=0.5 * p["bead_radius"] if p["sleeve"] else 0.5 * p["core_radius"], min_gap=min_gap,
+        resume=resume,
     )
     # Blank-line hygiene: at most one empty line in a row.
     out, blank = [], False

@@ -70,6 +70,32 @@ def run_liggghts(deck: Path | str, cwd: Path | str, np: int = 1, variables: dict
     return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
 
 
+def start_liggghts(deck: Path | str, cwd: Path | str, output: Path | str, np: int = 1,
+                   variables: dict | None = None, log: str | None = "log.liggghts") -> subprocess.Popen:
+    """Start a deck in `cwd` without waiting; LIGGGHTS' stdout and stderr go to the file `output`.
+
+    The process stays in the caller's process group (a Ctrl-C or a kill of the group reaches
+    it) and gets SIGTERM when the calling process dies (Linux), so no run outlives its jamrod.
+    """
+    cmd = liggghts_command(deck, np=np, variables=variables, log=log, screen=False)
+    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_ALLOW_RUN_AS_ROOT="1",
+               OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    env.setdefault("OMPI_MCA_pml", "ob1")
+    with open(output, "w") as out:
+        return subprocess.Popen(cmd, cwd=cwd, env=env, stdout=out, stderr=subprocess.STDOUT, text=True,
+                                preexec_fn=_die_with_parent)
+
+
+def _die_with_parent() -> None:
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 def error_message(cwd: Path | str, proc: subprocess.CompletedProcess, log: str = "log.liggghts") -> str:
     """The LIGGGHTS 'ERROR...' line of a failed run (log first, then captured output)."""
     texts = []

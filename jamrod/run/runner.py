@@ -10,7 +10,13 @@
     summary.json            postproc.analysis.analyze_run's (merging run.json), or run.json's
                             status alone when the analysis is missing or fails
 
-status: ``ok``; ``refused`` (dt above the stability limit: by jamrod's check, or
+``resume=True`` continues the interrupted run in ``run_dir`` from its last restart file
+(``jamrod.run.resume``: same case or refused, dump cut at the seam, log appended). A run
+stopped by Ctrl-C, SIGTERM or a signal that killed LIGGGHTS from outside has status
+``interrupted``; while it goes, run.json says ``running`` with the step reached and the last
+restart step.
+
+status: ``ok``; ``interrupted``; ``refused`` (dt above the stability limit: by jamrod's check, or
 by a fix's own); ``unstable`` (fix guard/blowup stopped the run, or NaN/inf or a
 blown-up tip in the thermo output of a finished run; log and dumps kept);
 ``failed`` (any other LIGGGHTS error). A stopped run's status is read from the
@@ -24,6 +30,8 @@ LIGGGHTS flushes to its log.
 from __future__ import annotations
 
 import re
+import signal
+import subprocess
 import sys
 import threading
 from collections.abc import Mapping
@@ -41,6 +49,7 @@ from ..case import cases, stability
 from ..deck import render as decks
 from ..paths import RUNS_DIR
 from . import engine
+from . import resume as resuming
 LOG = "log.liggghts"
 
 
@@ -151,9 +160,119 @@ class _Progress:
             self.stream.flush()
 
 
+def _resume_start(run_dir: Path, p, say) -> dict:
+    """Where a resumed run starts: {"step", "restart", "resumed_from"}, or {"finished", "info"}.
+
+    UserError if run_dir is not a run folder of this case (jamrod.run.resume.check_run_folder).
+    """
+    old = resuming.check_run_folder(run_dir, p)
+    if old.get("status") == "ok":
+        if not (Path(run_dir) / "summary.json").is_file():  # stopped between the run and its analysis
+            say(f"{p['case']}: {run_dir} ran to its end; analysing it")
+            _finish(Path(run_dir), old, analyze=True, plot=False, say=say)
+        else:
+            say(f"{p['case']}: {run_dir} already finished (status ok): nothing to resume")
+        return {"finished": True, "info": old}
+    found = resuming.newest_whole_restart(run_dir, LOG)
+    history = old.get("resumed_from") or []
+    if found is None:
+        say(f"{p['case']}: {run_dir} has no whole restart file: running it from the start")
+        return {"step": 0, "resumed_from": history}
+    step, path = found
+    return {"step": step, "restart": path, "resumed_from": history}
+
+
+# Signals that stop a run from outside (Ctrl-C, a scheduler, kill, a closed terminal): the run is
+# interrupted, and resumable. Any other end by a signal (a segfault, an abort) is a crash: failed.
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL, signal.SIGHUP)
+
+
+class _Stop(Exception):
+    """SIGTERM (a scheduler's time limit, kill): stop the run like Ctrl-C."""
+
+
+def _supervise(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, progress, info) -> dict:
+    """Run LIGGGHTS, record progress in run.json, keep the newest restart files; stop it on Ctrl-C/SIGTERM.
+
+    Returns {"proc": CompletedProcess, "interrupted": bool} or {"error": exception}.
+    """
+    out_path = run_dir / "liggghts.stdout"
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        def _term(signum, frame):
+            raise _Stop()
+        previous = signal.signal(signal.SIGTERM, _term)
+    interrupted = False
+    try:
+        proc = engine.start_liggghts(deck, run_dir, out_path, np=np, variables=variables, log=log_arg)
+    except Exception as exc:  # launcher missing: reported as a failed run
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+        return {"error": exc}
+    t0 = time.time()
+    info["status"] = "running"
+    info["pid"] = proc.pid
+    write_json(run_dir / "run.json", info)
+    next_poll = time.time() + 2.0
+    try:
+        while proc.poll() is None:
+            try:
+                proc.wait(0.2)
+            except subprocess.TimeoutExpired:
+                pass
+            if timeout is not None and time.time() - t0 > timeout:
+                proc.kill()
+                proc.wait()
+                return {"error": TimeoutError(f"the run took longer than {timeout:g} s (timeout)")}
+            if time.time() >= next_poll and proc.poll() is None:
+                _record_progress(run_dir, info)
+                if progress:
+                    progress.poll()
+                next_poll = time.time() + (progress.every if progress and progress.tty else 10.0)
+    except (KeyboardInterrupt, _Stop):
+        interrupted = True
+        if proc.poll() is None:  # a Ctrl-C at the terminal has reached LIGGGHTS already; SIGTERM did not
+            proc.terminate()
+        try:
+            proc.wait(15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+        if progress and progress.tty:
+            progress.done()
+    _record_progress(run_dir, info)
+    resuming.prune_restarts(run_dir)
+    text = out_path.read_text(errors="replace") if out_path.is_file() else ""
+    return {"proc": subprocess.CompletedProcess(deck, proc.returncode, stdout=text, stderr=""),
+            "interrupted": interrupted}
+
+
+def _record_progress(run_dir: Path, info: dict) -> None:
+    """run.json: the step reached and the newest restart file (the folder tells how far it got)."""
+    try:
+        info["step_reached"] = resuming.last_step_seen(run_dir, LOG)
+    except Exception:  # a log being written: try again at the next poll
+        return
+    files = resuming.restart_files(run_dir)
+    info["last_restart"] = max(files) if files else None
+    resuming.prune_restarts(run_dir)
+    write_json(run_dir / "run.json", info)
+
+
+def _interrupted_message(run_dir: Path, p, info: dict) -> str:
+    found = resuming.newest_whole_restart(run_dir, LOG)
+    where = f"restart file of step {found[0]}" if found else "no whole restart file yet: it starts again"
+    return (f"interrupted at step {info.get('step_reached')} of {info['steps']} ({where}); "
+            f"continue with: jamrod run {p['case']} --resume {run_dir}")
+
+
 def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int = 1, force: bool = False,
              run_dir: Path | str | None = None, analyze: bool = True, plot: bool = True,
-             quiet: bool = False, variables: dict | None = None, timeout: float | None = None) -> dict:
+             quiet: bool = False, variables: dict | None = None, timeout: float | None = None,
+             resume: bool = False) -> dict:
     """Render, check, run and analyse one case; returns the run.json dict.
 
     ``case`` is a name/path (loaded with ``overrides``) or an already resolved
@@ -163,17 +282,21 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
     """
     p = case if isinstance(case, Mapping) else cases.load_case(case, overrides)
     run_dir = Path(run_dir) if run_dir else default_run_dir(p)
-    archived = _archive(run_dir)
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    start = _resume_start(run_dir, p, say) if resume else None
+    if start is not None and start.get("finished"):
+        return start["info"]
+    archived = None if resume else _archive(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     deck = decks.write_case(p, run_dir)
-    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     if archived:
         say(f"{p['case']}: previous results kept in {archived}")
     n_particles = p["n_core"] + p["n_beads"]
     info = {"case": p["case"], "status": None, "n_particles": n_particles, "dt": p["dt"],
             "steps": p["steps"], "wall_s": 0.0, "returncode": None, "message": "",
             "np": np, "overrides": p["overrides"], "variables": dict(variables or {}),
-            "run_dir": str(run_dir), "forced": bool(force)}
+            "run_dir": str(run_dir), "forced": bool(force), "restart_every": p["restart_every"],
+            "resumed_from": list((start or {}).get("resumed_from", []))}
     if variables and "steps" in variables:
         info["steps"] = int(variables["steps"])
     rep = stability.assess(p)
@@ -186,40 +309,31 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
     say(f"{p['case']}: {n_particles} particles, dt = {p['dt']:g} s "
         f"({rep.fraction:.2f} of dt_crit {rep.dt_crit:.3g} s, {rep.limiting.name}), {info['steps']} steps"
         + (f", {np} MPI ranks" if np > 1 else ""))
-    result: dict = {}
-
-    def target():
-        try:
-            result["proc"] = engine.run_liggghts(deck.name, run_dir, np=np, variables=variables, log=LOG,
-                                                 timeout=timeout)
-        except Exception as exc:  # launcher missing, timeout: reported as a failed run
-            result["error"] = exc
-
+    step0 = (start or {}).get("step", 0)
+    if step0 > 0:
+        kept = resuming.prepare(run_dir, step0)
+        deck = run_dir / "in.resume"
+        deck.write_text(decks.render_case(p, resume={"restart": start["restart"].name, "step": step0, "log": LOG}))
+        info["resumed_from"].append(step0)
+        say(f"{p['case']}: resuming {run_dir} from {start['restart'].name} (step {step0}; {kept} dump frames kept)")
     t0 = time.time()
-    worker = threading.Thread(target=target, daemon=True)
-    worker.start()
     progress = None if quiet else _Progress(run_dir / LOG, dict(p, steps=info["steps"]), p["case"])
-    next_poll = time.time() + (progress.every if progress else 0)
-    while worker.is_alive():
-        worker.join(0.2)
-        if progress and time.time() >= next_poll and worker.is_alive():
-            progress.poll()
-            next_poll = time.time() + (progress.every if progress.tty else 10.0)
-    if progress and progress.tty:
-        progress.done()
+    result = _supervise(deck.name, run_dir, np, variables, None if step0 > 0 else LOG, timeout, progress, info)
     info["wall_s"] = time.time() - t0
     if "error" in result:
         exc = result["error"]
         info.update(status="failed", returncode=None, message=str(exc))
     else:
         proc = result["proc"]
-        (run_dir / "liggghts.stdout").write_text((proc.stdout or "") + (proc.stderr or ""))
         info["returncode"] = proc.returncode
         figures = thermo_figures(run_dir / LOG, p)
         info["figures"] = figures
         info["liggghts_loop_s"] = log.loop_time(run_dir / LOG)
         message = engine.error_message(run_dir, proc, LOG) if proc.returncode else ""
-        status = _classify(proc.returncode, message, figures, p)
+        status = "interrupted" if result.get("interrupted") or -proc.returncode in _STOP_SIGNALS else \
+            _classify(proc.returncode, message, figures, p)
+        if status == "interrupted":
+            message = _interrupted_message(run_dir, p, info)
         if status == "unstable" and not message:
             message = "thermo output has NaN/inf or the tip left the scene: the run blew up"
         info.update(status=status, message=message)

@@ -24,11 +24,25 @@ failed, refused or unstable point is recorded and the others go on. Then
 and ``sweep.png`` plots tip_y_mean_last and k_eff against the swept value.
 Given a plain case instead of a sweep file, the sweep is the seed's vacuum sweep
 (vacuum_level 0, 0.1, ..., 1 with k_eff) of that case.
+
+``run_sweep(..., resume=True)`` (``jamrod sweep NAME --resume``) goes on with a sweep folder:
+points whose run.json says ``ok`` are kept as they are (not rerun, their folders untouched),
+the others continue from their last restart file (``jamrod run --resume``) or start again.
+``emit(...)`` (``--emit slurm|commands DIR``) writes every point as a rendered run folder plus
+a Slurm job-array script (one point per array index) or a command list (one ``jamrod run
+... --resume FOLDER`` line per point, for xargs, GNU parallel or any scheduler: a line run
+twice continues where the first stopped); ``collect(...)`` (``--collect DIR``) aggregates the
+same table from whatever finished and lists the points that did not. Every sweep folder has
+``sweep.json``: the sweep, its ``--set`` and ``--var`` values and its points.
 """
 from __future__ import annotations
 
 import csv
+import json
 import math
+import shlex
+import shutil
+import sys
 import time
 import tomllib
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -36,11 +50,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..case import cases
+from postproc import jsonio
 from postproc.errors import UserError
+from postproc.jsonio import write_json
 
 DEFAULT_KEY = "vacuum_level"
 DEFAULT_VALUES = [round(0.1 * i, 10) for i in range(11)]
-STATUS_ORDER = ["ok", "unstable", "refused", "failed", "missing"]
+STATUS_ORDER = ["ok", "unstable", "refused", "failed", "interrupted", "running", "pending", "missing"]
 SWEEP_KEYS = {"sweep", "base", "values", "keff", "description"}
 
 
@@ -122,13 +138,19 @@ def sweep_points(name_or_path, overrides: dict | None = None) -> list[SweepPoint
     return points
 
 
-def _run_point(params: dict, run_dir: str, force: bool, variables: dict | None, analyze: bool) -> dict:
-    """Worker: one run (in its own process); never raises, a crash becomes status 'failed'."""
+def _run_point(params: dict, run_dir: str, force: bool, variables: dict | None, analyze: bool,
+               resume: bool = False) -> dict:
+    """Worker: one run (in its own process); never raises, a crash becomes status 'failed'.
+
+    resume: continue the run folder (from its last restart file) when it holds a rendered run.
+    """
     from . import runner
 
     try:
+        folder = Path(run_dir)
+        resume = resume and (folder / "params.json").is_file() and (folder / "in.deck").is_file()
         return runner.run_case(params, run_dir=run_dir, force=force, quiet=True, plot=False,
-                               analyze=analyze, variables=variables)
+                               analyze=analyze, variables=variables, resume=resume)
     except Exception as exc:  # noqa: BLE001 - a sweep survives any one point
         return {"case": params.get("case"), "status": "failed", "message": f"{type(exc).__name__}: {exc}",
                 "run_dir": run_dir}
@@ -136,25 +158,38 @@ def _run_point(params: dict, run_dir: str, force: bool, variables: dict | None, 
 
 def run_sweep(name_or_path, jobs: int = 1, overrides: dict | None = None, force: bool = False,
               out_root: Path | str | None = None, variables: dict | None = None, analyze: bool = True,
-              plot: bool = True, quiet: bool = False) -> Path:
-    """Run every point on `jobs` processes, write sweep.csv (+ sweep.png); returns the csv path."""
+              plot: bool = True, quiet: bool = False, resume: bool = False) -> Path:
+    """Run every point on `jobs` processes, write sweep.csv (+ sweep.png); returns the csv path.
+
+    resume: go on with the sweep folder: ``ok`` points are kept, the others resumed or rerun.
+    """
     from . import runner
 
     sw = load_sweep(name_or_path)
     points = sweep_points(name_or_path, overrides)
     root = Path(out_root) if out_root else runner.RUNS_DIR / sw["name"]
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
-    archived = runner._archive(root)  # a previous sweep is kept whole, never overwritten
-    if archived:
-        say(f"previous sweep kept in {archived}")
+    results: dict[str, dict] = {}
+    if resume:
+        _check_sweep_folder(root, sw, points, overrides, variables)
+        for pt in points:
+            info = _point_info(root / pt.name)
+            if info.get("status") == "ok" and (root / pt.name / "summary.json").is_file():
+                results[pt.name] = info
+        say(f"sweep {sw['name']}: resuming {root}/: {len(results)} of {len(points)} runs ok, kept")
+    else:
+        archived = runner._archive(root)  # a previous sweep is kept whole, never overwritten
+        if archived:
+            say(f"previous sweep kept in {archived}")
     root.mkdir(parents=True, exist_ok=True)
-    say(f"sweep {sw['name']}: {sw['key']} over {len(sw['values'])} values, {len(points)} runs, "
+    write_json(root / "sweep.json", _sweep_record(sw, points, overrides, variables))
+    todo = [pt for pt in points if pt.name not in results]
+    say(f"sweep {sw['name']}: {sw['key']} over {len(sw['values'])} values, {len(todo)} runs, "
         f"{jobs} at a time -> {root}/")
     t0 = time.time()
-    results: dict[str, dict] = {}
     with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(_run_point, pt.params, str(root / pt.name), force, variables, analyze): pt
-                   for pt in points}
+        futures = {pool.submit(_run_point, pt.params, str(root / pt.name), force, variables, analyze, resume): pt
+                   for pt in todo}
         for fut in as_completed(futures):
             pt = futures[fut]
             try:
@@ -176,6 +211,151 @@ def run_sweep(name_or_path, jobs: int = 1, overrides: dict | None = None, force:
     n_ok = sum(r["status"] == "ok" for r in rows)
     say(f"sweep {sw['name']}: {n_ok}/{len(rows)} points ok in {time.time() - t0:.1f} s; table {csv_path}")
     return csv_path
+
+
+def _sweep_record(sw: dict, points: list[SweepPoint], overrides: dict | None, variables: dict | None) -> dict:
+    """sweep.json: what the sweep folder holds, so --resume and --collect can check it is this sweep."""
+    return {"sweep": sw, "overrides": dict(overrides or {}), "variables": dict(variables or {}),
+            "points": [{"name": pt.name, "value": pt.value, "twin": pt.twin, "overrides": pt.overrides}
+                       for pt in points]}
+
+
+def _check_sweep_folder(root: Path, sw: dict, points: list[SweepPoint], overrides, variables) -> None:
+    """UserError unless `root` is a folder of this sweep (same points, --set and --var values)."""
+    path = Path(root) / "sweep.json"
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError):
+        raise UserError(f"{root}: not a sweep folder (no readable sweep.json; `jamrod sweep` or "
+                        f"`jamrod sweep --emit` writes it)") from None
+    new = json.loads(jsonio.dumps(_sweep_record(sw, points, overrides, variables)))
+    diff = [k for k in ("sweep", "overrides", "variables", "points") if old.get(k) != new[k]]
+    if diff:
+        detail = "; ".join(f"{k}: {old.get(k)!r} -> {new[k]!r}" for k in diff)
+        raise UserError(f"{root}: holds another sweep ({detail}); run it anew without --resume")
+
+
+def _point_info(folder: Path) -> dict:
+    """A point's run.json (its run_dir set to where the folder is now), or {} when it has none."""
+    try:
+        info = json.loads((Path(folder) / "run.json").read_text())
+    except (OSError, ValueError):
+        return {}
+    info["run_dir"] = str(folder)
+    return info
+
+
+def emit(name_or_path, kind: str, out_dir: Path | str, np: int = 1, overrides: dict | None = None,
+         force: bool = False, variables: dict | None = None) -> Path:
+    """Write the sweep's points as rendered run folders and a Slurm script or command list.
+
+    kind ``commands``: ``commands.txt``, one ``jamrod run`` line per point; ``slurm``: also
+    ``sweep.slurm``, a job array with one point per index and ``np`` MPI ranks per task.
+    Returns the file to hand to the scheduler.
+    """
+    from ..deck import render as decks
+
+    if kind not in ("slurm", "commands"):
+        raise UserError(f"--emit {kind!r}: expected slurm or commands")
+    sw = load_sweep(name_or_path)
+    points = sweep_points(name_or_path, overrides)
+    root = Path(out_dir).resolve()
+    if root.exists() and any(root.iterdir()):
+        raise UserError(f"--emit {kind} {out_dir}: the folder exists and is not empty (emit into a new one; "
+                        f"`--collect {out_dir}` aggregates what is there)")
+    root.mkdir(parents=True, exist_ok=True)
+    lines = []
+    for pt in points:
+        folder = root / pt.name
+        decks.write_case(pt.params, folder)
+        write_json(folder / "run.json", {"case": pt.params["case"], "status": "pending", "overrides": pt.overrides,
+                                         "variables": dict(variables or {}), "np": np, "run_dir": str(folder)})
+        lines.append(_run_command(pt, folder, np, force, variables))
+    write_json(root / "sweep.json", _sweep_record(sw, points, overrides, variables))
+    commands = root / "commands.txt"
+    commands.write_text("".join(line + "\n" for line in lines))
+    if kind == "commands":
+        return commands
+    script = root / "sweep.slurm"
+    body = [
+        "#!/bin/bash",
+        f"# Slurm job array of sweep {sw['name']}: {len(points)} runs, one per array index, {np} MPI rank(s) each.",
+        f"# Submit: sbatch {script}   (again after a time limit: each run continues from its restart file)",
+        f"# Then: jamrod sweep {name_or_path} --collect {root}",
+        f"#SBATCH --job-name={sw['name']}",
+        f"#SBATCH --array=0-{len(points) - 1}",
+        f"#SBATCH --ntasks={np}",
+        f"#SBATCH --output={root}/slurm-%A_%a.out",
+        "set -u",
+        'case "${SLURM_ARRAY_TASK_ID:?run this script with sbatch}" in',
+    ]
+    for i, (pt, line) in enumerate(zip(points, lines)):
+        body.append(f"  {i}) {line} ;;  # point {pt.name}")
+    body += ['  *) echo "no sweep point for array index ${SLURM_ARRAY_TASK_ID}" >&2; exit 2 ;;', "esac", ""]
+    script.write_text("\n".join(body))
+    return script
+
+
+def _toml(value) -> str:
+    """A --set value in TOML syntax (what jamrod.case.cases.parse_override reads back)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(value)
+
+
+def _run_command(pt: SweepPoint, folder: Path, np: int, force: bool, variables: dict | None) -> str:
+    """`jamrod run CASE --set ... --resume FOLDER`: runs the point, or continues it if it was stopped."""
+    exe = shutil.which("jamrod")
+    words = [exe] if exe else [sys.executable, "-m", "jamrod"]
+    words += ["run", str(Path(pt.params["source"]).resolve())]
+    for key, value in pt.overrides.items():
+        words += ["--set", f"{key}={_toml(value)}"]
+    for key, value in (variables or {}).items():
+        words += ["--var", f"{key}={value}"]
+    if np > 1:
+        words += ["--np", str(np)]
+    if force:
+        words.append("--force")
+    words += ["--resume", str(folder)]
+    return " ".join(shlex.quote(w) for w in words)
+
+
+def collect(name_or_path, out_dir: Path | str, overrides: dict | None = None, variables: dict | None = None,
+            plot: bool = True) -> tuple[Path, list[tuple[str, str]]]:
+    """Aggregate an emitted (or local) sweep folder into its sweep.csv, whatever has finished.
+
+    Returns the csv path and the (point, status) of every run that is not ``ok``.
+    """
+    sw = load_sweep(name_or_path)
+    points = sweep_points(name_or_path, overrides)
+    root = Path(out_dir)
+    if not root.is_dir():
+        raise UserError(f"--collect {out_dir}: no such folder")
+    if variables is None and (root / "sweep.json").is_file():
+        try:
+            variables = json.loads((root / "sweep.json").read_text()).get("variables") or {}
+        except ValueError:
+            pass
+    _check_sweep_folder(root, sw, points, overrides, variables)
+    results = {}
+    for pt in points:
+        info = _point_info(root / pt.name)
+        results[pt.name] = info if info else {"status": "missing"}
+    rows = aggregate(sw, points, results)
+    csv_path = root / "sweep.csv"
+    write_csv(csv_path, rows)
+    if plot:
+        try:
+            plot_sweep(rows, root / "sweep.png", sw["key"])
+        except Exception:  # the table is what collect is for; a plotting failure leaves no figure
+            pass
+    not_done = [(pt.name, results[pt.name].get("status") or "missing") for pt in points
+                if results[pt.name].get("status") != "ok"]
+    return csv_path, not_done
 
 
 def _tip_mean(info: dict) -> float:
