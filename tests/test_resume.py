@@ -142,9 +142,9 @@ def test_sleeve_resume_matches_to_print_precision(tmp_path, launcher_or_skip):
     neighbour list rebuilt at the seam reorders the contact sums (round-off), printed at %g.
     """
     ov = dict(SLEEVE)
-    full = runner.run_case("3d_half_jammed", ov, run_dir=tmp_path / "full", quiet=True, plot=False, analyze=False)
+    full = runner.run_case("3d_jammed", ov, run_dir=tmp_path / "full", quiet=True, plot=False, analyze=False)
     assert full["status"] == "ok"
-    p = cases.load_case("3d_half_jammed", ov)
+    p = cases.load_case("3d_jammed", ov)
     part = tmp_path / "part"
     render.write_case(p, part)
     engine.run_liggghts("in.deck", part, variables={"steps": 350})  # stands for a run killed at step 350
@@ -199,6 +199,15 @@ def test_resume_errors_name_the_problem(tmp_path, launcher_or_skip):
     again = runner.run_case("core_only", dict(CORE, duration=0.8), run_dir=tmp_path / "r", resume=True, quiet=True)
     assert again["status"] == done["status"] == "ok"
     assert (tmp_path / "r" / "dump.atoms").stat().st_mtime_ns == before
+
+
+def test_static_half_tagging_is_refused(tmp_path, launcher_or_skip):
+    """A half-jammed sleeve tagged once at the start cannot be resumed (the tags are not in the restart)."""
+    ov = dict(SLEEVE, duration=0.005)
+    runner.run_case("3d_half_jammed", ov, run_dir=tmp_path / "h", quiet=True, plot=False, analyze=False)
+    with pytest.raises(resume.NotResumable, match="vacuum_tag = 'static' with vacuum_profile = 'half'"):
+        runner.run_case("3d_half_jammed", ov, run_dir=tmp_path / "h", quiet=True, resume=True)
+    resume.check_resumable(cases.load_case("3d_half_jammed", dict(ov, vacuum_tag="dynamic")), tmp_path)
 
 
 def test_thermo_reads_an_appended_log_as_one_run(tmp_path):
