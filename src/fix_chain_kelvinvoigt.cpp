@@ -20,7 +20,7 @@
 #include <cstring>
 
 #include "atom.h"
-#include "critical_step.h"
+#include "chain_gather.h"
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
@@ -28,9 +28,11 @@
 #include "group.h"
 #include "modify.h"
 #include "neighbor.h"
-#include "update.h"
 #include "rod_kernels.h"
 #include "rod_sections.h"
+#include "run_status.h"
+#include "timestep_check.h"
+#include "update.h"
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -46,6 +48,8 @@ const double CHAIN_ORDER_RATIO = 3.0;
 FixChainKelvinVoigt::FixChainKelvinVoigt(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), kbond(-1.0), cbond(-1.0), bend_EI(0.0), cbend(0.0), rest_given(-1.0),
       sections(0), energy_summed(0), stencils_stale(1) {
+  energy_local.stretching = energy_local.bending = 0.0;
+  energy_total = energy_local;
   bool have_kbond = false, have_cbond = false;
   for (int iarg = 3; iarg < narg; iarg += 2) {
     const char *key = arg[iarg];
@@ -97,8 +101,6 @@ FixChainKelvinVoigt::FixChainKelvinVoigt(LAMMPS *lmp, int narg, char **arg)
   global_freq = 1;
   extscalar = 1;
   extvector = 1;
-  energy_local[0] = energy_local[1] = 0.0;
-  energy_total[0] = energy_total[1] = 0.0;
   comm_forward = sections ? 3 : 0;  // the nodes' torques, to the ghosts that share their edges
 }
 
@@ -125,7 +127,8 @@ void FixChainKelvinVoigt::init() {
     MPI_Allreduce(&nmine, &nall, 1, MPI_INT, MPI_SUM, world);
     if (nall != (int)chain.size()) {
       char msg[256];
-      snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: chain broken: the group has %d atoms, the chain had %d",
+      snprintf(msg, sizeof(msg),
+               JAMROD_STATUS_FAILED "Fix chain/kelvinvoigt: chain broken: the group has %d atoms, the chain had %d",
                nall, (int)chain.size());
       error->all(FLERR, msg);
     }
@@ -170,14 +173,8 @@ void FixChainKelvinVoigt::check_sections_setup() {
 
 // The group's atom IDs, gathered from all ranks and sorted: the chain order.
 void FixChainKelvinVoigt::build_chain() {
-  std::vector<int> mine;
-  for (int i = 0; i < atom->nlocal; ++i)
-    if (atom->mask[i] & groupbit) mine.push_back(atom->tag[i]);
-  int nmine = (int)mine.size();
-  std::vector<int> counts(comm->nprocs), offsets(comm->nprocs, 0);
-  MPI_Allgather(&nmine, 1, MPI_INT, &counts[0], 1, MPI_INT, world);
-  int n = 0;
-  for (int p = 0; p < comm->nprocs; ++p) { offsets[p] = n; n += counts[p]; }
+  chain = jamrod::gather_chain_ids(world, atom->mask, atom->tag, atom->nlocal, groupbit);
+  const int n = (int)chain.size();
   const int nmin = bend_EI > 0.0 ? 3 : 2;
   if (n < nmin) {
     char msg[256];
@@ -185,9 +182,6 @@ void FixChainKelvinVoigt::build_chain() {
              group->names[igroup], n, bend_EI > 0.0 ? " with bending" : "", nmin);
     error->all(FLERR, msg);
   }
-  chain.assign(n, 0);
-  MPI_Allgatherv(nmine ? &mine[0] : NULL, nmine, MPI_INT, &chain[0], &counts[0], &offsets[0], MPI_INT, world);
-  std::sort(chain.begin(), chain.end());
   for (int k = 1; k < n; ++k)
     if (chain[k] == chain[k - 1]) {
       char msg[256];
@@ -204,9 +198,8 @@ void FixChainKelvinVoigt::measure_rest_lengths() {
   std::vector<double> mine(3 * n, 0.0), xs(3 * n, 0.0);
   for (int i = 0; i < atom->nlocal; ++i) {
     if (!(atom->mask[i] & groupbit)) continue;
-    const int k = (int)(std::lower_bound(chain.begin(), chain.end(), atom->tag[i]) - chain.begin());
-    double xu[3] = {atom->x[i][0], atom->x[i][1], atom->x[i][2]};
-    for (int m = 0; m < 3; ++m) mine[3 * k + m] = xu[m];
+    const int k = jamrod::chain_index(chain, atom->tag[i]);  // the chain holds every group atom
+    for (int m = 0; m < 3; ++m) mine[3 * k + m] = atom->x[i][m];
   }
   MPI_Allreduce(&mine[0], &xs[0], 3 * n, MPI_DOUBLE, MPI_SUM, world);
   std::vector<double> spacing(n - 1);
@@ -241,7 +234,8 @@ void FixChainKelvinVoigt::measure_rest_lengths() {
 // Explicit integration of the chain is stable for dt < 2 (sqrt(1+z^2) - z) / w
 // (docs/model.md, "Critical time step") with w the highest chain frequency: axial
 // zig-zag w^2 = 4 k / m, bending zig-zag w^2 = 16 EI / (m dx^3) (a node
-// displaced by +-a turns by 4a/dx). Warn: a deck may hold the light nodes.
+// displaced by +-a turns by 4a/dx): the spring 4 k + 16 EI / dx^3 with dashpot
+// 4 c + 16 cbend / dx^3 on the lightest node. Warn: a deck may hold the light nodes.
 void FixChainKelvinVoigt::check_time_step() {
   if (!atom->rmass_flag) return;
   double mmin_local = 1e300;
@@ -250,15 +244,14 @@ void FixChainKelvinVoigt::check_time_step() {
   double mmin = 0.0;
   MPI_Allreduce(&mmin_local, &mmin, 1, MPI_DOUBLE, MPI_MIN, world);
   const double dx = *std::min_element(rest.begin(), rest.end());
-  const double w2 = (4.0 * kbond + 16.0 * bend_EI / (dx * dx * dx)) / mmin;
-  if (w2 <= 0.0) return;
-  const double w = std::sqrt(w2);
-  const double zeta = (4.0 * cbond + 16.0 * cbend / (dx * dx * dx)) / (2.0 * mmin * w);
-  const double dt_crit = jamrod::critical_time_step(w, zeta);
-  if (update->dt > dt_crit && comm->me == 0) {
+  const double k_zigzag = 4.0 * kbond + 16.0 * bend_EI / (dx * dx * dx);
+  const double c_zigzag = 4.0 * cbond + 16.0 * cbend / (dx * dx * dx);
+  if (k_zigzag / mmin <= 0.0) return;
+  const jamrod::SpringMode mode = jamrod::spring_mode(k_zigzag, c_zigzag, mmin);
+  if (update->dt > mode.dt_crit && comm->me == 0) {
     char msg[256];
     snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: time step %g s exceeds the chain's stability limit %g s",
-             update->dt, dt_crit);
+             update->dt, mode.dt_crit);
     error->warning(FLERR, msg);
   }
 }
@@ -282,7 +275,7 @@ int FixChainKelvinVoigt::local_index(int k, int near) {
 std::string FixChainKelvinVoigt::broken_message(int k, int neighbour_k) {
   char msg[320];
   snprintf(msg, sizeof(msg),
-           "Fix chain/kelvinvoigt: chain broken at step " BIGINT_FORMAT ": atom ID %d, bonded to atom ID %d, is "
+           JAMROD_STATUS_FAILED "Fix chain/kelvinvoigt: chain broken at step " BIGINT_FORMAT ": atom ID %d, bonded to atom ID %d, is "
            "missing (lost from the box, deleted, or beyond the ghost cutoff: raise 'comm_modify cutoff')",
            update->ntimestep, chain[k], chain[neighbour_k]);
   return msg;
@@ -360,15 +353,26 @@ void FixChainKelvinVoigt::build_stencils() {
   }
 }
 
+// One step of the chain: the stencils' local indices (rebuilt on re-neighbouring),
+// then each force law on the owned atoms, each with its energy.
 void FixChainKelvinVoigt::post_force(int) {
-  double **x = atom->x, **v = atom->v, **f = atom->f;
-  energy_local[0] = energy_local[1] = 0.0;
+  refresh_stencils();
+  energy_local.stretching = energy_local.bending = 0.0;
   energy_summed = 0;
-  if (neighbor->ago == 0 || stencils_stale) {
-    build_stencils();
-    stencils_stale = 0;
-  }
+  apply_bonds();
+  apply_bending();
+  if (sections) transfer_section_couples();
+}
 
+void FixChainKelvinVoigt::refresh_stencils() {
+  if (neighbor->ago != 0 && !stencils_stale) return;
+  build_stencils();
+  stencils_stale = 0;
+}
+
+// Kelvin-Voigt axial bonds (rod_kernels.h): forces on the owned ends, energy by the first atom's owner.
+void FixChainKelvinVoigt::apply_bonds() {
+  double **x = atom->x, **v = atom->v, **f = atom->f;
   for (size_t s = 0; s < bonds.size(); ++s) {
     const Stencil &st = bonds[s];
     const int a = st.idx[0], b = st.idx[1];
@@ -376,12 +380,17 @@ void FixChainKelvinVoigt::post_force(int) {
     const double e = jamrod::kelvin_voigt_bond(x[a], x[b], v[a], v[b], kbond, cbond, rest[st.k], fa, fb);
     if (st.own[0]) {
       for (int m = 0; m < 3; ++m) f[a][m] += fa[m];
-      energy_local[0] += e;
+      energy_local.stretching += e;
     }
     if (st.own[1])
       for (int m = 0; m < 3; ++m) f[b][m] += fb[m];
   }
+}
 
+// Discrete-elastic-rod bending of each triple (rod_kernels.h): forces on the owned nodes,
+// energy by the middle node's owner.
+void FixChainKelvinVoigt::apply_bending() {
+  double **x = atom->x, **v = atom->v, **f = atom->f;
   for (size_t s = 0; s < triples.size(); ++s) {
     const Stencil &st = triples[s];
     const int a = st.idx[0], b = st.idx[1], c = st.idx[2];
@@ -390,15 +399,13 @@ void FixChainKelvinVoigt::post_force(int) {
     const double lsum = rest[st.k - 1] + rest[st.k];
     double fa[3] = {0, 0, 0}, fb[3] = {0, 0, 0}, fc[3] = {0, 0, 0};
     const double e = jamrod::der_bending(B, bend_EI, cbend, lsum, v[a], v[b], v[c], fa, fb, fc);
-    if (st.own[1]) energy_local[1] += e;
+    if (st.own[1]) energy_local.bending += e;
     for (int m = 0; m < 3; ++m) {
       if (st.own[0]) f[a][m] += fa[m];
       if (st.own[1]) f[b][m] += fb[m];
       if (st.own[2]) f[c][m] += fc[m];
     }
   }
-
-  if (sections) transfer_section_couples();
 }
 
 // rod_sections.h: each node's couple split over its edges as force pairs, its
@@ -451,10 +458,14 @@ double FixChainKelvinVoigt::compute_scalar() {
   return compute_vector(0) + compute_vector(1);
 }
 
+// 0: stretching energy; 1: bending energy (J), summed over ranks once per step.
 double FixChainKelvinVoigt::compute_vector(int i) {
   if (!energy_summed) {
-    MPI_Allreduce(energy_local, energy_total, 2, MPI_DOUBLE, MPI_SUM, world);
+    double mine[2] = {energy_local.stretching, energy_local.bending}, all[2];
+    MPI_Allreduce(mine, all, 2, MPI_DOUBLE, MPI_SUM, world);
+    energy_total.stretching = all[0];
+    energy_total.bending = all[1];
     energy_summed = 1;
   }
-  return energy_total[i];
+  return i == 0 ? energy_total.stretching : energy_total.bending;
 }

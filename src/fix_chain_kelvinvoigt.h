@@ -48,7 +48,13 @@ class FixChainKelvinVoigt : public Fix {
   int sections;                    // 1: nodes are cross-sections (couples -> force pairs, spin = bending rate)
   std::vector<int> chain;          // atom IDs in chain order
   std::vector<double> rest;        // rest length of bond k (chain[k], chain[k+1])
-  double energy_local[2], energy_total[2];
+
+  // Elastic energy (J): this rank's share (bonds counted by the owner of their first atom,
+  // triples by the owner of their middle atom) and the sum over ranks (global vector [1], [2]).
+  struct Energy {
+    double stretching, bending;
+  };
+  Energy energy_local, energy_total;
   int energy_summed;
 
   // A bond (2 atoms) or bending triple (3) touching an owned atom: chain index
@@ -60,7 +66,10 @@ class FixChainKelvinVoigt : public Fix {
   };
   std::vector<Stencil> bonds, triples;
   int stencils_stale;
+  void refresh_stencils();
   void build_stencils();
+  void apply_bonds();
+  void apply_bending();
   void check_sections_setup();
   void transfer_section_couples();
 

@@ -33,7 +33,6 @@
 #include <cstring>
 
 #include "atom.h"
-#include "critical_step.h"
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
@@ -47,9 +46,11 @@
 #include "neighbor.h"
 #include "pair_gran.h"
 #include "region.h"
+#include "timestep_check.h"
 #include "update.h"
 #include "variable.h"
 #include "vacuum_zones.h"
+#include "vec3.h"
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -65,7 +66,7 @@ const double DEFAULT_SAFETY = 0.5;
 FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), kbase(-1.0), gain(-1.0), safety(DEFAULT_SAFETY), refuse(true), mix(MIX_MAX),
       zones(lmp, STYLE), zones_assigned(false), levels_vary(false), levels_stale(1), pairs_stale(1), zone(NULL), level(NULL), list(NULL), kn(NULL), gamman(NULL), gammat(NULL), mu(NULL),
-      ntypes_props(0), group_count(0), accum_summed(0) {
+      ntypes_props(0), outputs_summed(0) {
   char msg[512];
   for (int iarg = 3; iarg < narg;) {
     if (const int used = zones.parse(narg, arg, iarg)) {  // level, region REG level V, tag
@@ -140,7 +141,10 @@ FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
   atom->add_callback(0);
   for (int i = 0; i < atom->nmax; ++i) zone[i] = level[i] = 0.0;
   vector_atom = level;
-  for (int m = 0; m < 4; ++m) accum_local[m] = accum_total[m] = 0.0;
+  levels_local.sum = 0.0;
+  levels_local.count = 0;
+  contacts_local.energy = contacts_local.contacts = contacts_local.max_overlap = 0.0;
+  outputs.energy = outputs.contacts = outputs.mean_level = outputs.max_overlap = 0.0;
 }
 
 FixVacuumContact::~FixVacuumContact() {
@@ -186,7 +190,8 @@ void FixVacuumContact::init_list(int, NeighList *ptr) { list = ptr; }
 
 // The neighbour pairs that involve the group, flattened once per re-neighbouring:
 // the per-step loop then streams over them without the list's per-atom indirection.
-void FixVacuumContact::build_pairs() {
+void FixVacuumContact::refresh_pairs() {
+  if (neighbor->ago != 0 && !pairs_stale) return;
   pairs.clear();
   const int *mask = atom->mask;
   const int inum = list->inum;
@@ -265,9 +270,7 @@ void FixVacuumContact::read_pair_properties() {
 }
 
 // Critical time step of the stiffest contact (docs/model.md, "Critical time step"):
-// omega = sqrt(k(v_max) / m*), m* of the two lightest group atoms, damping
-// ratio zeta = c / (2 sqrt(k m*)); velocity Verlet with the dashpot evaluated
-// at the half-step velocity is stable for dt omega < 2 (sqrt(1 + zeta^2) - zeta).
+// the spring k(v_max) with the largest dashpot c on m* of the two lightest group atoms.
 // A level given by a variable may reach 1 during the run: it counts as 1.
 void FixVacuumContact::check_stability() {
   const double vmax = zones.max_level();
@@ -294,28 +297,22 @@ void FixVacuumContact::check_stability() {
   for (int i = 1; i <= ntypes_props; ++i)
     for (int j = 1; j <= ntypes_props; ++j)
       if (group_type[i] && type_present[j]) cmax = std::max(cmax, gamman[i][j]);
-  const double omega = std::sqrt(kmax / meff);
-  const double zeta = cmax / (2.0 * std::sqrt(kmax * meff));
-  const double dt_crit = jamrod::critical_time_step(omega, zeta);
+  const jamrod::SpringMode mode = jamrod::spring_mode(kmax, cmax, meff);
   char msg[512];
   if (!refuse) {
     snprintf(msg, sizeof(msg),
              "%s: check no: critical step %g s of the stiffest contact (k = %g N/m at level %g, m* = %g kg, "
              "damping ratio %g), time step %g s = %g of it, not refused\n",
-             STYLE, dt_crit, kmax, vmax, meff, zeta, update->dt, update->dt / dt_crit);
+             STYLE, mode.dt_crit, kmax, vmax, meff, mode.zeta, update->dt, update->dt / mode.dt_crit);
     if (comm->me == 0) {
       if (screen) fputs(msg, screen);
       if (logfile) fputs(msg, logfile);
     }
     return;
   }
-  if (update->dt > safety * dt_crit) {
-    snprintf(msg, sizeof(msg),
-             "%s: time step %g s exceeds %g x the critical step %g s of the stiffest contact (k = %g N/m at level "
-             "%g, m* = %g kg, damping ratio %g): use dt <= %g s or raise 'safety'",
-             STYLE, update->dt, safety, dt_crit, kmax, vmax, meff, zeta, safety * dt_crit);
-    error->all(FLERR, msg);
-  }
+  snprintf(msg, sizeof(msg), "the stiffest contact (k = %g N/m at level %g, m* = %g kg, damping ratio %g)", kmax,
+           vmax, meff, mode.zeta);
+  jamrod::refuse_time_step(error, STYLE, update->dt, safety, mode.dt_crit, msg, "raise 'safety'");
 }
 
 void FixVacuumContact::setup(int vflag) {
@@ -341,8 +338,8 @@ void FixVacuumContact::update_levels() {
     sum += level[i];
     ++count;
   }
-  accum_local[2] = sum;
-  group_count = count;
+  levels_local.sum = sum;
+  levels_local.count = count;
   comm->forward_comm_fix(this);
 }
 
@@ -353,14 +350,46 @@ inline double FixVacuumContact::mixed(double li, double lj) const {
   return 0.5 * (li + lj);
 }
 
+// One step: this step's levels, the pairs touching the group, then each contact's
+// correction to the scaled law with its share of the outputs.
 void FixVacuumContact::post_force(int) {
-  // Levels change only through a variable, dynamic tagging, or atoms moving
-  // between ranks (then ghosts need fresh copies): otherwise they are reused.
-  if (levels_vary || neighbor->ago == 0 || levels_stale) {
-    update_levels();
-    levels_stale = 0;
-  }
+  refresh_levels();
+  refresh_pairs();
+  contacts_local = correct_contacts();
+  outputs_summed = 0;
+}
 
+// Levels change only through a variable, dynamic tagging, or atoms moving
+// between ranks (then ghosts need fresh copies): otherwise they are reused.
+void FixVacuumContact::refresh_levels() {
+  if (!levels_vary && neighbor->ago != 0 && !levels_stale) return;
+  update_levels();
+  levels_stale = 0;
+}
+
+namespace {
+// Tangential correction of one contact (file comment): with the tangential velocity v_tr
+// at the contact point and the viscous coefficient gt capped by friction,
+// g = min(gamma_t, mu |F_n| / |v_tr|) for the base and the full normal force,
+// dF_t = -(g_full - g_base) v_tr. Returns false when both are gamma_t (no correction).
+// g is written as the pair writes it (no division at |v_tr| = 0).
+inline bool friction_correction(const double *vtr, double gt, double xmu, double fn_base, double fn_full,
+                                double *dft) {
+  const double vrel = std::sqrt(jamrod::dot3(vtr, vtr));
+  const double cap_base = xmu * std::fabs(fn_base), cap_full = xmu * std::fabs(fn_full);
+  const double gt_vrel = gt * vrel;
+  if (!(cap_base < gt_vrel || cap_full < gt_vrel)) return false;
+  const double g_base = cap_base < gt_vrel ? cap_base / vrel : gt;
+  const double g_full = cap_full < gt_vrel ? cap_full / vrel : gt;
+  const double dg = g_full - g_base;
+  for (int m = 0; m < 3; ++m) dft[m] = -dg * vtr[m];
+  return true;
+}
+}  // namespace
+
+// Every contact of a pair touching the group: pair + fix = the scaled law (file comment).
+// Forces and torques go to owned atoms (newton off); returns this rank's tally.
+FixVacuumContact::ContactTally FixVacuumContact::correct_contacts() {
   // Per-atom arrays are contiguous (memory->create): flat indexing saves a
   // pointer load per neighbour in this loop, which visits every pair the pair
   // style visits.
@@ -370,14 +399,14 @@ void FixVacuumContact::post_force(int) {
   const int *type = atom->type, *mask = atom->mask;
   const int nlocal = atom->nlocal;
   const double dk_per_level = kbase * gain;
-  double energy = 0.0, contacts = 0.0, max_ratio = 0.0;
+  ContactTally tally = {0.0, 0.0, 0.0};
 
-  if (neighbor->ago == 0 || pairs_stale) build_pairs();
   const int npairs = (int)pairs.size();
   for (int p = 0; p < npairs; ++p) {
     const int i = pairs[p].i, j = pairs[p].j;
-    const double dx = x[3 * i] - x[3 * j], dy = x[3 * i + 1] - x[3 * j + 1], dz = x[3 * i + 2] - x[3 * j + 2];
-    const double rsq = dx * dx + dy * dy + dz * dz;
+    double d[3];
+    jamrod::sub3(&x[3 * i], &x[3 * j], d);
+    const double rsq = jamrod::dot3(d, d);
     const double radi = radius[i];
     const double radsum = radi + radius[j];
     if (rsq >= radsum * radsum) continue;
@@ -388,39 +417,36 @@ void FixVacuumContact::post_force(int) {
     // Pair kinematics exactly as LIGGGHTS' default surface model: n from j to i,
     // v_r = v_i - v_j, overlap delta = r_i + r_j - |d|, lever arms c = r - delta/2.
     const double r = std::sqrt(rsq), rinv = 1.0 / r;
-    const double en[3] = {dx * rinv, dy * rinv, dz * rinv};
+    const double en[3] = {d[0] * rinv, d[1] * rinv, d[2] * rinv};
     const double deltan = radsum - r;
-    const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
-    const double vn = vr[0] * en[0] + vr[1] * en[1] + vr[2] * en[2];
+    double vr[3];
+    jamrod::sub3(&v[3 * i], &v[3 * j], vr);
+    const double vn = jamrod::dot3(vr, en);
     const int tj = type[j];
     const double vij = !in_j ? level[i] : !in_i ? level[j] : mixed(level[i], level[j]);
     const double dk = dk_per_level * vij;
 
+    // Normal: the scaled spring's extra force dk delta along n.
     const double fn_base = kn_i[tj] * deltan - gn_i[tj] * vn;
     const double dfn = dk * deltan;
     const double fn_full = fn_base + dfn;
     double df[3] = {dfn * en[0], dfn * en[1], dfn * en[2]};
 
+    // Tangential: the friction cap on the full normal force, and its torques -c n x dF_t.
     const double cri = radi - 0.5 * deltan, crj = radius[j] - 0.5 * deltan;
     const double gt = gt_i[tj], xmu = mu_i[tj];
     if (gt > 0.0 && xmu > 0.0 && dk > 0.0) {
       const double wr[3] = {(cri * omega[3 * i] + crj * omega[3 * j]) * rinv,
                             (cri * omega[3 * i + 1] + crj * omega[3 * j + 1]) * rinv,
                             (cri * omega[3 * i + 2] + crj * omega[3 * j + 2]) * rinv};
-      const double vt[3] = {vr[0] - vn * en[0], vr[1] - vn * en[1], vr[2] - vn * en[2]};
-      const double vtr[3] = {vt[0] - (dz * wr[1] - dy * wr[2]), vt[1] - (dx * wr[2] - dz * wr[0]),
-                             vt[2] - (dy * wr[0] - dx * wr[1])};
-      const double vrel = std::sqrt(vtr[0] * vtr[0] + vtr[1] * vtr[1] + vtr[2] * vtr[2]);
-      // g = min(gamma_t, mu |F_n| / |v_tr|), written as the pair writes it (no division at vrel = 0).
-      const double cap_base = xmu * std::fabs(fn_base), cap_full = xmu * std::fabs(fn_full);
-      const double gt_vrel = gt * vrel;
-      if (cap_base < gt_vrel || cap_full < gt_vrel) {  // else both are gamma_t: no correction
-        const double g_base = cap_base < gt_vrel ? cap_base / vrel : gt;
-        const double g_full = cap_full < gt_vrel ? cap_full / vrel : gt;
-        const double dg = g_full - g_base;
-        const double dft[3] = {-dg * vtr[0], -dg * vtr[1], -dg * vtr[2]};
-        const double tor[3] = {en[1] * dft[2] - en[2] * dft[1], en[2] * dft[0] - en[0] * dft[2],
-                               en[0] * dft[1] - en[1] * dft[0]};
+      double wxd[3];
+      jamrod::cross3(wr, d, wxd);
+      const double vtr[3] = {vr[0] - vn * en[0] - wxd[0], vr[1] - vn * en[1] - wxd[1],
+                             vr[2] - vn * en[2] - wxd[2]};
+      double dft[3];
+      if (friction_correction(vtr, gt, xmu, fn_base, fn_full, dft)) {
+        double tor[3];
+        jamrod::cross3(en, dft, tor);
         for (int m = 0; m < 3; ++m) {
           df[m] += dft[m];
           torque[3 * i + m] -= cri * tor[m];
@@ -435,36 +461,35 @@ void FixVacuumContact::post_force(int) {
 
     // A pair with a ghost partner is seen by both ranks (newton off): count it half.
     const double w = j < nlocal ? 1.0 : 0.5;
-    energy += w * 0.5 * (kn_i[tj] + dk) * deltan * deltan;
-    contacts += w;
+    tally.energy += w * 0.5 * (kn_i[tj] + dk) * deltan * deltan;
+    tally.contacts += w;
     const double rmin = std::min(radi, radius[j]);
-    if (deltan > max_ratio * rmin) max_ratio = deltan / rmin;
+    if (deltan > tally.max_overlap * rmin) tally.max_overlap = deltan / rmin;
   }
-  accum_local[0] = energy;
-  accum_local[1] = contacts;
-  accum_local[3] = max_ratio;
-  accum_summed = 0;
+  return tally;
 }
 
 double FixVacuumContact::compute_scalar() { return compute_vector(-1); }
 
 // index -1: energy; 0: contacts; 1: mean level; 2: max overlap ratio.
 double FixVacuumContact::compute_vector(int n) {
-  if (!accum_summed) {
-    double sums[2] = {accum_local[0], accum_local[1]}, out[2];
+  if (!outputs_summed) {
+    double sums[2] = {contacts_local.energy, contacts_local.contacts}, out[2];
     MPI_Allreduce(sums, out, 2, MPI_DOUBLE, MPI_SUM, world);
-    accum_total[0] = out[0];
-    accum_total[1] = out[1];
-    double lsum = accum_local[2], ltot = 0.0;
-    int cnt = group_count, ctot = 0;
+    outputs.energy = out[0];
+    outputs.contacts = out[1];
+    double lsum = levels_local.sum, ltot = 0.0;
+    int cnt = levels_local.count, ctot = 0;
     MPI_Allreduce(&lsum, &ltot, 1, MPI_DOUBLE, MPI_SUM, world);
     MPI_Allreduce(&cnt, &ctot, 1, MPI_INT, MPI_SUM, world);
-    accum_total[2] = ctot ? ltot / ctot : 0.0;
-    MPI_Allreduce(&accum_local[3], &accum_total[3], 1, MPI_DOUBLE, MPI_MAX, world);
-    accum_summed = 1;
+    outputs.mean_level = ctot ? ltot / ctot : 0.0;
+    MPI_Allreduce(&contacts_local.max_overlap, &outputs.max_overlap, 1, MPI_DOUBLE, MPI_MAX, world);
+    outputs_summed = 1;
   }
-  if (n < 0) return accum_total[0];
-  return accum_total[n + 1];
+  if (n < 0) return outputs.energy;
+  if (n == 0) return outputs.contacts;
+  if (n == 1) return outputs.mean_level;
+  return outputs.max_overlap;
 }
 
 void FixVacuumContact::grow_arrays(int nmax) {

@@ -63,7 +63,7 @@ class FixVacuumContact : public Fix {
   };
   std::vector<PairRef> pairs;  // neighbour pairs touching the group (rebuilt on re-neighbouring)
   int pairs_stale;
-  void build_pairs();
+  void refresh_pairs();
 
   double *zone;   // per-atom zone index (double so it travels with comm buffers)
   double *level;  // per-atom level (0 for atoms outside the group)
@@ -73,13 +73,31 @@ class FixVacuumContact : public Fix {
   int ntypes_props;
   std::vector<int> type_present, group_type;  // per type: any atom / a group atom has it
 
-  double accum_local[4], accum_total[4];  // energy, contacts, level sum, max overlap ratio
-  int group_count;
-  int accum_summed;
+  // This rank's share of the outputs: the group's levels (set with them) and the scaled
+  // contacts of the step (a pair with a ghost partner counts half on each rank).
+  struct LevelTally {
+    double sum;  // sum of the owned group atoms' levels
+    int count;   // owned group atoms
+  };
+  struct ContactTally {
+    double energy;       // elastic energy of the scaled contacts (J)
+    double contacts;     // scaled contacts
+    double max_overlap;  // largest overlap over the smaller radius
+  };
+  // The global outputs, reduced over ranks once per step: scalar and vector [1]..[3].
+  struct Outputs {
+    double energy, contacts, mean_level, max_overlap;
+  };
+  LevelTally levels_local;
+  ContactTally contacts_local;
+  Outputs outputs;
+  int outputs_summed;
 
   void read_pair_properties();
   void check_stability();
+  void refresh_levels();
   void update_levels();
+  ContactTally correct_contacts();
   double mixed(double li, double lj) const;
 };
 

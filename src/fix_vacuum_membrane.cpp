@@ -35,7 +35,7 @@
 #include <cstring>
 
 #include "atom.h"
-#include "critical_step.h"
+#include "chain_gather.h"
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
@@ -45,8 +45,11 @@
 #include "memory.h"
 #include "modify.h"
 #include "region.h"
+#include "run_status.h"
+#include "timestep_check.h"
 #include "update.h"
 #include "variable.h"
+#include "vec3.h"
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -80,7 +83,7 @@ inline double pressure_weight(double s, double H, double W, double &g) {
 FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), core_group(-1), core_bit(0), radius_m(-1.0), p_max(-1.0), kwall(-1.0), cwall(0.0),
       band(0.0), fade(0.0), band_given(false), fade_given(false), zones(lmp, STYLE), zones_assigned(false),
-      zone(NULL), septum_lo(NULL), septum_hi(NULL), chambers_assigned(false), have_prev(false), work(0.0), group_count_local(0.0), accum_summed(0) {
+      zone(NULL), septum_lo(NULL), septum_hi(NULL), chambers_assigned(false), have_prev(false), work(0.0), outputs_summed(0) {
   char msg[512];
   for (int iarg = 3; iarg < narg;) {
     if (const int used = zones.parse(narg, arg, iarg)) {  // level, region REG level V, tag
@@ -178,7 +181,10 @@ FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
     septum_lo[i] = -BIG;
     septum_hi[i] = BIG;
   }
-  for (int m = 0; m < 7; ++m) accum_local[m] = accum_total[m] = 0.0;
+  const BeadTally none = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  beads_local = none;
+  const Outputs zero = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  outputs = zero;
 }
 
 FixVacuumMembrane::~FixVacuumMembrane() {
@@ -212,12 +218,9 @@ void FixVacuumMembrane::init() {
 // The core group's atom IDs, gathered and sorted: the chain order of fix chain/kelvinvoigt.
 void FixVacuumMembrane::build_chain() {
   char msg[512];
-  std::vector<int> mine;
   int both = 0;
-  for (int i = 0; i < atom->nlocal; ++i) {
-    if (atom->mask[i] & core_bit) mine.push_back(atom->tag[i]);
+  for (int i = 0; i < atom->nlocal; ++i)
     if ((atom->mask[i] & core_bit) && (atom->mask[i] & groupbit)) ++both;
-  }
   int both_all = 0;
   MPI_Allreduce(&both, &both_all, 1, MPI_INT, MPI_SUM, world);
   if (both_all) {
@@ -225,22 +228,13 @@ void FixVacuumMembrane::build_chain() {
              both_all, group->names[igroup], core_name.c_str());
     error->all(FLERR, msg);
   }
-  int nmine = (int)mine.size();
-  std::vector<int> counts(comm->nprocs), offsets(comm->nprocs, 0);
-  MPI_Allgather(&nmine, 1, MPI_INT, &counts[0], 1, MPI_INT, world);
-  int n = 0;
-  for (int p = 0; p < comm->nprocs; ++p) {
-    offsets[p] = n;
-    n += counts[p];
-  }
+  chain = jamrod::gather_chain_ids(world, atom->mask, atom->tag, atom->nlocal, core_bit);
+  const int n = (int)chain.size();
   if (n < 2) {
     snprintf(msg, sizeof(msg), "%s: core group '%s' has %d atoms, the membrane's axis needs at least 2", STYLE,
              core_name.c_str(), n);
     error->all(FLERR, msg);
   }
-  chain.assign(n, 0);
-  MPI_Allgatherv(nmine ? &mine[0] : NULL, nmine, MPI_INT, &chain[0], &counts[0], &offsets[0], MPI_INT, world);
-  std::sort(chain.begin(), chain.end());
   core_x.assign(3 * n, 0.0);
   core_v.assign(3 * n, 0.0);
   core_f.assign(3 * n + zones.size(), 0.0);
@@ -278,16 +272,10 @@ void FixVacuumMembrane::check_geometry() {
   // Wall spring between a bead and a core node (the reaction acts on the core): m* of the lightest pair.
   const double mc = mn[1] < 1e300 ? mn[1] : mn[0];
   const double meff = mn[0] * mc / (mn[0] + mc);
-  const double omega = std::sqrt(kwall / meff);
-  const double zeta = cwall / (2.0 * std::sqrt(kwall * meff));
-  const double dt_crit = jamrod::critical_time_step(omega, zeta);
-  if (update->dt > SAFETY * dt_crit) {
-    snprintf(msg, sizeof(msg),
-             "%s: time step %g s exceeds %g x the critical step %g s of the membrane wall (kwall = %g N/m, m* = %g "
-             "kg, damping ratio %g): use dt <= %g s or a softer kwall",
-             STYLE, update->dt, SAFETY, dt_crit, kwall, meff, zeta, SAFETY * dt_crit);
-    error->all(FLERR, msg);
-  }
+  const jamrod::SpringMode mode = jamrod::spring_mode(kwall, cwall, meff);
+  snprintf(msg, sizeof(msg), "the membrane wall (kwall = %g N/m, m* = %g kg, damping ratio %g)", kwall, meff,
+           mode.zeta);
+  jamrod::refuse_time_step(error, STYLE, update->dt, SAFETY, mode.dt_crit, msg, "a softer kwall");
 }
 
 void FixVacuumMembrane::setup(int vflag) {
@@ -311,8 +299,8 @@ void FixVacuumMembrane::gather_core() {
   all.resize(7 * n);
   for (int i = 0; i < atom->nlocal; ++i) {
     if (!(atom->mask[i] & core_bit)) continue;
-    const int k = (int)(std::lower_bound(chain.begin(), chain.end(), atom->tag[i]) - chain.begin());
-    if (k >= n || chain[k] != atom->tag[i]) continue;  // a new atom joined the group: counted as missing below
+    const int k = jamrod::chain_index(chain, atom->tag[i]);
+    if (k < 0) continue;  // a new atom joined the group: not part of the axis
     for (int m = 0; m < 3; ++m) {
       mine[3 * k + m] = atom->x[i][m];
       mine[3 * n + 3 * k + m] = atom->v[i][m];
@@ -323,7 +311,7 @@ void FixVacuumMembrane::gather_core() {
   for (int k = 0; k < n; ++k)
     if (all[6 * n + k] != 1.0) {
       char msg[256];
-      snprintf(msg, sizeof(msg), "%s: core atom ID %d is %s", STYLE, chain[k],
+      snprintf(msg, sizeof(msg), JAMROD_STATUS_FAILED "%s: core atom ID %d is %s", STYLE, chain[k],
                all[6 * n + k] == 0.0 ? "lost (the membrane's axis is broken)" : "owned twice");
       error->all(FLERR, msg);
     }
@@ -346,12 +334,9 @@ void FixVacuumMembrane::arc_lengths() {
   const int n = (int)chain.size();
   core_s.assign(n, 0.0);
   for (int k = 0; k + 1 < n; ++k) {
-    double l2 = 0.0;
-    for (int m = 0; m < 3; ++m) {
-      const double dm = core_x[3 * k + 3 + m] - core_x[3 * k + m];
-      l2 += dm * dm;
-    }
-    core_s[k + 1] = core_s[k] + std::sqrt(l2);
+    double e[3];
+    jamrod::sub3(&core_x[3 * k + 3], &core_x[3 * k], e);
+    core_s[k + 1] = core_s[k] + std::sqrt(jamrod::dot3(e, e));
   }
 }
 
@@ -387,99 +372,116 @@ void FixVacuumMembrane::assign_chambers() {
   }
 }
 
+// One step: the core's geometry on every rank, this step's levels, the forces on the
+// owned beads (their reactions collected per core node), the reactions applied by the
+// nodes' owners, and the pressure work.
 void FixVacuumMembrane::post_force(int) {
   gather_core();
   update_zone_levels();
-  const bool septal = !septa.empty();
-  if (septal) arc_lengths();
-  const int n = (int)chain.size();
-  const int nz = zones.size();
-  std::fill(core_f.begin(), core_f.end(), 0.0);
-  double *geom = &core_f[3 * n];  // per-zone sum of A g(s), reduced with the reactions
+  if (!septa.empty()) arc_lengths();
+  beads_local = press_beads();
+  apply_core_reactions();
+  account_pressure_work();
+  outputs_summed = 0;
+}
 
-  double **x = atom->x, **v = atom->v, **f = atom->f;
-  const double *radius = atom->radius;
+// Wall, pressure and septum forces on every owned bead; their reactions and each zone's
+// sum of A g(s) go into core_f (3 n node forces, then one value per zone) for the reduction.
+FixVacuumMembrane::BeadTally FixVacuumMembrane::press_beads() {
+  std::fill(core_f.begin(), core_f.end(), 0.0);
+  BeadTally tally = {0.0, 0.0, 0.0, -1e300, 0.0, 0.0, 0.0, 0.0};
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  double fsep = 0.0, fsum = 0.0, touching = 0.0, ewall = 0.0, smax = -1e300, outer = 0.0, lsum = 0.0, count = 0.0;
+  for (int i = 0; i < nlocal; ++i)
+    if (mask[i] & groupbit) press_bead(i, tally);
+  return tally;
+}
 
-  for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & groupbit)) continue;
-    // Nearest point of the core polyline.
-    int kbest;
-    double tbest;
-    const double d2best = nearest_on_core(x[i], kbest, tbest);
-    const double *a = &core_x[3 * kbest], *b = &core_x[3 * kbest + 3];
-    double q[3], dvec[3];
-    for (int m = 0; m < 3; ++m) {
-      q[m] = a[m] + tbest * (b[m] - a[m]);
-      dvec[m] = x[i][m] - q[m];
-    }
-    const double d = std::sqrt(d2best);
-    const double r = radius[i];
-    const double s = d + r - radius_m;
-    const int z = (int)zone[i];
-    const double p = zones.level(z) * p_max;
-    const double area = M_PI * r * r;
-    double g;
-    const double w = pressure_weight(s, band, fade, g);
-    geom[z] += area * g;
-    lsum += zones.level(z);
-    count += 1.0;
-    smax = std::max(smax, s / r);
-    outer = std::max(outer, d + r);
-    if (septal) fsep += septum_force(i, kbest, tbest, dvec);
-    if (d <= 0.0) continue;  // on the axis: no direction (never reached with the radius check)
+// Bead i (file comment): nearest point q of the core polyline, penetration s = d + r - R_m,
+// pressure weight w(s), radial force F = w p A + max(0, kwall s + cwall ds/dt) inward,
+// reaction F n on the segment's nodes by the lever rule; the septum walls along the axis.
+void FixVacuumMembrane::press_bead(int i, BeadTally &tally) {
+  double **x = atom->x, **v = atom->v, **f = atom->f;
+  const int n = (int)chain.size();
+  double *geom = &core_f[3 * n];  // per-zone sum of A g(s), reduced with the reactions
 
-    double F = w * p * area;  // radial, inward on the bead (N)
-    const double nrm[3] = {dvec[0] / d, dvec[1] / d, dvec[2] / d};
-    if (s > 0.0) {
-      double vrel = 0.0;
-      for (int m = 0; m < 3; ++m) {
-        const double vq = (1.0 - tbest) * core_v[3 * kbest + m] + tbest * core_v[3 * kbest + 3 + m];
-        vrel += (v[i][m] - vq) * nrm[m];
-      }
-      F += std::max(0.0, kwall * s + cwall * vrel);  // a membrane pushes, never pulls
-      ewall += 0.5 * kwall * s * s;
-    }
-    if (w > 0.0 || s > 0.0) touching += 1.0;
-    if (F == 0.0) continue;
-    fsum += F;
-    for (int m = 0; m < 3; ++m) {
-      const double fm = F * nrm[m];
-      f[i][m] -= fm;
-      core_f[3 * kbest + m] += (1.0 - tbest) * fm;
-      core_f[3 * kbest + 3 + m] += tbest * fm;
-    }
+  // Geometry: nearest point of the core polyline.
+  int kbest;
+  double tbest;
+  const double d2best = nearest_on_core(x[i], kbest, tbest);
+  const double *a = &core_x[3 * kbest], *b = &core_x[3 * kbest + 3];
+  double q[3], dvec[3];
+  for (int m = 0; m < 3; ++m) {
+    q[m] = a[m] + tbest * (b[m] - a[m]);
+    dvec[m] = x[i][m] - q[m];
   }
+  const double d = std::sqrt(d2best);
+  const double r = atom->radius[i];
+  const double s = d + r - radius_m;
 
+  // Pressure: this zone's level over the bead's projected disc, weighted by w(s).
+  const int z = (int)zone[i];
+  const double p = zones.level(z) * p_max;
+  const double area = M_PI * r * r;
+  double g;
+  const double w = pressure_weight(s, band, fade, g);
+  geom[z] += area * g;
+  tally.level_sum += zones.level(z);
+  tally.beads += 1.0;
+  tally.max_penetration = std::max(tally.max_penetration, s / r);
+  tally.outer_radius = std::max(tally.outer_radius, d + r);
+  if (!septa.empty()) tally.septum_force += septum_force(i, kbest, tbest, dvec);
+  if (d <= 0.0) return;  // on the axis: no direction (never reached with the radius check)
+
+  // Wall: a penalty beyond R_m with its dashpot on the radial closing speed.
+  double F = w * p * area;  // radial, inward on the bead (N)
+  const double nrm[3] = {dvec[0] / d, dvec[1] / d, dvec[2] / d};
+  if (s > 0.0) {
+    double vq[3], dv[3];
+    jamrod::blend3(&core_v[3 * kbest], &core_v[3 * kbest + 3], tbest, vq);
+    jamrod::sub3(v[i], vq, dv);
+    const double vrel = jamrod::dot3(dv, nrm);
+    F += std::max(0.0, kwall * s + cwall * vrel);  // a membrane pushes, never pulls
+    tally.wall_energy += 0.5 * kwall * s * s;
+  }
+  if (w > 0.0 || s > 0.0) tally.touching += 1.0;
+  if (F == 0.0) return;
+
+  // Reaction: -F n on the bead, F n on the segment's nodes by the lever rule.
+  tally.confining_force += F;
+  for (int m = 0; m < 3; ++m) {
+    const double fm = F * nrm[m];
+    f[i][m] -= fm;
+    core_f[3 * kbest + m] += (1.0 - tbest) * fm;
+    core_f[3 * kbest + 3 + m] += tbest * fm;
+  }
+}
+
+// The reactions summed over ranks (with the zones' A g sums); each core node's owner adds its share.
+void FixVacuumMembrane::apply_core_reactions() {
   std::vector<double> &total = core_f_total;  // reused every step
   total.resize(core_f.size());
   MPI_Allreduce(&core_f[0], &total[0], (int)core_f.size(), MPI_DOUBLE, MPI_SUM, world);
-  for (int i = 0; i < nlocal; ++i) {
+  double **f = atom->f;
+  const int *mask = atom->mask;
+  for (int i = 0; i < atom->nlocal; ++i) {
     if (!(mask[i] & core_bit)) continue;
-    const int k = (int)(std::lower_bound(chain.begin(), chain.end(), atom->tag[i]) - chain.begin());
+    const int k = jamrod::chain_index(chain, atom->tag[i]);
+    if (k < 0) continue;  // not part of the axis (gather_core)
     for (int m = 0; m < 3; ++m) f[i][m] += total[3 * k + m];
   }
+}
 
-  // Pressure work: dW = -p dG per zone, trapezoid in p (exact for constant levels).
-  for (int zz = 0; zz < nz; ++zz) {
-    const double G = total[3 * n + zz], pz = zones.level(zz) * p_max;
+// Pressure work: dW = -p dG per zone, trapezoid in p (exact for constant levels).
+void FixVacuumMembrane::account_pressure_work() {
+  const int n = (int)chain.size();
+  for (int zz = 0; zz < zones.size(); ++zz) {
+    const double G = core_f_total[3 * n + zz], pz = zones.level(zz) * p_max;
     if (have_prev) work -= 0.5 * (pz + zone_p_prev[zz]) * (G - zone_geom_prev[zz]);
     zone_geom_prev[zz] = G;
     zone_p_prev[zz] = pz;
   }
   have_prev = true;
-
-  accum_local[0] = fsum;
-  accum_local[1] = touching;
-  accum_local[2] = ewall;
-  accum_local[3] = smax;
-  accum_local[4] = outer;
-  accum_local[5] = lsum;
-  accum_local[6] = fsep;
-  group_count_local = count;
-  accum_summed = 0;
 }
 
 // Axial septum wall on bead i (nearest point: segment k at t; dvec = x - q): penetration
@@ -489,12 +491,9 @@ void FixVacuumMembrane::post_force(int) {
 // fixed to the core: a push at its rim bends the core), so force and torque balance exactly.
 // Returns |F| (N).
 double FixVacuumMembrane::septum_force(int i, int k, double t, const double *dvec) {
-  const double *a = &core_x[3 * k], *b = &core_x[3 * k + 3];
-  double e[3], len2 = 0.0;
-  for (int m = 0; m < 3; ++m) {
-    e[m] = b[m] - a[m];
-    len2 += e[m] * e[m];
-  }
+  double e[3];
+  jamrod::sub3(&core_x[3 * k + 3], &core_x[3 * k], e);
+  const double len2 = jamrod::dot3(e, e);
   if (len2 <= 0.0) return 0.0;
   const double len = std::sqrt(len2);
   const double sigma = core_s[k] + t * len;
@@ -508,23 +507,20 @@ double FixVacuumMembrane::septum_force(int i, int k, double t, const double *dve
     sign = -1.0;
   }
   if (sign == 0.0) return 0.0;
-  double u[3], vrel = 0.0;
-  for (int m = 0; m < 3; ++m) {
-    u[m] = e[m] / len;
-    const double vq = (1.0 - t) * core_v[3 * k + m] + t * core_v[3 * k + 3 + m];
-    vrel += (atom->v[i][m] - vq) * u[m];
-  }
+  double u[3], vq[3], dv[3];
+  for (int m = 0; m < 3; ++m) u[m] = e[m] / len;
+  jamrod::blend3(&core_v[3 * k], &core_v[3 * k + 3], t, vq);
+  jamrod::sub3(atom->v[i], vq, dv);
+  const double vrel = jamrod::dot3(dv, u);
   const double F = std::max(0.0, kwall * s - sign * cwall * vrel);  // closing speed -sign vrel; never pulls
   if (F == 0.0) return 0.0;
   double fb[3], M[3], g[3];
   for (int m = 0; m < 3; ++m) fb[m] = sign * F * u[m];
   // couple the core must take: M = -(dvec x fb); as forces -g on a, +g on b: g = M x e / |e|^2
-  M[0] = -(dvec[1] * fb[2] - dvec[2] * fb[1]);
-  M[1] = -(dvec[2] * fb[0] - dvec[0] * fb[2]);
-  M[2] = -(dvec[0] * fb[1] - dvec[1] * fb[0]);
-  g[0] = (M[1] * e[2] - M[2] * e[1]) / len2;
-  g[1] = (M[2] * e[0] - M[0] * e[2]) / len2;
-  g[2] = (M[0] * e[1] - M[1] * e[0]) / len2;
+  jamrod::cross3(dvec, fb, M);
+  for (int m = 0; m < 3; ++m) M[m] = -M[m];
+  jamrod::cross3(M, e, g);
+  for (int m = 0; m < 3; ++m) g[m] /= len2;
   double **f = atom->f;
   for (int m = 0; m < 3; ++m) {
     f[i][m] += fb[m];
@@ -540,23 +536,32 @@ double FixVacuumMembrane::compute_scalar() { return work; }
 // 7: septum force.
 double FixVacuumMembrane::compute_vector(int n) {
   if (n == 0) return work;
-  if (!accum_summed) {
-    double sums[5] = {accum_local[0], accum_local[1], accum_local[2], accum_local[5], accum_local[6]}, out[5];
+  if (!outputs_summed) {
+    const BeadTally &t = beads_local;
+    double sums[5] = {t.confining_force, t.touching, t.wall_energy, t.level_sum, t.septum_force}, out[5];
     MPI_Allreduce(sums, out, 5, MPI_DOUBLE, MPI_SUM, world);
-    double cnt = group_count_local, cnt_all = 0.0;
+    double cnt = t.beads, cnt_all = 0.0;
     MPI_Allreduce(&cnt, &cnt_all, 1, MPI_DOUBLE, MPI_SUM, world);
-    double mx[2] = {accum_local[3], accum_local[4]}, mxo[2];
+    double mx[2] = {t.max_penetration, t.outer_radius}, mxo[2];
     MPI_Allreduce(mx, mxo, 2, MPI_DOUBLE, MPI_MAX, world);
-    accum_total[0] = out[0];
-    accum_total[1] = out[1];
-    accum_total[2] = out[2];
-    accum_total[3] = cnt_all > 0.0 ? mxo[0] : 0.0;
-    accum_total[4] = mxo[1];
-    accum_total[5] = cnt_all > 0.0 ? out[3] / cnt_all : 0.0;
-    accum_total[6] = out[4];
-    accum_summed = 1;
+    outputs.confining_force = out[0];
+    outputs.touching = out[1];
+    outputs.wall_energy = out[2];
+    outputs.max_penetration = cnt_all > 0.0 ? mxo[0] : 0.0;
+    outputs.outer_radius = mxo[1];
+    outputs.mean_level = cnt_all > 0.0 ? out[3] / cnt_all : 0.0;
+    outputs.septum_force = out[4];
+    outputs_summed = 1;
   }
-  return accum_total[n - 1];
+  switch (n) {
+    case 1: return outputs.confining_force;
+    case 2: return outputs.touching;
+    case 3: return outputs.wall_energy;
+    case 4: return outputs.max_penetration;
+    case 5: return outputs.outer_radius;
+    case 6: return outputs.mean_level;
+    default: return outputs.septum_force;
+  }
 }
 
 void FixVacuumMembrane::grow_arrays(int nmax) {

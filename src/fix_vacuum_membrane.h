@@ -113,8 +113,25 @@ class FixVacuumMembrane : public Fix {
   std::vector<double> zone_geom_prev, zone_p_prev;
   bool have_prev;
   double work;
-  double accum_local[7], accum_total[7], group_count_local;
-  int accum_summed;
+
+  // This rank's share of the step's outputs, summed over its owned beads.
+  struct BeadTally {
+    double confining_force;  // sum |F_w + F_p| (N)
+    double touching;         // beads on the membrane (w > 0 or s > 0)
+    double wall_energy;      // sum kwall s^2 / 2 (J)
+    double max_penetration;  // largest s / r
+    double outer_radius;     // largest d + r (m)
+    double level_sum;        // sum of the beads' levels
+    double septum_force;     // sum |F_septum| (N)
+    double beads;            // beads counted
+  };
+  // The global vector [2]..[8] (vector [1] and the scalar are the work), reduced over ranks once per step.
+  struct Outputs {
+    double confining_force, touching, wall_energy, max_penetration, outer_radius, mean_level, septum_force;
+  };
+  BeadTally beads_local;
+  Outputs outputs;
+  int outputs_summed;
 
   void build_chain();
   void check_geometry();
@@ -123,7 +140,11 @@ class FixVacuumMembrane : public Fix {
   void arc_lengths();
   double nearest_on_core(const double *x, int &k, double &t) const;
   void assign_chambers();
+  BeadTally press_beads();
+  void press_bead(int i, BeadTally &tally);
   double septum_force(int i, int k, double t, const double *dvec);
+  void apply_core_reactions();
+  void account_pressure_work();
 };
 
 }  // namespace LAMMPS_NS

@@ -16,7 +16,7 @@
 
 #include "lammps.h"
 #include "register_styles.h"
-#include "fix_blowup_guard.h"
+#include "fix_guard_blowup.h"
 #include "fix_chain_kelvinvoigt.h"
 #include "fix_core_contact.h"
 #include "fix_vacuum_contact.h"
@@ -39,7 +39,7 @@ void register_styles(LAMMPS_NS::LAMMPS *lmp) {
   fixes["vacuum/membrane"] = &create_fix<LAMMPS_NS::FixVacuumMembrane>;
   fixes["core/contact"] = &create_fix<LAMMPS_NS::FixCoreContact>;
   fixes["restart/verlet"] = &create_fix<LAMMPS_NS::FixRestartVerlet>;
-  fixes["guard/blowup"] = &create_fix<LAMMPS_NS::FixBlowupGuard>;
+  fixes["guard/blowup"] = &create_fix<LAMMPS_NS::FixGuardBlowup>;
 }
 
 }  // namespace jamrod

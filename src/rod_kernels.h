@@ -9,19 +9,9 @@
 
 #include <cmath>
 
-namespace jamrod {
+#include "vec3.h"
 
-inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-inline void cross3(const double *a, const double *b, double *c) {
-  c[0] = a[1] * b[2] - a[2] * b[1];
-  c[1] = a[2] * b[0] - a[0] * b[2];
-  c[2] = a[0] * b[1] - a[1] * b[0];
-}
-inline void sub3(const double *a, const double *b, double *c) {
-  c[0] = a[0] - b[0];
-  c[1] = a[1] - b[1];
-  c[2] = a[2] - b[2];
-}
+namespace jamrod {
 
 // Kelvin-Voigt axial bond between a and b (docs/model.md, "Core: Kelvin-Voigt bonds"):
 //   l = |x_b - x_a|, t = (x_b - x_a)/l, strain rate (v_b - v_a).t,

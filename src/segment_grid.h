@@ -17,24 +17,20 @@
 #include <cmath>
 #include <vector>
 
+#include "vec3.h"
+
 namespace jamrod {
 
 // Nearest point of segment a-b to x: parameter t in [0,1] and squared distance.
 inline double nearest_on_segment(const double *x, const double *a, const double *b, double &t) {
-  double ab[3], ax[3];
-  for (int m = 0; m < 3; ++m) {
-    ab[m] = b[m] - a[m];
-    ax[m] = x[m] - a[m];
-  }
-  const double l2 = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2];
-  t = l2 > 0.0 ? (ax[0] * ab[0] + ax[1] * ab[1] + ax[2] * ab[2]) / l2 : 0.0;
+  double ab[3], ax[3], dx[3];
+  sub3(b, a, ab);
+  sub3(x, a, ax);
+  const double l2 = dot3(ab, ab);
+  t = l2 > 0.0 ? dot3(ax, ab) / l2 : 0.0;
   t = std::min(1.0, std::max(0.0, t));
-  double d2 = 0.0;
-  for (int m = 0; m < 3; ++m) {
-    const double dm = ax[m] - t * ab[m];
-    d2 += dm * dm;
-  }
-  return d2;
+  for (int m = 0; m < 3; ++m) dx[m] = ax[m] - t * ab[m];
+  return dot3(dx, dx);
 }
 
 // Full scan of the n - 1 segments of the polyline x (3 n values): segment, t, squared distance.
@@ -130,8 +126,9 @@ class SegmentGrid {
     tbest = 0.0;
     for (int idx = start_[cell]; idx < start_[cell + 1]; ++idx) {
       const int k = list_[idx];
-      const double *c = &mid_[3 * k];
-      const double dm2 = (p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) + (p[2] - c[2]) * (p[2] - c[2]);
+      double pm[3];
+      sub3(p, &mid_[3 * k], pm);
+      const double dm2 = dot3(pm, pm);
       const double bound = dbest + half_[k] + 1e-12 * cell_;
       if (kbest >= 0 && dm2 > bound * bound) continue;
       double t;
@@ -145,6 +142,40 @@ class SegmentGrid {
       }
     }
     return (kbest >= 0 && d2best <= reach_ * reach_) ? d2best : -1.0;
+  }
+
+  // Nearest segment to p if it lies within `within` (<= reach): squared distance, or -1.
+  // As nearest(), but a candidate farther than `within` is skipped by its midpoint alone
+  // (|p - mid| > within + half: no point of it is within reach), so a point far from
+  // the polyline costs one distance per candidate (fix core/contact: most beads of a
+  // sleeve do not touch the core).
+  double nearest_within(const double *p, double within, int &kbest, double &tbest) const {
+    long cell = 0;
+    for (int m = 0; m < 3; ++m) {
+      const double u = std::floor((p[m] - lo_[m]) / cell_);
+      if (u < 0.0 || u >= dims_[m]) return -1.0;
+      cell = cell * dims_[m] + (long)u;
+    }
+    double d2best = within * within, dbest = within;
+    kbest = -1;
+    tbest = 0.0;
+    for (int idx = start_[cell]; idx < start_[cell + 1]; ++idx) {
+      const int k = list_[idx];
+      const double *c = &mid_[3 * k];
+      const double dm2 = (p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) + (p[2] - c[2]) * (p[2] - c[2]);
+      const double bound = dbest + half_[k] + 1e-12 * cell_;
+      if (dm2 > bound * bound) continue;
+      double t;
+      const double d2 = nearest_on_segment(p, &x_[3 * k], &x_[3 * k + 3], t);
+      // ties to the lower index, as the scan's first strict minimum
+      if (d2 < d2best || (d2 == d2best && kbest >= 0 && k < kbest)) {
+        d2best = d2;
+        dbest = std::sqrt(d2);
+        kbest = k;
+        tbest = t;
+      }
+    }
+    return kbest >= 0 ? d2best : -1.0;
   }
 
  private:

@@ -10,9 +10,10 @@
               delta / min(r_i, r_j) <= overlap_max,
               delta = r_i + r_j - |x_i - x_j|                     (overlap_max > 0)
    The values are reduced over all ranks and every rank calls error->all with
-   the same message, so it reaches the log (error->one would not). */
+   the same message, so it reaches the log (error->one would not); the message
+   starts with the run-status prefix "jamrod-status: unstable" (run_status.h). */
 
-#include "fix_blowup_guard.h"
+#include "fix_guard_blowup.h"
 
 #include <mpi.h>
 
@@ -29,7 +30,9 @@
 #include "neigh_list.h"
 #include "neigh_request.h"
 #include "neighbor.h"
+#include "run_status.h"
 #include "update.h"
+#include "vec3.h"
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -42,7 +45,7 @@ struct DoubleInt {
 };
 }  // namespace
 
-FixBlowupGuard::FixBlowupGuard(LAMMPS *lmp, int narg, char **arg)
+FixGuardBlowup::FixGuardBlowup(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), every(1), ke_max(0.0), overlap_max(0.0), list(NULL), use_list(false) {
   char msg[512];
   for (int iarg = 3; iarg < narg; iarg += 2) {
@@ -78,9 +81,9 @@ FixBlowupGuard::FixBlowupGuard(LAMMPS *lmp, int narg, char **arg)
   last[0] = last[1] = last[2] = 0.0;
 }
 
-int FixBlowupGuard::setmask() { return END_OF_STEP; }
+int FixGuardBlowup::setmask() { return END_OF_STEP; }
 
-void FixBlowupGuard::init() {
+void FixGuardBlowup::init() {
   use_list = overlap_max > 0.0 && force->pair != NULL;
   if (overlap_max > 0.0 && !force->pair && comm->me == 0)
     error->warning(FLERR, "Fix guard/blowup: no pair style, so no contacts: overlap_max is not checked");
@@ -93,21 +96,23 @@ void FixBlowupGuard::init() {
   }
 }
 
-void FixBlowupGuard::init_list(int, NeighList *ptr) { list = ptr; }
+void FixGuardBlowup::init_list(int, NeighList *ptr) { list = ptr; }
 
-void FixBlowupGuard::setup(int) { check(); }
+void FixGuardBlowup::setup(int) { check(); }
 
-void FixBlowupGuard::end_of_step() {
+void FixGuardBlowup::end_of_step() {
   if (update->ntimestep % every) return;
   check();
 }
 
-void FixBlowupGuard::stop(const char *msg) {
+void FixGuardBlowup::stop(const char *msg) {
   // error->all: every rank calls it with the same text; rank 0 writes it to the log.
-  error->all(FLERR, msg);
+  char line[700];
+  snprintf(line, sizeof(line), JAMROD_STATUS_UNSTABLE "%s", msg);
+  error->all(FLERR, line);
 }
 
-void FixBlowupGuard::check() {
+void FixGuardBlowup::check() {
   char msg[640];
   const int nlocal = atom->nlocal;
   const int *mask = atom->mask, *tag = atom->tag;
@@ -143,7 +148,7 @@ void FixBlowupGuard::check() {
   int top_tag = 0;
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
-    const double e = 0.5 * rmass[i] * (v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+    const double e = 0.5 * rmass[i] * jamrod::dot3(v[i], v[i]);
     ke_local += e;
     if (e > top_local.value) { top_local.value = e; top_tag = tag[i]; }
   }
@@ -170,9 +175,10 @@ void FixBlowupGuard::check() {
       for (int jj = 0; jj < list->numneigh[i]; ++jj) {
         const int j = jlist[jj] & NEIGHMASK;
         if (!(mask[i] & groupbit) && !(mask[j] & groupbit)) continue;
-        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+        double d[3];
+        jamrod::sub3(x[i], x[j], d);
         const double radsum = radius[i] + radius[j];
-        const double rsq = dx * dx + dy * dy + dz * dz;
+        const double rsq = jamrod::dot3(d, d);
         if (rsq >= radsum * radsum) continue;
         const double ratio = (radsum - std::sqrt(rsq)) / std::min(radius[i], radius[j]);
         if (ratio > worst_local.value) {
@@ -196,4 +202,4 @@ void FixBlowupGuard::check() {
   last[2] += 1.0;
 }
 
-double FixBlowupGuard::compute_vector(int n) { return last[n]; }
+double FixGuardBlowup::compute_vector(int n) { return last[n]; }

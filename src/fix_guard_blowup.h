@@ -10,27 +10,28 @@
      group above F (default 0 = no bound; needs a pair style: the fix reads a
      granular neighbour list of its own, like fix vacuum/contact).
    A violation stops the run with error->all (collectively: the message, with
-   the step, atom ID(s), value and bound, reaches the log). Dump frames written
+   the step, atom ID(s), value and bound, reaches the log), prefixed
+   "jamrod-status: unstable ". Dump frames written
    before the stop stay on disk (dumps flush each frame).
    Global vector (at the last check): [1] kinetic energy (J), [2] largest
    overlap ratio, [3] checks done.
 */
 #ifdef FIX_CLASS
 
-FixStyle(guard/blowup,FixBlowupGuard)
+FixStyle(guard/blowup,FixGuardBlowup)
 
 #else
 
-#ifndef LMP_FIX_BLOWUP_GUARD_H
-#define LMP_FIX_BLOWUP_GUARD_H
+#ifndef LMP_FIX_GUARD_BLOWUP_H
+#define LMP_FIX_GUARD_BLOWUP_H
 
 #include "fix.h"
 
 namespace LAMMPS_NS {
 
-class FixBlowupGuard : public Fix {
+class FixGuardBlowup : public Fix {
  public:
-  FixBlowupGuard(class LAMMPS *, int, char **);
+  FixGuardBlowup(class LAMMPS *, int, char **);
   int setmask();
   void init();
   void init_list(int, class NeighList *);
