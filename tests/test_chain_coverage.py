@@ -236,8 +236,8 @@ def test_chain_broken_stop_is_collective_on_two_ranks(run_deck):
             + "thermo_modify lost ignore\nthermo 10\nrun 100\n")
     run = run_deck(deck, np=2, expect_ok=False)
     assert run.returncode != 0
-    assert re.search(r"^ERROR: Fix chain/kelvinvoigt: chain broken at step \d+: atom ID 4, bonded to atom ID 3, "
-                     r"is missing", run.log, re.M), run.log[-1500:]
+    assert re.search(r"^ERROR: jamrod-status: failed Fix chain/kelvinvoigt: chain broken at step \d+: atom ID 4, "
+                     r"bonded to atom ID 3, is missing", run.log, re.M), run.log[-1500:]
 
 
 @pytest.mark.mpi

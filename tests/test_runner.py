@@ -134,3 +134,80 @@ def test_vacuum_ramp_reaches_its_level(tmp_path, launcher_or_skip):
     level = dict(zip(table["Time"].round(10), column(table, "f_vac[2]")))
     assert level[0.003] == pytest.approx(0.5, abs=1e-9)
     assert level[round(240 * 5e-5, 10)] == pytest.approx(1.0, abs=1e-9)
+
+
+# ---------------------------------------------------------------- run status from the message prefix
+
+def _plugin_status_prefixes() -> dict[str, str]:
+    """src/run_status.h's prefixes, {status: prefix}: the plugin's own list, read independently of runner.py."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "src" / "run_status.h").read_text()
+    found = re.findall(r'^#define JAMROD_STATUS_(\w+) "(jamrod-status: (\w+) )"$', text, re.M)
+    assert found, "no JAMROD_STATUS_ prefix in src/run_status.h"
+    for macro, _, status in found:
+        assert macro == status.upper(), (macro, status)
+    return {status: prefix for _, prefix, status in found}
+
+
+def test_every_stop_status_is_read_from_its_prefix_and_only_from_it():
+    # Reference: the plugin's list of prefixes (src/run_status.h) against the runner's statuses.
+    # Exact string classification, no tolerance. Every status a stopped run can have has its
+    # prefix, and every prefix is used by the plugin's code (a fix, or timestep_check.h's refusal).
+    from pathlib import Path
+
+    from postproc import names
+
+    prefixes = _plugin_status_prefixes()
+    # ok (a finished run) and interrupted (a signal from outside) are the two not read from a message
+    assert set(prefixes) == set(runner.STOP_STATUSES) == set(runner.STATUSES) - {"ok", "interrupted"}
+    assert all(prefix.startswith(names.STATUS_PREFIX + " ") for prefix in prefixes.values())
+    src = Path(__file__).resolve().parents[1] / "src"
+    code = "".join(p.read_text() for p in sorted(src.glob("*.[ch]*")) if p.name != "run_status.h")
+    for status, prefix in prefixes.items():
+        assert f"JAMROD_STATUS_{status.upper()} " in code, f"no code emits the {status} prefix"
+        for line in (f"ERROR: {prefix}Fix x/y: some text (fix_x.cpp:12)",
+                     f"ERROR on proc 1: {prefix}Fix x/y: some text (fix_x.cpp:12)"):
+            assert runner._classify(1, line, {}, {}) == status, line
+    # The prefix only: the old wording of each status without it is "failed", as is a prefix
+    # that is not at the start of the message or names no status.
+    for line in ("ERROR: Fix guard/blowup: run blew up at step 3: atom ID 1 has a non-finite x (x)",
+                 "ERROR: Fix vacuum/contact: time step 0.1 s exceeds 0.5 x the critical step 0.01 s",
+                 "ERROR: Lost atoms: original 147 current 140",
+                 "ERROR: Fix x/y: see jamrod-status: unstable in the manual",
+                 "ERROR: jamrod-status: ok Fix x/y: some text",
+                 "exit code 1"):
+        assert runner._classify(1, line, {}, {}) == "failed", line
+
+
+@pytest.mark.liggghts
+def test_each_stop_status_is_reached_by_a_fix_through_the_launcher(run_deck):
+    # One tiny deck per stop status, the real fixes' error lines classified (exact, no tolerance):
+    # fix guard/blowup on a non-finite state (1e308 x 10 overflows), fix vacuum/contact above its
+    # critical step (dt 1e-2 s against ~1e-4 s for k = 1000 N/m on 50 mg beads), fix chain/kelvinvoigt
+    # losing an atom (it flies out of the box; `thermo_modify lost ignore` lets LIGGGHTS drop it).
+    from deckkit import atom, atoms, header, materials
+
+    bead = "set group all diameter 0.008 density 1500\n"
+    decks = {
+        # shrink-wrapped (the bead stays in the box), no pair style (no neighbour bins to trip over first)
+        "unstable": ("units si\ndimension 3\natom_style sphere\natom_modify map array sort 0 0.0\nboundary m m m\n"
+                     "newton off\ncommunicate single vel yes\nregion box block -0.1 0.1 -0.1 0.1 -0.1 0.1 units box\n"
+                     "create_box 1 box\n" + atom(1, 0.0) + bead
+                     + "variable big equal 1e308*10\nfix push all addforce v_big 0 0\n"
+                     + "fix integ all nve/sphere\nfix guard all guard/blowup\ntimestep 1e-5\nrun 10\n"),
+        "refused": (header() + materials(1000.0) + atom(1, -0.005) + atom(1, 0.005) + bead
+                    + "fix vac all vacuum/contact kbase 1000 gain 20 level 1\n"
+                    + "fix integ all nve/sphere\ntimestep 1e-2\nrun 5\n"),
+        "failed": (header(box=(-0.05, 0.05) * 3, sort=False, neighbor=0.001) + "pair_style none\n"
+                   + atoms(1, [(0, 0, 0), (0.01, 0, 0), (0.02, 0, 0)]) + bead
+                   + "fix core all chain/kelvinvoigt kbond 1e-6 cbond 0\n"
+                   + "set atom 3 vx 50\nfix integ all nve\ntimestep 1e-4\n"
+                   + "thermo_modify lost ignore\nthermo 10\nrun 100\n"),
+    }
+    assert set(decks) == set(runner.STOP_STATUSES)
+    for status, deck in decks.items():
+        run = run_deck(deck, expect_ok=False)
+        assert run.returncode != 0, status
+        assert runner._classify(run.returncode, run.error, {}, {}) == status, run.error

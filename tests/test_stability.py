@@ -243,7 +243,7 @@ def test_guard_stop_is_collective_on_two_ranks(tmp_path):
     # strict decoding: LIGGGHTS 3.8 appends a random "tip of the day" through a dangling pointer
     # after 1 error in 5 (garbage bytes); the launcher switches it off (src/main.cpp)
     log = (tmp_path / "np2" / "log.liggghts").read_bytes().decode("utf-8")
-    assert "ERROR: Fix guard/blowup: run blew up at step" in log
+    assert "ERROR: jamrod-status: unstable Fix guard/blowup: run blew up at step" in log
 
 
 def test_fidelity_presets_resolve_from_the_scene_limit():

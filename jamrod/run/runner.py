@@ -104,12 +104,13 @@ def thermo_figures(log_path: Path, p: dict) -> dict:
     return out
 
 
-STATUSES = ("ok", "refused", "unstable", "failed")
+# ok: a run that finished; interrupted: one stopped by a signal from outside (Ctrl-C, SIGTERM);
+# the stop statuses: one LIGGGHTS stopped with an error, read from its message prefix.
+STATUSES = ("ok", "interrupted", "refused", "unstable", "failed")
 # The statuses of a stopped run, each with its message prefix (src/run_status.h's JAMROD_STATUS_*).
 STOP_STATUSES = ("refused", "unstable", "failed")
-STATUS_PREFIX = "jamrod-status:"
 # The prefix opens the error line's message: "ERROR: " (error->all) or "ERROR on proc N: " (error->one) before it.
-_PREFIXED = re.compile(r"^ERROR(?: on proc \d+)?: " + re.escape(STATUS_PREFIX) + r" (\w+) ")
+_PREFIXED = re.compile(r"^ERROR(?: on proc \d+)?: " + re.escape(names.STATUS_PREFIX) + r" (\w+) ")
 
 
 def stop_status(message: str) -> str:
