@@ -87,9 +87,12 @@ def start_liggghts(deck: Path | str, cwd: Path | str, output: Path | str, np: in
 
 
 def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when the parent dies; Ctrl-C stops it even where the parent ignores it."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
     try:
         import ctypes
-        import signal
 
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):

@@ -146,7 +146,9 @@ class _Progress:
         total = self.p["steps"]
         frac = min(1.0, step / total) if total else 1.0
         el = time.time() - self.start
-        eta = el * (1 - frac) / frac if frac > 0 else float("nan")
+        s0 = self.p.get("start_step", 0)  # a resumed run started there
+        done = (step - s0) / (total - s0) if total > s0 else 1.0
+        eta = el * (1 - done) / done if done > 0 else float("nan")
         msg = (f"  {self.label}: step {step}/{total}  t = {step * self.p['dt']:.4g} s "
                f"({100 * frac:.0f} %)  elapsed {el:.1f} s  ETA {eta:.1f} s")
         if self.tty:
@@ -267,7 +269,9 @@ def _record_progress(run_dir: Path, info: dict) -> None:
 def _interrupted_message(run_dir: Path, p, info: dict) -> str:
     found = resuming.newest_whole_restart(run_dir, LOG)
     where = f"restart file of step {found[0]}" if found else "no whole restart file yet: it starts again"
-    return (f"interrupted at step {info.get('step_reached')} of {info['steps']} ({where}); "
+    step = info.get("step_reached")
+    at = f"at step {step} of {info['steps']}" if step is not None and step >= 0 else "before its first step"
+    return (f"stopped {at} ({where}); "
             f"continue with: jamrod run {p['case']} --resume {run_dir}")
 
 
@@ -319,7 +323,7 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
         info["resumed_from"].append(step0)
         say(f"{p['case']}: resuming {run_dir} from {start['restart'].name} (step {step0}; {kept} dump frames kept)")
     t0 = time.time()
-    progress = None if quiet else _Progress(run_dir / LOG, dict(p, steps=info["steps"]), p["case"])
+    progress = None if quiet else _Progress(run_dir / LOG, dict(p, steps=info["steps"], start_step=step0), p["case"])
     result = _supervise(deck.name, run_dir, np, variables, None if step0 > 0 else LOG, timeout, progress, info)
     info["wall_s"] = time.time() - t0
     if "error" in result:

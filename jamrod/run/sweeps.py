@@ -192,19 +192,32 @@ def run_sweep(name_or_path, jobs: int = 1, overrides: dict | None = None, force:
     say(f"sweep {sw['name']}: {sw['key']} over {len(sw['values'])} values, {len(todo)} runs, "
         f"{jobs} at a time -> {root}/")
     t0 = time.time()
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+    interrupted = False
+    # Workers ignore Ctrl-C; their LIGGGHTS processes do not (engine.start_liggghts), stop, and come
+    # back as `interrupted` runs, while points not yet started are cancelled.
+    with ProcessPoolExecutor(max_workers=max(1, jobs), initializer=_ignore_sigint) as pool:
         futures = {pool.submit(_run_point, pt.params, str(root / pt.name), force, variables, analyze, resume): pt
                    for pt in todo}
-        for fut in as_completed(futures):
-            pt = futures[fut]
+        pending = set(futures)
+        while pending:
             try:
-                info = fut.result()
-            except Exception as exc:  # the worker process itself died
-                info = {"status": "failed", "message": f"worker died: {exc}"}
-            results[pt.name] = info
-            say(f"  [{len(results)}/{len(points)}] {pt.name}: {info.get('status')}"
-                + (f" ({info.get('message')})" if info.get("status") != "ok" else "")
-                + f"  {time.time() - t0:.1f} s")
+                for fut in as_completed(pending):
+                    pending.discard(fut)
+                    pt = futures[fut]
+                    try:
+                        info = fut.result()
+                    except Exception as exc:  # the worker process itself died
+                        info = {"status": "failed", "message": f"worker died: {exc}"}
+                    results[pt.name] = info
+                    say(f"  [{len(results)}/{len(points)}] {pt.name}: {info.get('status')}"
+                        + (f" ({info.get('message')})" if info.get("status") != "ok" else "")
+                        + f"  {time.time() - t0:.1f} s")
+            except KeyboardInterrupt:
+                interrupted = True
+                pending = {f for f in pending if not f.cancel()}
+    if interrupted:
+        say(f"sweep {sw['name']} interrupted: continue with `jamrod sweep {name_or_path} --resume"
+            + (f" -o {root}" if out_root else "") + "` (the same --set and --var)")
     rows = aggregate(sw, points, results)
     csv_path = root / "sweep.csv"
     write_csv(csv_path, rows)
@@ -216,6 +229,12 @@ def run_sweep(name_or_path, jobs: int = 1, overrides: dict | None = None, force:
     n_ok = sum(r["status"] == "ok" for r in rows)
     say(f"sweep {sw['name']}: {n_ok}/{len(rows)} points ok in {time.time() - t0:.1f} s; table {csv_path}")
     return csv_path
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _sweep_record(sw: dict, points: list[SweepPoint], overrides: dict | None, variables: dict | None) -> dict:
