@@ -473,9 +473,9 @@ void FixCoreContact::post_force(int) {
     const double r = radius[i];
     int k;
     double s;
-    const double d2 = grid.nearest(x[i], k, s);  // -1: farther than R_C + r_max from every segment
     const double reach = radius_c + r;
-    if (d2 < 0.0 || d2 >= reach * reach || d2 <= 0.0) {
+    const double d2 = grid.nearest_within(x[i], reach, k, s);  // -1: farther than R_C + r from every segment
+    if (d2 <= 0.0) {
       for (int m = 0; m < NHIST; ++m) h[m] = 0.0;  // out of contact: the spring is released
       continue;
     }

@@ -144,6 +144,40 @@ class SegmentGrid {
     return (kbest >= 0 && d2best <= reach_ * reach_) ? d2best : -1.0;
   }
 
+  // Nearest segment to p if it lies within `within` (<= reach): squared distance, or -1.
+  // As nearest(), but a candidate farther than `within` is skipped by its midpoint alone
+  // (|p - mid| > within + half: no point of it is within reach), so a point far from
+  // the polyline costs one distance per candidate (fix core/contact: most beads of a
+  // sleeve do not touch the core).
+  double nearest_within(const double *p, double within, int &kbest, double &tbest) const {
+    long cell = 0;
+    for (int m = 0; m < 3; ++m) {
+      const double u = std::floor((p[m] - lo_[m]) / cell_);
+      if (u < 0.0 || u >= dims_[m]) return -1.0;
+      cell = cell * dims_[m] + (long)u;
+    }
+    double d2best = within * within, dbest = within;
+    kbest = -1;
+    tbest = 0.0;
+    for (int idx = start_[cell]; idx < start_[cell + 1]; ++idx) {
+      const int k = list_[idx];
+      const double *c = &mid_[3 * k];
+      const double dm2 = (p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) + (p[2] - c[2]) * (p[2] - c[2]);
+      const double bound = dbest + half_[k] + 1e-12 * cell_;
+      if (dm2 > bound * bound) continue;
+      double t;
+      const double d2 = nearest_on_segment(p, &x_[3 * k], &x_[3 * k + 3], t);
+      // ties to the lower index, as the scan's first strict minimum
+      if (d2 < d2best || (d2 == d2best && kbest >= 0 && k < kbest)) {
+        d2best = d2;
+        dbest = std::sqrt(d2);
+        kbest = k;
+        tbest = t;
+      }
+    }
+    return kbest >= 0 ? d2best : -1.0;
+  }
+
  private:
   void cell_coords(const double *p, int *ic) const {
     for (int m = 0; m < 3; ++m) ic[m] = std::min(dims_[m] - 1, std::max(0, (int)std::floor((p[m] - lo_[m]) / cell_)));

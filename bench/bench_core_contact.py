@@ -1,0 +1,91 @@
+"""Cost of fix core/contact inside a LIGGGHTS step. Not a test.
+
+The membrane probe scene (3d_membrane_jammed: 21 core nodes, 144 beads) and the same scene
+stretched to 1,668 core nodes (about 10,000 beads), each with the core contact added the way a
+scene adds it (bead-core pairs excluded from the pair, the fix before the chain fix) and without
+it (same exclusion, no fix: the beads barely move over the timed steps from their packing, so the
+rest of the step is the same work). Prints the fix's cost per bead-step and its ratio to the rest
+of the step (target <= 0.3), for `law hooke/stiffness` (the scene's own kn, kt, gamman_abs,
+gammat_abs, coefficientFriction) and `law hertz` (Young's moduli of a 5 MPa core and 2.5 GPa
+beads). Wall clock: best of REPEAT runs (a shared 2-core machine jitters by ~10 %).
+Usage: .venv/bin/python bench/bench_core_contact.py [--steps N] [--repeat R]
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from jamrod.case import cases  # noqa: E402
+from jamrod.deck import render  # noqa: E402
+from jamrod.run import engine  # noqa: E402
+
+HERTZ_PROPS = ("fix m_Y all property/global youngsModulus peratomtype 5e6 2.5e9 2.5e9\n"
+               "fix m_nu all property/global poissonsRatio peratomtype 0.45 0.35 0.35\n"
+               "fix m_e all property/global coefficientRestitution peratomtypepair 3 "
+               + " ".join(["0.5"] * 9) + "\n")
+
+
+def loop_time(deck_text: str, workdir: Path, repeat: int) -> float:
+    """Best Loop time (s) of the last run in deck_text over `repeat` runs."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / "in.deck").write_text(deck_text)
+    best = float("inf")
+    for _ in range(repeat):
+        proc = engine.run_liggghts("in.deck", workdir)
+        if proc.returncode:
+            raise SystemExit(f"{workdir}: {engine.error_message(workdir, proc)}")
+        m = re.findall(r"Loop time of ([0-9.eE+-]+)", (workdir / "log.liggghts").read_text())
+        best = min(best, float(m[-1]))
+    return best
+
+
+def scene(n_core: int, steps: int, warm: int, contact: str | None) -> tuple[str, int]:
+    """3d_membrane_jammed at n_core nodes (same spacing and ring density), dumps off; `contact`
+    None (no core contact) or the law name. Returns the deck and its bead count."""
+    over = {"n_core": n_core, "core_length": (n_core - 1) * 0.0075,
+            "sleeve_rings": round(23 * (n_core - 1) / 20) + 1}
+    p = cases.load_case("3d_membrane_jammed", over)
+    text = render.render_case(p)
+    text = re.sub(r"^dump .*$|^dump_modify .*$", "", text, flags=re.M)
+    text = re.sub(r"^thermo_style custom .*$", "thermo_style custom step ke", text, flags=re.M)
+    text = text.replace("variable steps index", f"variable steps index {steps} #")
+    text = re.sub(r"^run \$\{steps\}", f"run {warm}\nrun ${{steps}}", text, flags=re.M)
+    text = re.sub(r"^(neigh_modify delay 0 exclude type 1 1)", r"\1 exclude type 1 2", text, flags=re.M)
+    if contact:
+        line = (f"fix cc beads core/contact core core radius {p['core_radius']!r} law {contact} "
+                "tangential history\n")
+        if contact == "hertz":
+            line = HERTZ_PROPS + line
+        text = re.sub(r"^(fix core core chain/kelvinvoigt )", line.replace("\\", "\\\\") + r"\1", text,
+                      count=1, flags=re.M)
+    return text, p["n_beads"]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=4000)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+    tmp = Path(tempfile.mkdtemp(prefix="jamrod-bench-core-contact-"))
+    print("fix core/contact: cost per bead-step = (with - without) / (steps x beads); ratio to the rest of the step")
+    for n_core, steps, warm in ((21, args.steps, 500), (1668, max(100, args.steps // 20), 50)):
+        base, n_beads = scene(n_core, steps, warm, None)
+        t_none = loop_time(base, tmp / f"n{n_core}_none", args.repeat)
+        for law in ("hooke/stiffness", "hertz"):
+            deck, _ = scene(n_core, steps, warm, law)
+            t_with = loop_time(deck, tmp / f"n{n_core}_{law.split('/')[0]}", args.repeat)
+            cost = (t_with - t_none) / steps / n_beads
+            print(f"  {n_core:5d} nodes, {n_beads:6d} beads, {law:15s}: {t_with:.3f} s with, {t_none:.3f} s "
+                  f"without over {steps} steps -> {1e9 * cost:6.1f} ns per bead-step, "
+                  f"ratio {(t_with - t_none) / t_none:.3f} (target <= 0.3)")
+    print(f"(work files in {tmp})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
