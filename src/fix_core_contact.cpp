@@ -56,7 +56,7 @@
 
 #include "atom.h"
 #include "comm.h"
-#include "critical_step.h"
+#include "timestep_check.h"
 #include "domain.h"
 #include "error.h"
 #include "fix_property_global.h"
@@ -75,8 +75,10 @@ namespace {
 const char *STYLE = "Fix core/contact";
 const int NHIST = 7;  // xi (3), normal (3), in contact (1)
 const double SQRT_5_6 = 0.91287092917527685576;
-// Fraction of the critical step of a hooke/stiffness contact above which a warning is written.
+// Fraction of the critical step of a hooke/stiffness contact a run may use (as the other fixes).
 const double SAFETY = 0.5;
+// Drift of the core polyline (fraction of the contact reach R_C + r_max) before its segments are binned again.
+const double GRID_MARGIN = 0.25;
 
 inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 inline void cross3(const double *a, const double *b, double *c) {
@@ -102,7 +104,7 @@ inline bool turn_with_normal(double *v, const double *a, const double *b) {
 
 FixCoreContact::FixCoreContact(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), core_group(-1), core_bit(0), radius_c(-1.0), law(LAW_HOOKE), history(true),
-      hist(NULL), bead_rmax(0.0), ntypes_mat(0), dissipated(0.0), diss_total(0.0), accum_summed(0) {
+      hist(NULL), grid_built(false), bead_rmax(0.0), bead_mmin(1e300), ntypes_mat(0), dissipated(0.0), diss_total(0.0), accum_summed(0) {
   char msg[512];
   bool have_radius = false;
   for (int iarg = 3; iarg < narg; iarg += 2) {
@@ -197,6 +199,7 @@ void FixCoreContact::init() {
   read_static();
   read_materials();
   check_fix_order();
+  check_time_step();
 }
 
 // The core group's atom IDs, gathered and sorted: the chain order of fix chain/kelvinvoigt.
@@ -236,13 +239,14 @@ void FixCoreContact::read_static() {
   std::vector<double> mine(2 * n, 0.0), all(2 * n, 0.0);
   std::vector<int> tmine(2 * (nt + 1), 0), tall(2 * (nt + 1), 0);
   int both = 0, missing = 0;
-  double rmax = 0.0;
+  double rmax = 0.0, mmin = 1e300;
   for (int i = 0; i < atom->nlocal; ++i) {
     const int mk = atom->mask[i];
     if ((mk & core_bit) && (mk & groupbit)) ++both;
     if (mk & groupbit) {
       tmine[atom->type[i]] = 1;
       rmax = std::max(rmax, atom->radius[i]);
+      mmin = std::min(mmin, atom->rmass[i]);
     }
     if (mk & core_bit) {
       tmine[nt + 1 + atom->type[i]] = 1;
@@ -284,6 +288,33 @@ void FixCoreContact::read_static() {
     core_inv_mass[k] = all[n + k];
   }
   MPI_Allreduce(&rmax, &bead_rmax, 1, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(&mmin, &bead_mmin, 1, MPI_DOUBLE, MPI_MIN, world);
+  bead_type_present.assign(tall.begin(), tall.begin() + nt + 1);
+  core_type_present.assign(tall.begin() + nt + 1, tall.end());
+}
+
+// hooke/stiffness: the stiffest bead-core contact's critical step (lightest bead on the
+// lightest node, where the contact sees the node's own mass), refused above SAFETY of it
+// as the other fixes refuse theirs. Hertz stiffens with the overlap: no fixed limit, not checked.
+void FixCoreContact::check_time_step() {
+  if (law != LAW_HOOKE || bead_mmin >= 1e300) return;
+  double inv_mcore = 0.0;
+  for (size_t k = 0; k < core_inv_mass.size(); ++k) inv_mcore = std::max(inv_mcore, core_inv_mass[k]);
+  const double meff = 1.0 / (1.0 / bead_mmin + inv_mcore);
+  const int w = ntypes_mat + 1;
+  double kmax = 0.0, cmax = 0.0;
+  for (int ti = 1; ti < w; ++ti)
+    for (int tj = 1; tj < w; ++tj)
+      if (bead_type_present[ti] && core_type_present[tj]) {
+        kmax = std::max(kmax, m_kn[ti * w + tj]);
+        cmax = std::max(cmax, m_gn[ti * w + tj]);
+      }
+  if (kmax <= 0.0) return;
+  const jamrod::SpringMode mode = jamrod::spring_mode(kmax, cmax, meff);
+  char what[512];
+  snprintf(what, sizeof(what), "the stiffest bead-core contact (kn = %g N/m, m* = %g kg, damping ratio %g)", kmax,
+           meff, mode.zeta);
+  jamrod::refuse_time_step(error, STYLE, update->dt, SAFETY, mode.dt_crit, what, "a softer bead-core kn");
 }
 
 // The pair's property/global entries, per (bead type, core type).
@@ -420,6 +451,7 @@ void FixCoreContact::check_pair_exclusion() {
 }
 
 void FixCoreContact::setup(int vflag) {
+  grid_built = false;  // atoms may have been moved between runs
   check_pair_exclusion();
   post_force(vflag);
 }
@@ -452,7 +484,13 @@ void FixCoreContact::gather_core() {
   std::copy(gather_all.begin(), gather_all.begin() + 3 * n, core_x.begin());
   std::copy(gather_all.begin() + 3 * n, gather_all.begin() + 6 * n, core_v.begin());
   std::copy(gather_all.begin() + 6 * n, gather_all.begin() + 9 * n, core_w.begin());
-  grid.build(&core_x[0], n, radius_c + bead_rmax);
+  // Binning the segments costs ~30x refreshing them: bin with a margin and again only once
+  // the polyline has drifted by more than it (segment_grid.h, refresh()).
+  const double reach = radius_c + bead_rmax;
+  if (!grid_built || grid.refresh(&core_x[0]) > GRID_MARGIN * reach) {
+    grid.build(&core_x[0], n, (1.0 + GRID_MARGIN) * reach);
+    grid_built = true;
+  }
 }
 
 void FixCoreContact::post_force(int) {

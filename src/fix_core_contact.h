@@ -83,7 +83,9 @@ class FixCoreContact : public Fix {
   std::vector<double> gather_mine, gather_all;     // per-step MPI buffers
   std::vector<double> react, react_total;          // per node: force (3) and torque (3) reactions
   jamrod::SegmentGrid grid;
-  double bead_rmax;
+  bool grid_built;                                 // grid binned (with a margin) since the last setup
+  double bead_rmax, bead_mmin;                     // largest bead radius (m), lightest bead (kg)
+  std::vector<int> bead_type_present, core_type_present;  // per type: a bead / a core node has it
 
   // materials per (bead type, core type): index ti * (ntypes + 1) + tj
   int ntypes_mat;
@@ -99,6 +101,7 @@ class FixCoreContact : public Fix {
   void read_static();
   void read_materials();
   void check_fix_order();
+  void check_time_step();
   void check_pair_exclusion();
   void gather_core();
 };

@@ -76,6 +76,8 @@ class SegmentGrid {
       half_[k] = 0.5 * std::sqrt(l2);
       h = std::max(h, half_[k]);
     }
+    mid_built_ = mid_;
+    h_built_ = h;
     // Wider cells than needed when the box is large for the polyline (a coiled core):
     // at most ~8 cells per segment, so building stays O(n).
     double volume = 1.0;
@@ -144,6 +146,33 @@ class SegmentGrid {
     return (kbest >= 0 && d2best <= reach_ * reach_) ? d2best : -1.0;
   }
 
+  // Moves the segments to the same polyline's new node positions x (as given to build, n
+  // nodes) without binning them again: midpoints and half lengths are recomputed, the cells'
+  // candidate lists kept. Returns the drift D = largest midpoint displacement since build()
+  // + largest growth of a half length beyond build()'s longest. nearest_within(p, w) stays
+  // exact for w + D <= reach: the nearest segment's midpoint at build() lay within
+  // w + h + D <= cell of p, in p's 3 x 3 x 3 neighbourhood. (A caller builds with a margin in
+  // reach and rebuilds when D exceeds it.)
+  double refresh(const double *x) {
+    x_ = x;
+    const int nseg = (int)half_.size();
+    double move2 = 0.0, h = 0.0;
+    for (int k = 0; k < nseg; ++k) {
+      double l2 = 0.0, d2 = 0.0;
+      for (int m = 0; m < 3; ++m) {
+        const double dm = x[3 * k + 3 + m] - x[3 * k + m];
+        l2 += dm * dm;
+        mid_[3 * k + m] = x[3 * k + m] + 0.5 * dm;
+        const double dd = mid_[3 * k + m] - mid_built_[3 * k + m];
+        d2 += dd * dd;
+      }
+      half_[k] = 0.5 * std::sqrt(l2);
+      h = std::max(h, half_[k]);
+      move2 = std::max(move2, d2);
+    }
+    return std::sqrt(move2) + std::max(0.0, h - h_built_);
+  }
+
   // Nearest segment to p if it lies within `within` (<= reach): squared distance, or -1.
   // As nearest(), but a candidate farther than `within` is skipped by its midpoint alone
   // (|p - mid| > within + half: no point of it is within reach), so a point far from
@@ -186,6 +215,8 @@ class SegmentGrid {
   const double *x_ = nullptr;
   double reach_ = 0.0, cell_ = 1.0, lo_[3] = {0, 0, 0};
   std::vector<double> mid_, half_;  // per segment: midpoint, half length
+  std::vector<double> mid_built_;   // midpoints when binned (refresh() measures the drift from them)
+  double h_built_ = 0.0;            // longest half length when binned
   int dims_[3] = {1, 1, 1};
   std::vector<int> home_;                 // per segment: the cell of its midpoint
   std::vector<int> start_, fill_, list_;  // compressed rows: candidates of cell c are list_[start_[c] .. start_[c+1])

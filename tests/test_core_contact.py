@@ -177,6 +177,44 @@ def test_bent_core_contact_point_is_the_nearest_surface_point(run_deck):
     assert column(read_log(run.log_path)[-1], "f_cc[1]").iloc[-1] == len(beads)
 
 
+def test_contact_point_follows_a_moving_core(run_deck):
+    # The bent core swept sideways at 10 m/s (fix move) through 30 fixed beads: over 300 steps it
+    # moves 30 mm, 13 times the fix's re-binning margin of its segment grid (a quarter of
+    # R_C + r = 2.25 mm), so frames between and after re-binnings are checked (a grid never
+    # re-binned misses contacts here). Reference: at
+    # every dumped step the numpy nearest point on the current node positions gives
+    # kn delta n on each bead (frictionless, undamped). Tolerance 1e-9 relative: round-off.
+    R, kn = 0.04, 1000.0
+    phi = np.linspace(0.0, 0.5 * math.pi, 7)
+    core = np.stack([R * np.sin(phi), R * (1 - np.cos(phi)), 0 * phi], axis=1)
+    rng = np.random.default_rng(3)
+    beads = []
+    while len(beads) < 30:  # ~1/5 of them touch at a time
+        k = rng.integers(0, len(core) - 1)
+        q = core[k] + rng.random() * (core[k + 1] - core[k]) + [0.0, 0.0, rng.uniform(0.0, 0.03)]
+        u = rng.normal(size=3)
+        p = q + rng.uniform(RC + RB - 1e-3, RC + RB + 3e-3) * u / np.linalg.norm(u)
+        if all(np.linalg.norm(p - b) > 2 * RB for b in beads):
+            beads.append(p)
+    beads = np.array(beads)
+    deck = (body(core, beads, hooke_props(kn=kn), contact_line(tangential="no_history"))
+            + "fix mv core move linear 0 0 10.0\ntimestep 1e-5\n" + dump_lines(25) + "run 300\n")
+    traj, x, v, f, tq, w = frames(run_deck(deck))
+    nb = len(core)
+    touched = 0
+    for fr in range(len(x)):
+        c = x[fr, :nb]
+        ref = np.zeros_like(beads)
+        for i, p in enumerate(x[fr, nb:]):
+            d, k, t = nearest_on_polyline(p, c)
+            if d < RC + RB:
+                q = c[k] + t * (c[k + 1] - c[k])
+                ref[i] = kn * (RC + RB - d) * (p - q) / d
+                touched += 1
+        assert np.abs(f[fr, nb:] - ref).max() < 1e-9 * kn * 1e-3
+    assert touched > 3 * len(x)  # several contacts per frame on average
+
+
 @pytest.mark.parametrize("tangential", ["history", "no_history"])
 def test_every_step_balances_force_and_moment(run_deck, tangential):
     # Beads moving (and spun up by friction) against a bent core turned rigidly by fix move (its
@@ -420,10 +458,12 @@ GOOD = contact_line()
     ("fix chain core chain/kelvinvoigt kbond 100 cbond 0\n" + GOOD, "",
      "define fix cc before fix chain"),
     (GOOD, "pair", "the pair style also sees bead-core pairs (bead type 2, core type 1)"),
+    (GOOD, "stiff", "exceeds 0.5 x the critical step"),
 ])
 def test_bad_input_gives_clear_errors(run_deck, line, extra, message):
     core = [(0, 0, 0), (DX, 0, 0), (2 * DX, 0, 0)]
-    props = hooke_props(kn=1000.0)
+    # "stiff": kn = 1e7 N/m on m* = 2.2e-4 kg: dt_crit = 9.3e-6 s, refused at dt = 1e-5 s > 0.5 dt_crit
+    props = hooke_props(kn=1e7 if extra == "stiff" else 1000.0)
     head = header(ntypes=2, sort=extra == "pair") + props
     if extra == "pair":
         head += "pair_style gran model hooke/stiffness tangential no_history absolute_damping on\npair_coeff * *\n"
