@@ -1,0 +1,232 @@
+// fix load/cycle: see fix_load_cycle.h for the syntax and the protocol; docs/loading.md for its use.
+#include "fix_load_cycle.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "group.h"
+#include "run_status.h"
+#include "update.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+const char *const STYLE = "Fix load/cycle";
+const int RESTART_VALUES = 9;  // started, x0[3], work, prev_delta, prev_force, and a version tag, count
+}  // namespace
+
+FixLoadCycle::FixLoadCycle(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), displacement(false), cosine(true), load_max(0.0), rate(0.0), start(0.0), pusher_k(-1.0),
+      cycles(0), started(0), work(0.0), prev_delta(0.0), prev_force(0.0), delta(0.0), load_force(0.0),
+      setpoint(0.0) {
+  dir[0] = dir[1] = dir[2] = 0.0;
+  x0[0] = x0[1] = x0[2] = 0.0;
+  bool have_mode = false, have_max = false, have_rate = false, have_cycles = false, have_start = false,
+       have_dir = false;
+  char msg[256];
+  int iarg = 3;
+  while (iarg < narg) {
+    std::string key = arg[iarg];
+    int need = key == "dir" ? 3 : 1;
+    if (iarg + need >= narg) {
+      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs %d value(s)", STYLE, key.c_str(), need);
+      error->all(FLERR, msg);
+    }
+    if (key == "mode") {
+      std::string v = arg[iarg + 1];
+      if (v != "force" && v != "displacement") {
+        snprintf(msg, sizeof(msg), "%s: mode '%s' unknown (force or displacement)", STYLE, v.c_str());
+        error->all(FLERR, msg);
+      }
+      displacement = v == "displacement";
+      have_mode = true;
+    } else if (key == "max") {
+      load_max = force->numeric(FLERR, arg[iarg + 1]);
+      have_max = true;
+    } else if (key == "rate") {
+      rate = force->numeric(FLERR, arg[iarg + 1]);
+      have_rate = true;
+    } else if (key == "cycles") {
+      cycles = force->inumeric(FLERR, arg[iarg + 1]);
+      have_cycles = true;
+    } else if (key == "start") {
+      start = force->numeric(FLERR, arg[iarg + 1]);
+      have_start = true;
+    } else if (key == "dir") {
+      for (int k = 0; k < 3; k++) dir[k] = force->numeric(FLERR, arg[iarg + 1 + k]);
+      have_dir = true;
+    } else if (key == "shape") {
+      std::string v = arg[iarg + 1];
+      if (v != "cosine" && v != "triangle") {
+        snprintf(msg, sizeof(msg), "%s: shape '%s' unknown (cosine or triangle)", STYLE, v.c_str());
+        error->all(FLERR, msg);
+      }
+      cosine = v == "cosine";
+    } else if (key == "pusher") {
+      pusher_k = force->numeric(FLERR, arg[iarg + 1]);
+    } else {
+      snprintf(msg, sizeof(msg), "%s: unknown keyword '%s' (mode, max, rate, cycles, start, dir, pusher, shape)", STYLE,
+               key.c_str());
+      error->all(FLERR, msg);
+    }
+    iarg += need + 1;
+  }
+  const char *missing = !have_mode ? "mode" : !have_max ? "max" : !have_rate ? "rate" : !have_cycles ? "cycles"
+                        : !have_start ? "start" : !have_dir ? "dir" : NULL;
+  if (missing) {
+    snprintf(msg, sizeof(msg), "%s: keyword '%s' is required", STYLE, missing);
+    error->all(FLERR, msg);
+  }
+  if (!(load_max > 0.0)) {
+    snprintf(msg, sizeof(msg), "%s: max %g must be > 0", STYLE, load_max);
+    error->all(FLERR, msg);
+  }
+  if (!(rate > 0.0)) {
+    snprintf(msg, sizeof(msg), "%s: rate %g must be > 0", STYLE, rate);
+    error->all(FLERR, msg);
+  }
+  if (cycles < 1) {
+    snprintf(msg, sizeof(msg), "%s: cycles %d must be >= 1", STYLE, cycles);
+    error->all(FLERR, msg);
+  }
+  if (start < 0.0) {
+    snprintf(msg, sizeof(msg), "%s: start %g must be >= 0", STYLE, start);
+    error->all(FLERR, msg);
+  }
+  double norm = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+  if (!(norm > 0.0)) error->all(FLERR, "Fix load/cycle: dir is the zero vector");
+  for (int k = 0; k < 3; k++) dir[k] /= norm;
+  if (displacement && !(pusher_k > 0.0)) {
+    snprintf(msg, sizeof(msg), "%s: mode displacement needs 'pusher K' with K > 0 (got %g)", STYLE, pusher_k);
+    error->all(FLERR, msg);
+  }
+  if (!displacement && pusher_k != -1.0) error->all(FLERR, "Fix load/cycle: 'pusher' is for mode displacement only");
+
+  scalar_flag = 1;
+  vector_flag = 1;
+  size_vector = 4;
+  global_freq = 1;
+  extscalar = 0;
+  extvector = 0;
+  restart_global = 1;
+}
+
+int FixLoadCycle::setmask() {
+  int mask = 0;
+  mask |= POST_FORCE;
+  return mask;
+}
+
+void FixLoadCycle::init() {
+  bigint n = group->count(igroup);
+  if (n != 1) {
+    char msg[160];
+    snprintf(msg, sizeof(msg), "%s: group '%s' holds " BIGINT_FORMAT " atoms; it must hold exactly one (the tip)",
+             STYLE, group->names[igroup], n);
+    error->all(FLERR, msg);
+  }
+}
+
+void FixLoadCycle::setup(int vflag) { post_force(vflag); }
+
+// w(t): 0 before the start and after the last cycle; within, a wave of period 2T rising over
+// even phases u in [2k, 2k + 1) and falling over odd ones (u = (t - start) / T), linear in the
+// phase fraction (triangle) or as (1 - cos(pi s)) / 2 (cosine).
+double FixLoadCycle::wave(double t) const {
+  double u = (t - start) * rate / load_max;
+  if (u <= 0.0 || u >= 2.0 * cycles) return 0.0;
+  double w = u - 2.0 * std::floor(0.5 * u);
+  double s = w <= 1.0 ? w : 2.0 - w;
+  return cosine ? 0.5 * (1.0 - std::cos(M_PI * s)) : s;
+}
+
+// The tip's unwrapped position if this rank owns it (owner_local its index), else false.
+bool FixLoadCycle::locate_tip(double *x, int &owner_local) const {
+  int *mask = atom->mask;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (mask[i] & groupbit) {
+      domain->unmap(atom->x[i], atom->image[i], x);
+      owner_local = i;
+      return true;
+    }
+  }
+  owner_local = -1;
+  return false;
+}
+
+void FixLoadCycle::post_force(int) {
+  double x[3] = {0.0, 0.0, 0.0};
+  int i = -1;
+  bool mine = locate_tip(x, i);
+  // every rank needs the deflection (outputs, the work integral): one reduction of four numbers
+  double local[4] = {x[0], x[1], x[2], mine ? 1.0 : 0.0}, all[4];
+  MPI_Allreduce(local, all, 4, MPI_DOUBLE, MPI_SUM, world);
+  if (all[3] != 1.0) error->all(FLERR, JAMROD_STATUS_FAILED "Fix load/cycle: the tip atom is lost");
+  double t = update->get_cur_time();
+  if (!started) {
+    if (t < start - 0.5 * update->dt) {
+      delta = load_force = setpoint = 0.0;
+      return;
+    }
+    for (int k = 0; k < 3; k++) x0[k] = all[k];
+    started = 1;
+    work = prev_delta = prev_force = 0.0;
+  }
+  delta = 0.0;
+  for (int k = 0; k < 3; k++) delta += (all[k] - x0[k]) * dir[k];
+  setpoint = load_max * wave(t);
+  if (displacement) {
+    double gap = setpoint - delta;
+    load_force = gap > 0.0 ? pusher_k * gap : 0.0;  // a pusher, not a tether: it cannot pull the tip back
+  } else {
+    load_force = setpoint;
+  }
+  work += 0.5 * (load_force + prev_force) * (delta - prev_delta);
+  prev_delta = delta;
+  prev_force = load_force;
+  if (mine) {
+    double **f = atom->f;
+    for (int k = 0; k < 3; k++) f[i][k] += load_force * dir[k];
+  }
+}
+
+double FixLoadCycle::compute_scalar() { return load_force; }
+
+double FixLoadCycle::compute_vector(int n) {
+  switch (n) {
+    case 0: return delta;
+    case 1: return load_force;
+    case 2: return work;
+    default: return setpoint;
+  }
+}
+
+void FixLoadCycle::write_restart(FILE *fp) {
+  double list[RESTART_VALUES] = {static_cast<double>(started), x0[0], x0[1], x0[2], work, prev_delta,
+                                 prev_force, 1.0, static_cast<double>(RESTART_VALUES)};
+  if (comm->me == 0) {
+    int size = RESTART_VALUES * sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(double), RESTART_VALUES, fp);
+  }
+}
+
+void FixLoadCycle::restart(char *buf) {
+  double *list = reinterpret_cast<double *>(buf);
+  if (static_cast<int>(list[RESTART_VALUES - 1]) != RESTART_VALUES)
+    error->all(FLERR, "Fix load/cycle: the restart file holds another version of this fix's state");
+  started = static_cast<int>(list[0]);
+  for (int k = 0; k < 3; k++) x0[k] = list[1 + k];
+  work = list[4];
+  prev_delta = list[5];
+  prev_force = list[6];
+}
