@@ -256,9 +256,14 @@ void FixChainKelvinVoigt::check_time_step() {
   }
 }
 
+// Ghost shell: two bonds (a bending triple) with margin. LIGGGHTS 3.8's border test for
+// spheres (Comm::decide, with atom radii and an orthogonal box) takes the atoms within half
+// the ghost cutoff plus their radius of a subdomain face, so there the request is doubled.
 double FixChainKelvinVoigt::extend_cut_ghost() {
   if (rest.empty()) return 0.0;
-  return 2.0 * GHOST_STRETCH_MARGIN * *std::max_element(rest.begin(), rest.end());
+  double need = 2.0 * GHOST_STRETCH_MARGIN * *std::max_element(rest.begin(), rest.end());
+  bool halved_by_border_test = domain->triclinic == 0 && atom->radius != NULL;
+  return halved_by_border_test ? 2.0 * need : need;
 }
 
 void FixChainKelvinVoigt::setup(int vflag) { post_force(vflag); }
@@ -276,7 +281,7 @@ std::string FixChainKelvinVoigt::broken_message(int k, int neighbour_k) {
   char msg[320];
   snprintf(msg, sizeof(msg),
            JAMROD_STATUS_FAILED "Fix chain/kelvinvoigt: chain broken at step " BIGINT_FORMAT ": atom ID %d, bonded to atom ID %d, is "
-           "missing (lost from the box, deleted, or beyond the ghost cutoff: raise 'comm_modify cutoff')",
+           "missing (lost from the box, deleted, or beyond the ghost cutoff: raise it with 'communicate single vel yes cutoff X')",
            update->ntimestep, chain[k], chain[neighbour_k]);
   return msg;
 }

@@ -241,8 +241,6 @@ def test_chain_broken_stop_is_collective_on_two_ranks(run_deck):
 
 
 @pytest.mark.mpi
-@pytest.mark.xfail(strict=True, reason="extend_cut_ghost asks for 3 rest lengths, but LIGGGHTS 3.8's granular "
-                   "border test (Comm::decide) reaches only about half the ghost cutoff plus the atom's radius")
 def test_ghost_shell_reaches_two_bonds_on_two_ranks(run_deck):
     # A straight 21-node chain (1 cm bonds, bending on: a triple reaches two bonds, 2 cm) split at
     # x = 0.1 m, no pair style and no user ghost cutoff: the chain fix's own ghost request must
