@@ -140,6 +140,8 @@ FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
   grow_arrays(atom->nmax);
   atom->add_callback(0);
   for (int i = 0; i < atom->nmax; ++i) zone[i] = level[i] = 0.0;
+  restart_global = restart_peratom = 1;
+  atom->add_callback(1);
   vector_atom = level;
   levels_local.sum = 0.0;
   levels_local.count = 0;
@@ -149,6 +151,7 @@ FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
 
 FixVacuumContact::~FixVacuumContact() {
   atom->delete_callback(id, 0);
+  atom->delete_callback(id, 1);
   memory->destroy(zone);
   memory->destroy(level);
   memory->destroy(kn);
@@ -527,3 +530,38 @@ void FixVacuumContact::unpack_comm(int n, int first, double *buf) {
 }
 
 double FixVacuumContact::memory_usage() { return 2.0 * atom->nmax * sizeof(double); }
+
+// Restart files: `tag static` decides each atom's zone once, at the first setup, from where it
+// is then; a run resumed from a restart file must keep those zones, not decide them again
+// from the positions at the restart. Global: whether they were assigned; per atom: the zone.
+void FixVacuumContact::write_restart(FILE *fp) {
+  const double assigned = zones_assigned ? 1.0 : 0.0;
+  if (comm->me == 0) {
+    const int size = sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(&assigned, sizeof(double), 1, fp);
+  }
+}
+
+void FixVacuumContact::restart(char *buf) {
+  double assigned;
+  memcpy(&assigned, buf, sizeof(double));
+  zones_assigned = assigned != 0.0;
+}
+
+int FixVacuumContact::pack_restart(int i, double *buf) {
+  buf[0] = 2;  // values of this fix, the count included (LIGGGHTS skips by it)
+  buf[1] = zone[i];
+  return 2;
+}
+
+void FixVacuumContact::unpack_restart(int nlocal, int nth) {
+  double **extra = atom->extra;
+  int m = 0;
+  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
+  zone[nlocal] = extra[nlocal][m + 1];
+}
+
+int FixVacuumContact::size_restart(int) { return 2; }
+
+int FixVacuumContact::maxsize_restart() { return 2; }

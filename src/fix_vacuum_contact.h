@@ -47,6 +47,13 @@ class FixVacuumContact : public Fix {
   int pack_comm(int, int *, double *, int, int *);
   void unpack_comm(int, int, double *);
   double memory_usage();
+  // restart files carry the static tags: each atom's zone, and that they were assigned
+  void write_restart(FILE *);
+  void restart(char *);
+  int pack_restart(int, double *);
+  void unpack_restart(int, int);
+  int size_restart(int);
+  int maxsize_restart();
 
  protected:
   enum Mix { MIX_MAX, MIX_MEAN, MIX_MIN };

@@ -181,6 +181,8 @@ FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
     septum_lo[i] = -BIG;
     septum_hi[i] = BIG;
   }
+  restart_global = restart_peratom = 1;
+  atom->add_callback(1);
   const BeadTally none = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   beads_local = none;
   const Outputs zero = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
@@ -189,6 +191,7 @@ FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
 
 FixVacuumMembrane::~FixVacuumMembrane() {
   atom->delete_callback(id, 0);
+  atom->delete_callback(id, 1);
   memory->destroy(zone);
   memory->destroy(septum_lo);
   memory->destroy(septum_hi);
@@ -591,3 +594,68 @@ int FixVacuumMembrane::unpack_exchange(int nlocal, double *buf) {
 }
 
 double FixVacuumMembrane::memory_usage() { return 3.0 * atom->nmax * sizeof(double); }
+
+// Restart files: `tag static` zones and the chambers are decided once, at the first setup, from
+// where the beads are then; a resumed run keeps them. The pressure work goes on from its value,
+// with the previous step's per-zone sums and pressures (the setup's post_force then adds
+// nothing: the same positions give the same sums). Global: [0] zones assigned, [1] chambers
+// assigned, [2] have_prev, [3] work, [4] zone count Z, then Z sums and Z pressures.
+void FixVacuumMembrane::write_restart(FILE *fp) {
+  const int nz = zones.size();
+  std::vector<double> state;
+  state.push_back(zones_assigned ? 1.0 : 0.0);
+  state.push_back(chambers_assigned ? 1.0 : 0.0);
+  state.push_back(have_prev ? 1.0 : 0.0);
+  state.push_back(work);
+  state.push_back(nz);
+  state.insert(state.end(), zone_geom_prev.begin(), zone_geom_prev.end());
+  state.insert(state.end(), zone_p_prev.begin(), zone_p_prev.end());
+  if (comm->me == 0) {
+    const int size = (int)(state.size() * sizeof(double));
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(&state[0], sizeof(double), state.size(), fp);
+  }
+}
+
+void FixVacuumMembrane::restart(char *buf) {
+  double head[5];
+  memcpy(head, buf, sizeof(head));
+  const int nz = static_cast<int>(head[4]);
+  if (nz != zones.size()) {
+    char msg[200];
+    snprintf(msg, sizeof(msg), "Fix vacuum/membrane: the restart file has %d level zones, the fix %d: "
+             "resume with the deck's own region/level keywords", nz, zones.size());
+    error->all(FLERR, msg);
+  }
+  zones_assigned = head[0] != 0.0;
+  chambers_assigned = head[1] != 0.0;
+  have_prev = head[2] != 0.0;
+  work = head[3];
+  zone_geom_prev.resize(nz);
+  zone_p_prev.resize(nz);
+  if (nz > 0) {
+    memcpy(&zone_geom_prev[0], buf + sizeof(head), nz * sizeof(double));
+    memcpy(&zone_p_prev[0], buf + sizeof(head) + nz * sizeof(double), nz * sizeof(double));
+  }
+}
+
+int FixVacuumMembrane::pack_restart(int i, double *buf) {
+  buf[0] = 4;  // values of this fix, the count included (LIGGGHTS skips by it)
+  buf[1] = zone[i];
+  buf[2] = septum_lo[i];
+  buf[3] = septum_hi[i];
+  return 4;
+}
+
+void FixVacuumMembrane::unpack_restart(int nlocal, int nth) {
+  double **extra = atom->extra;
+  int m = 0;
+  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
+  zone[nlocal] = extra[nlocal][m + 1];
+  septum_lo[nlocal] = extra[nlocal][m + 2];
+  septum_hi[nlocal] = extra[nlocal][m + 3];
+}
+
+int FixVacuumMembrane::size_restart(int) { return 4; }
+
+int FixVacuumMembrane::maxsize_restart() { return 4; }

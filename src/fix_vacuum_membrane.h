@@ -88,6 +88,13 @@ class FixVacuumMembrane : public Fix {
   int pack_exchange(int, double *);
   int unpack_exchange(int, double *);
   double memory_usage();
+  // restart files carry the static tags (zone, chamber walls) and the pressure work's state
+  void write_restart(FILE *);
+  void restart(char *);
+  int pack_restart(int, double *);
+  void unpack_restart(int, int);
+  int size_restart(int);
+  int maxsize_restart();
 
  protected:
   std::string core_name;

@@ -201,13 +201,68 @@ def test_resume_errors_name_the_problem(tmp_path, launcher_or_skip):
     assert (tmp_path / "r" / "dump.atoms").stat().st_mtime_ns == before
 
 
-def test_static_half_tagging_is_refused(tmp_path, launcher_or_skip):
-    """A half-jammed sleeve tagged once at the start cannot be resumed (the tags are not in the restart)."""
-    ov = dict(SLEEVE, duration=0.005)
-    runner.run_case("3d_half_jammed", ov, run_dir=tmp_path / "h", quiet=True, plot=False, analyze=False)
-    with pytest.raises(resume.NotResumable, match="vacuum_tag = 'static' with vacuum_profile = 'half'"):
-        runner.run_case("3d_half_jammed", ov, run_dir=tmp_path / "h", quiet=True, resume=True)
-    resume.check_resumable(cases.load_case("3d_half_jammed", dict(ov, vacuum_tag="dynamic")), tmp_path)
+def _stand_in_for_a_kill(p, folder: Path, steps: int) -> None:
+    """The fresh deck run to `steps` only: the folder of a run killed there (restarts, dump, log)."""
+    render.write_case(p, folder)
+    assert engine.run_liggghts("in.deck", folder, variables={"steps": steps}).returncode == 0
+    (folder / "run.json").write_text(json.dumps({"case": p.case, "status": "running", "overrides": p.overrides}))
+
+
+def test_static_tags_survive_the_restart(tmp_path, launcher_or_skip):
+    """Half jammed, tag static: beads that crossed the boundary before the restart keep their level.
+
+    Gravity along -x (200 m/s^2) carries the middle ring's beads, distal (v = 1) at the start,
+    past x = L/2 before step 300: fix vacuum/contact's per-atom zones must come from the
+    restart file (deciding them again there would make them proximal, v = 0). Reference: the
+    uninterrupted run; tolerance: the dump's print precision (1e-5 relative + 1e-12 m), the
+    levels (f_vac) exactly.
+    """
+    ov = dict(SLEEVE, gravity=[-200.0, -9.81, 0.0])
+    p = cases.load_case("3d_half_jammed", ov)
+    assert p.vacuum_tag == "static" and p.vacuum_profile == "half"
+    full = runner.run_case(p, run_dir=tmp_path / "full", quiet=True, plot=False, analyze=False)
+    assert full["status"] == "ok"
+    _stand_in_for_a_kill(p, tmp_path / "part", 350)
+    info = runner.run_case(p, run_dir=tmp_path / "part", quiet=True, plot=False, analyze=False, resume=True)
+    assert info["status"] == "ok" and info["resumed_from"] == [300]
+    a, b = dump.read_dump(tmp_path / "full" / "dump.atoms"), dump.read_dump(tmp_path / "part" / "dump.atoms")
+    at300 = a.frame(list(a.steps).index(300))
+    crossed = at300[(at300.type == 2) & (at300.x < p.vacuum_boundary_x) & (at300.f_vac == 1.0)]
+    assert len(crossed) >= 3  # the premise: tags decided again at step 300 would differ
+    assert list(a.steps) == list(b.steps)
+    for k in range(a.n_frames):
+        fa, fb = a.frame(k), b.frame(k)
+        assert np.array_equal(fa.f_vac.to_numpy(), fb.f_vac.to_numpy())
+        xa, xb = fa[["x", "y", "z"]].to_numpy(), fb[["x", "y", "z"]].to_numpy()
+        assert np.all(np.abs(xa - xb) <= 1e-5 * np.abs(xa) + 1e-12)
+
+
+def test_membrane_chambers_and_work_survive_the_restart(tmp_path, launcher_or_skip):
+    """Membrane half jammed: chambers (septum), static zones, sections spin, history contacts, time ramps.
+
+    Resumed at step 1000 of 2000 while the vacuum and the tip load ramp in time: the dump, and
+    the thermo columns (tip, energies, fix vacuum/membrane's accumulated pressure work `mem`),
+    equal the uninterrupted run's to print precision (1e-5 relative + 1e-12 in the dump; the
+    log's 8 digits: 1e-6 relative + 1e-14).
+    """
+    ov = {"n_core": 9, "sleeve_rings": 8, "duration": 0.05, "dump_interval": 0.0025, "restart_interval": 0.0125,
+          "thermo_count": 100, "vacuum_ramp_time": 0.01, "tip_force_start": 0.01, "tip_force_ramp": 0.02}
+    p = cases.load_case("3d_membrane_half_jammed", ov)
+    assert p.membrane_chambers and p.core_nodes == "sections" and p.contact_tangential == "history"
+    full = runner.run_case(p, run_dir=tmp_path / "full", quiet=True, plot=False, analyze=False)
+    assert full["status"] == "ok", full["message"]
+    _stand_in_for_a_kill(p, tmp_path / "part", 1100)
+    info = runner.run_case(p, run_dir=tmp_path / "part", quiet=True, plot=False, analyze=False, resume=True)
+    assert info["status"] == "ok" and info["resumed_from"] == [1000], info["message"]
+    ta, tb = log.thermo(tmp_path / "full" / "log.liggghts"), log.thermo(tmp_path / "part" / "log.liggghts")
+    assert list(ta["Step"]) == list(tb["Step"])
+    work = log.column(ta, "f_mem").to_numpy()
+    assert abs(work[-1]) > 1e3 * abs(work[len(work) // 2] - work[len(work) // 2 - 1]) > 0  # it accumulates
+    va, vb = ta.to_numpy(dtype=float), tb.to_numpy(dtype=float)
+    assert np.all(np.abs(va - vb) <= 1e-6 * np.abs(va) + 1e-14)
+    xa = dump.read_dump(tmp_path / "full" / "dump.atoms").positions
+    xb = dump.read_dump(tmp_path / "part" / "dump.atoms").positions
+    assert np.all(np.abs(xa - xb) <= 1e-5 * np.abs(xa) + 1e-12)
 
 
 def test_thermo_reads_an_appended_log_as_one_run(tmp_path):
@@ -227,6 +282,8 @@ def test_restart_interval_is_a_case_key():
     p = cases.load_case("core_only", {"restart_interval": 0.5})
     assert p.restart_every == round(0.5 / p.dt)
     assert cases.load_case("core_only", {"restart_interval": 0.0}).restart_every == 0
-    assert "restart " not in render.render_case(cases.load_case("core_only", {"restart_interval": 0.0}))
+    text = render.render_case(cases.load_case("core_only", {"restart_interval": 0.0}))
+    assert "\nrestart " not in text and "restart/verlet\n" in text  # no restart command, the fix without 'every'
+    assert "restart ${restart_every} restart.*" in render.render_case(p)
     with pytest.raises(UserError, match="restart_interval"):
         cases.load_case("core_only", {"restart_interval": -1.0})

@@ -119,28 +119,6 @@ def check_run_folder(run_dir: Path, p) -> dict:
     return info
 
 
-class NotResumable(UserError):
-    """The case keeps state that LIGGGHTS' restart files do not carry: it can only be run anew."""
-
-
-def check_resumable(p, run_dir) -> None:
-    """NotResumable when a resumed run would not continue the same physics.
-
-    fix vacuum/contact and fix vacuum/membrane with ``tag static`` decide each bead's zone (and,
-    with a septum, its chamber) once, at their first set-up, from where the bead is then, and
-    keep it in memory only: a resumed run would decide it again from the positions at the
-    restart, and a bead that has crossed the proximal/distal boundary would change level. With
-    one zone (a uniform profile) or ``tag dynamic`` nothing is lost. (Every other fix of the
-    decks keeps no state between steps, or writes it: fix chain/kelvinvoigt is given its rest
-    length, the pair's contact history and fix load/cycle's are in the restart file.)
-    """
-    if p["vacuum_model"] != "none" and p["vacuum_profile"] == "half" and p["vacuum_tag"] == "static":
-        raise NotResumable(
-            f"--resume {run_dir}: vacuum_tag = 'static' with vacuum_profile = 'half': the vacuum fixes tag each bead's "
-            f"half (and chamber) at their first set-up and restart files do not carry it, so a resumed run would "
-            f"re-tag beads from where they are at the restart; run it anew (or use vacuum_tag = 'dynamic')")
-
-
 def prepare(run_dir: Path, step: int) -> int:
     """Cut dump.atoms before its first frame at or after `step`; returns the frames kept."""
     path = Path(run_dir) / DUMP

@@ -169,7 +169,6 @@ def _resume_start(run_dir: Path, p, say) -> dict:
     UserError if run_dir is not a run folder of this case (jamrod.run.resume.check_run_folder).
     """
     old = resuming.check_run_folder(run_dir, p)
-    resuming.check_resumable(p, run_dir)
     if old.get("status") == "ok":
         if not (Path(run_dir) / "summary.json").is_file():  # stopped between the run and its analysis
             say(f"{p['case']}: {run_dir} ran to its end; analysing it")

@@ -50,7 +50,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..case import cases
-from .resume import NotResumable
 from postproc import jsonio
 from postproc.errors import UserError
 from postproc.jsonio import write_json
@@ -150,12 +149,8 @@ def _run_point(params: dict, run_dir: str, force: bool, variables: dict | None, 
     try:
         folder = Path(run_dir)
         resume = resume and (folder / "params.json").is_file() and (folder / "in.deck").is_file()
-        try:
-            return runner.run_case(params, run_dir=run_dir, force=force, quiet=True, plot=False,
-                                   analyze=analyze, variables=variables, resume=resume)
-        except NotResumable:  # the point can only run anew (its old folder is kept aside)
-            return runner.run_case(params, run_dir=run_dir, force=force, quiet=True, plot=False,
-                                   analyze=analyze, variables=variables)
+        return runner.run_case(params, run_dir=run_dir, force=force, quiet=True, plot=False,
+                               analyze=analyze, variables=variables, resume=resume)
     except Exception as exc:  # noqa: BLE001 - a sweep survives any one point
         return {"case": params.get("case"), "status": "failed", "message": f"{type(exc).__name__}: {exc}",
                 "run_dir": run_dir}
