@@ -246,7 +246,8 @@ def _force_deflection(thermo, protocol: Protocol):
 def _protocol_figures(curve, protocol: Protocol, load: dict, notes: list) -> dict:
     """Stiffness, yield, residual, hysteresis and the quasi-static check of a protocol run (postproc.loading)."""
     resp = loading.analyse(curve["time_s"], curve["deflection_m"], curve["force_N"], curve["kinetic_energy_J"],
-                           protocol, secant_at=float(load.get("secant_at") or 0.0),
+                           protocol, initial_range=float(load.get("initial_range") or 0.0),
+                           secant_at=float(load.get("secant_at") or 0.0),
                            ke_bound=float(load.get("ke_bound") or 0.01))
     if not resp.quasi_static:
         ratio = resp.ke_over_work_max

@@ -8,12 +8,13 @@ deck prints the tip's deflection along the load direction and the load's force o
 Definitions (the ones experiments on jamming beams report; docs/loading.md):
 
 - initial stiffness k0: least-squares slope of F against deflection over the first loading,
-  between ``INITIAL_RANGE`` of its peak deflection (past the start-up transient, before any
-  slip a yielding sleeve shows later);
+  for deflections from ``INITIAL_START`` x d0 to d0, d0 the stated initial range (case key
+  ``load_initial_range``; a jammed sleeve starts to slip within millimetres, so k0 is quoted
+  at a stated deflection scale, not at a fraction of whatever peak the test reached);
 - secant stiffness at d: F(d) / d on the first loading;
 - tangent stiffness: least-squares slope over a window of ``TANGENT_WINDOW`` x the peak
   deflection, centred on each point of the first loading;
-- yield: the first point of the first loading (past the initial range) where the tangent
+- yield: the first point of the first loading (past d0) where the tangent
   stiffness falls below ``YIELD_FRACTION`` x k0; the yield force is F there (None: it did
   not yield);
 - residual deflection: the deflection at the end of the run (after the hold at zero load);
@@ -31,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-INITIAL_RANGE = (0.05, 0.25)   # fraction of the first loading's peak deflection
+INITIAL_START = 0.1            # the initial range starts at this fraction of d0 (the first samples carry the start)
 TANGENT_WINDOW = 0.1           # fraction of the first loading's peak deflection
 YIELD_FRACTION = 0.5           # tangent below half the initial stiffness: yielded
 
@@ -74,11 +75,9 @@ def _slope(x: np.ndarray, y: np.ndarray) -> float:
     return float(((x - xm) * (y - ym)).sum() / ((x - xm) ** 2).sum())
 
 
-def initial_stiffness(deflection: np.ndarray, force: np.ndarray) -> float:
-    """k0 (N/m) of a loading branch: the slope over INITIAL_RANGE of its peak deflection."""
-    peak = np.nanmax(deflection)
-    lo, hi = INITIAL_RANGE
-    m = (deflection >= lo * peak) & (deflection <= hi * peak)
+def initial_stiffness(deflection: np.ndarray, force: np.ndarray, initial_range: float) -> float:
+    """k0 (N/m) of a loading branch: the slope over deflections INITIAL_START d0 .. d0 (d0 = initial_range, m)."""
+    m = (deflection >= INITIAL_START * initial_range) & (deflection <= initial_range)
     return _slope(deflection[m], force[m])
 
 
@@ -100,12 +99,13 @@ def secant_stiffness(deflection: np.ndarray, force: np.ndarray, at: float) -> fl
     return float(np.interp(at, deflection[order], force[order]) / at)
 
 
-def yield_point(deflection: np.ndarray, force: np.ndarray, k0: float) -> tuple[float | None, float | None]:
+def yield_point(deflection: np.ndarray, force: np.ndarray, k0: float,
+                initial_range: float) -> tuple[float | None, float | None]:
     """(deflection, force) where the tangent first drops below YIELD_FRACTION k0 past the initial range; (None, None)."""
     if not np.isfinite(k0) or k0 <= 0:
         return None, None
     tangent = tangent_stiffness(deflection, force)
-    past = deflection > INITIAL_RANGE[1] * np.nanmax(deflection)
+    past = deflection > initial_range
     below = np.nonzero(past & (tangent < YIELD_FRACTION * k0))[0]
     if not len(below):
         return None, None
@@ -125,6 +125,7 @@ class Response:
     """The figures of one protocol run (SI units; None where not defined)."""
 
     initial_stiffness_N_per_m: float | None
+    initial_range_m: float | None
     secant_stiffness_N_per_m: float | None
     secant_at_m: float | None
     yield_force_N: float | None
@@ -141,20 +142,24 @@ class Response:
         return dict(self.__dict__)
 
 
-def analyse(time, deflection, force, kinetic, protocol: Protocol, secant_at: float = 0.0,
+def analyse(time, deflection, force, kinetic, protocol: Protocol, initial_range: float, secant_at: float = 0.0,
             ke_bound: float = 0.01) -> Response:
-    """The Response of a protocol run from its samples (arrays of equal length, in time order)."""
+    """The Response of a protocol run from its samples (arrays of equal length, in time order).
+
+    ``initial_range`` d0 (m) of the initial stiffness; 0 takes a quarter of the first loading's peak.
+    """
     time, deflection, force = (np.asarray(a, dtype=float) for a in (time, deflection, force))
     k = protocol.phase_index(time)
     first = k == 0
     d1, f1 = deflection[first], force[first]
     if len(d1) < 3:
-        return Response(None, None, None, None, None, None, None, None, None, [], False, None)
-    k0 = initial_stiffness(d1, f1)
+        return Response(None, None, None, None, None, None, None, None, None, None, [], False, None)
     peak = float(np.nanmax(d1))
+    d0 = initial_range if initial_range > 0 else 0.25 * peak
+    k0 = initial_stiffness(d1, f1, d0)
     at = secant_at if secant_at > 0 else 0.5 * peak
     secant = secant_stiffness(d1, f1, at)
-    y_defl, y_force = yield_point(d1, f1, k0)
+    y_defl, y_force = yield_point(d1, f1, k0, d0)
     loops = []
     for c in range(protocol.cycles):
         m = (k == 2 * c) | (k == 2 * c + 1)
@@ -172,7 +177,7 @@ def analyse(time, deflection, force, kinetic, protocol: Protocol, secant_at: flo
         return float(x) if x is not None and np.isfinite(x) else None
 
     return Response(
-        initial_stiffness_N_per_m=fin(k0), secant_stiffness_N_per_m=fin(secant), secant_at_m=fin(at),
+        initial_stiffness_N_per_m=fin(k0), initial_range_m=fin(d0), secant_stiffness_N_per_m=fin(secant), secant_at_m=fin(at),
         yield_force_N=fin(y_force), yield_deflection_m=fin(y_defl), peak_deflection_m=fin(peak),
         peak_force_N=fin(np.nanmax(f1)), residual_deflection_m=fin(deflection[-1]),
         hysteresis_J=fin(loops[-1]) if loops else None, hysteresis_per_cycle_J=[fin(x) for x in loops],

@@ -33,20 +33,20 @@ def _bilinear(k0=2.0, k1=0.2, d_y=0.01, d_max=0.04, n=4001):
 
 
 def test_initial_secant_and_yield_of_a_bilinear_branch():
-    # Closed form: k0 = 2 over the initial range (exact: the range ends at 0.25 d_max = d_y);
+    # Closed form: k0 = 2 over the initial range (exact: d0 = d_y, the range 0.1 d_y .. d_y);
     # secant at d: F(d) / d; the tangent (window 0.1 d_max = 4 mm centred on the point) falls
     # below k0 / 2 once more than 3/8 of the window lies past the kink, i.e. at
     # d_y + (0.5 - 0.375 ... ) of it: the first grid point with d > d_y + w/2 (1 - 2 (k0/2 - k1) /
     # (k0 - k1)) -- within one window of d_y. Tolerances: exact (1e-9) where linear algebra
     # is exact, a window (4 mm) for the yield point.
     d, f = _bilinear()
-    k0 = loading.initial_stiffness(d, f)
+    k0 = loading.initial_stiffness(d, f, 0.01)
     assert k0 == pytest.approx(2.0, rel=1e-9)
     assert loading.secant_stiffness(d, f, 0.03) == pytest.approx((2.0 * 0.01 + 0.2 * 0.02) / 0.03, rel=1e-9)
-    d_yield, f_yield = loading.yield_point(d, f, k0)
+    d_yield, f_yield = loading.yield_point(d, f, k0, 0.01)
     assert abs(d_yield - 0.01) < 0.004 and f_yield == pytest.approx(np.interp(d_yield, d, f), rel=1e-12)
     # an elastic branch does not yield
-    assert loading.yield_point(d, 2.0 * d, 2.0) == (None, None)
+    assert loading.yield_point(d, 2.0 * d, 2.0, 0.01) == (None, None)
 
 
 def test_work_of_a_closed_parallelogram_loop_is_its_area():
@@ -74,7 +74,7 @@ def test_phases_and_analysis_of_a_two_cycle_synthetic_run():
     d = d_max * w
     rising = np.gradient(d) > 0
     f = np.where(w > 0, k * d + np.where(rising, h, -h), 0.0)
-    resp = loading.analyse(t, d, f, np.zeros_like(t), proto)
+    resp = loading.analyse(t, d, f, np.zeros_like(t), proto, initial_range=0.0)
     assert resp.initial_stiffness_N_per_m == pytest.approx(k, rel=1e-6)
     assert resp.residual_deflection_m == 0.0
     for loop in resp.hysteresis_per_cycle_J:
@@ -86,10 +86,15 @@ def test_phases_and_analysis_of_a_two_cycle_synthetic_run():
 
 
 def _core_protocol(**extra) -> dict:
-    """The bare core (cases/core_only.toml) weightless, 41 nodes, a displacement cycle."""
+    """The bare core (cases/core_only.toml) weightless, 41 nodes, a displacement cycle at a constant rate.
+
+    Constant rate: the drag c v is then a constant offset that leaves the slopes alone (a
+    cosine cycle's varying rate would tilt them); the core's damping kills the start-up
+    ringing within a period. Initial stiffness over 0.25-2.5 mm.
+    """
     ov = dict(n_core=41, dt=5e-5, gravity=[0.0, 0.0, 0.0], tip_force=[0.0, 0.0, 0.0], load_mode="displacement",
               load_max=0.01, load_rate=5e-4, tip_force_start=0.2, load_hold=3.0, thermo_count=4000,
-              dump_interval=1.0)
+              dump_interval=1.0, load_shape="triangle", load_initial_range=0.0025)
     ov.update(extra)
     return ov
 
@@ -154,8 +159,8 @@ def _run(tmp_path, name, force=False, **extra):
 @pytest.mark.liggghts
 def test_bare_core_protocol_gives_the_cantilever_stiffness_and_no_hysteresis(tmp_path):
     # Linear theory: k = 3 EI / L^3, L = (n - 1.5) dx the free length. At the peak deflection
-    # 0.01 m = 0.07 L the elastica differs from it by < 0.3 % over the initial range (5-25 %
-    # of the peak), the 41-node rod by ~1e-3 (docs/verification.md), a phase of 10 first-mode
+    # 0.01 m = 0.07 L the elastica differs from it by < 0.3 % over the initial range (0.25-2.5
+    # mm), the 41-node rod by ~1e-3 (docs/verification.md), a phase of 10 first-mode
     # periods at a constant rate leaves an inertial error ~ (T1 / 2 pi T)^2 ~ 3e-4: tolerance 1 %.
     # Elastic and slow: the unloaded tip returns (residual < 1 % of the peak), and the cycle's
     # work is only what the drag c v takes from the nodes moving in the static shape

@@ -98,6 +98,8 @@ SCHEMA: dict[str, Key] = {
                       "the reversals); triangle: constant rate", choices=("cosine", "triangle")),
     "load_direction": Key("vec3", "-", "direction of the load and of the measured deflection (normalised)"),
     "load_hold": Key("float", "s", "rest at zero load after the last unloading", min=0),
+    "load_initial_range": Key("float", "m", "deflection up to which the initial stiffness is fitted (from a tenth of "
+                              "it); 0 = 2 % of the core's free length", min=0),
     "load_secant_at": Key("float", "m", "deflection of the secant stiffness; 0 = half the first loading's peak", min=0),
     "load_pusher_stiffness": Key("float", "-", "displacement control: pusher spring = this x 3 EI / L^3 of the bare core",
                                  min=0, min_open=True),
@@ -292,6 +294,8 @@ DERIVED: dict[str, Key] = {
     "load_phase_time": Key("float?", "s", "duration of one load or unload phase, load_max / load_rate"),
     "load_pusher_k": Key("float?", "N/m", "the pusher's spring (displacement control)"),
     "load_end_time": Key("float?", "s", "end of the last unloading, tip_force_start + 2 cycles x phase time"),
+    "load_initial_range_m": Key("float?", "m", "the initial stiffness's deflection range d0 (load_initial_range, or "
+                                "2 % of the free length)"),
 }
 
 _PY_TYPES = {"int": int, "float": float, "bool": bool, "str": str, "vec3": list, "dict": dict, "list": list,
@@ -464,7 +468,8 @@ def _derive_loading(p: dict, path: Path) -> dict:
         raise UserError(f"{path}: key 'load_direction' = {p['load_direction']} is the zero vector")
     unit = [c / norm for c in p["load_direction"]]
     out = {"load_protocol": p["load_max"] > 0, "load_unit_direction": unit, "load_phase_time": None,
-           "load_pusher_k": None, "load_end_time": None}
+           "load_pusher_k": None, "load_end_time": None,
+           "load_initial_range_m": None}
     if p["load_mode"] == "displacement" and p["load_max"] == 0:
         raise UserError(f"{path}: key 'load_max' = 0 with load_mode = 'displacement': give the pusher's travel (m)")
     if not out["load_protocol"]:
@@ -481,7 +486,8 @@ def _derive_loading(p: dict, path: Path) -> dict:
     if not p["bend"]:
         raise UserError(f"{path}: key 'load_max' > 0 needs bend = true: a pure chain has no static response to load")
     phase = p["load_max"] / p["load_rate"]
-    out.update(load_phase_time=phase, load_end_time=p["tip_force_start"] + 2 * p["load_cycles"] * phase)
+    out.update(load_phase_time=phase, load_end_time=p["tip_force_start"] + 2 * p["load_cycles"] * phase,
+               load_initial_range_m=p["load_initial_range"] or 0.02 * free_length)
     if p["load_mode"] == "displacement":
         out["load_pusher_k"] = p["load_pusher_stiffness"] * 3.0 * p["bend_EI"] / free_length ** 3
     return out
@@ -583,7 +589,8 @@ def resolved_params_json(p: dict) -> dict:
         "load": {"protocol": p["load_protocol"], "mode": p["load_mode"], "max": p["load_max"], "rate": p["load_rate"],
                  "cycles": p["load_cycles"], "shape": p["load_shape"], "direction": p["load_unit_direction"], "start": p["tip_force_start"],
                  "phase_time": p["load_phase_time"], "end_time": p["load_end_time"], "hold": p["load_hold"],
-                 "pusher_k": p["load_pusher_k"], "secant_at": p["load_secant_at"], "ke_bound": p["load_ke_bound"]},
+                 "pusher_k": p["load_pusher_k"], "secant_at": p["load_secant_at"],
+                 "initial_range": p["load_initial_range_m"], "ke_bound": p["load_ke_bound"]},
         "parameters": {k: p[k] for k in sorted(p) if k not in ("source",)},
     }
     return out
