@@ -158,6 +158,26 @@ def test_sleeve_resume_matches_to_print_precision(tmp_path, launcher_or_skip):
     assert np.all(np.abs(a - b) <= 1e-5 * np.abs(a) + 1e-12)
 
 
+@pytest.mark.parametrize("mode, peak, rate", [("force", 0.005, 0.05), ("displacement", 0.01, 0.1)])
+def test_load_protocol_resumes_mid_cycle(tmp_path, launcher_or_skip, mode, peak, rate):
+    """A load -> unload cycle (fix load/cycle: its reference position and work in the restart) resumed at
+    step 600 of 1500, mid-loading: every thermo column, the load's deflection, force and work included,
+    equal to the uninterrupted run's in every printed digit (exact: no neighbour list)."""
+    ov = {"load_mode": mode, "load_max": peak, "load_rate": rate, "tip_force_start": 0.05, "load_hold": 0.05,
+          "dump_interval": 0.01, "restart_interval": 0.04, "thermo_count": 150}
+    p = cases.load_case("core_only", ov)
+    assert p.load_protocol and p.steps == 1500
+    full = runner.run_case(p, run_dir=tmp_path / "full", quiet=True, plot=False, analyze=False, force=True)
+    assert full["status"] == "ok", full["message"]
+    _stand_in_for_a_kill(p, tmp_path / "part", 800)
+    info = runner.run_case(p, run_dir=tmp_path / "part", quiet=True, plot=False, analyze=False, resume=True, force=True)
+    assert info["status"] == "ok" and info["resumed_from"] == [600]
+    a, b = log.thermo(tmp_path / "full" / "log.liggghts"), log.thermo(tmp_path / "part" / "log.liggghts")
+    load = [c for c in a.columns if c.startswith("load")]
+    assert len(load) == 3 and np.abs(a[load].to_numpy()).max() > 0  # the protocol's columns are there and move
+    assert list(a.columns) == list(b.columns) and np.array_equal(a.to_numpy(), b.to_numpy())
+
+
 def test_sigint_stops_cleanly_and_says_interrupted(tmp_path, launcher_or_skip):
     """SIGINT to jamrod: LIGGGHTS stopped, summary.json says interrupted, the dump's frames whole; resumable."""
     run_dir = tmp_path / "r"
