@@ -47,12 +47,16 @@ def loop_time(deck_text: str, workdir: Path, repeat: int) -> float:
 def scene(n_core: int, steps: int, warm: int, contact: str | None) -> tuple[str, int]:
     """3d_membrane_jammed at n_core nodes (same spacing and ring density), dumps off; `contact`
     None (no core contact) or the law name. Returns the deck and its bead count."""
+    # sleeve_gap 1e-5 m: the packing starts on the core's surface, so the membrane presses every
+    # bead onto it within the warm-up (from the 0.5 mm gap of the case it takes ~3000 steps); the
+    # vacuum ramps in over 5 ms (200 steps) instead of 0.5 s, so it holds them there
     over = {"n_core": n_core, "core_length": (n_core - 1) * 0.0075,
-            "sleeve_rings": round(23 * (n_core - 1) / 20) + 1}
+            "sleeve_rings": round(23 * (n_core - 1) / 20) + 1, "sleeve_gap": 1e-5, "vacuum_ramp_time": 0.005}
     p = cases.load_case("3d_membrane_jammed", over)
     text = render.render_case(p)
     text = re.sub(r"^dump .*$|^dump_modify .*$", "", text, flags=re.M)
-    text = re.sub(r"^thermo_style custom .*$", "thermo_style custom step ke", text, flags=re.M)
+    text = re.sub(r"^thermo_style custom .*$", "thermo_style custom step ke" + (" f_cc[1]" if contact else ""),
+                  text, flags=re.M)
     text = text.replace("variable steps index", f"variable steps index {steps} #")
     text = re.sub(r"^run \$\{steps\}", f"run {warm}\nrun ${{steps}}", text, flags=re.M)
     text = re.sub(r"^(neigh_modify delay 0 exclude type 1 1)", r"\1 exclude type 1 2", text, flags=re.M)
@@ -73,16 +77,18 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="jamrod-bench-core-contact-"))
     print("fix core/contact: cost per bead-step = (with - without) / (steps x beads); ratio to the rest of the step")
-    for n_core, steps, warm in ((21, args.steps, 500), (1668, max(100, args.steps // 20), 50)):
+    for n_core, steps, warm in ((21, args.steps, 1000), (1668, max(100, args.steps // 20), 1000)):
         base, n_beads = scene(n_core, steps, warm, None)
         t_none = loop_time(base, tmp / f"n{n_core}_none", args.repeat)
         for law in ("hooke/stiffness", "hertz"):
             deck, _ = scene(n_core, steps, warm, law)
             t_with = loop_time(deck, tmp / f"n{n_core}_{law.split('/')[0]}", args.repeat)
             cost = (t_with - t_none) / steps / n_beads
+            log = (tmp / f"n{n_core}_{law.split('/')[0]}" / "log.liggghts").read_text().split()
+            touching = float(log[len(log) - 1 - log[::-1].index("Loop") - 1])  # f_cc[1] of the last thermo line
             print(f"  {n_core:5d} nodes, {n_beads:6d} beads, {law:15s}: {t_with:.3f} s with, {t_none:.3f} s "
                   f"without over {steps} steps -> {1e9 * cost:6.1f} ns per bead-step, "
-                  f"ratio {(t_with - t_none) / t_none:.3f} (target <= 0.3)")
+                  f"ratio {(t_with - t_none) / t_none:.3f} (target <= 0.3); {touching:.0f} beads on the core")
     print(f"(work files in {tmp})")
     return 0
 

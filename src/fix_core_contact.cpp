@@ -520,7 +520,8 @@ void FixCoreContact::post_force(int) {
     const double d = std::sqrt(d2), delta = reach - d;
     const double *xa = &core_x[3 * k], *xb = &core_x[3 * k + 3];
     double nrm[3];
-    for (int m = 0; m < 3; ++m) nrm[m] = (x[i][m] - (xa[m] + s * (xb[m] - xa[m]))) / d;
+    const double inv_d = 1.0 / d;
+    for (int m = 0; m < 3; ++m) nrm[m] = (x[i][m] - (xa[m] + s * (xb[m] - xa[m]))) * inv_d;
     const double wa = 1.0 - s, wb = s;
     const double cb = r - 0.5 * delta, cc = radius_c - 0.5 * delta;  // lever arms of bead and core
     double vq[3], wq[3], wbn[3], wqn[3], vrel[3];

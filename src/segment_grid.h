@@ -180,9 +180,10 @@ class SegmentGrid {
   // sleeve do not touch the core).
   double nearest_within(const double *p, double within, int &kbest, double &tbest) const {
     long cell = 0;
+    const double inv_cell = 1.0 / cell_;
     for (int m = 0; m < 3; ++m) {
-      const double u = std::floor((p[m] - lo_[m]) / cell_);
-      if (u < 0.0 || u >= dims_[m]) return -1.0;
+      const double u = (p[m] - lo_[m]) * inv_cell;  // outside the grid (u < 0): farther than reach
+      if (!(u >= 0.0 && u < dims_[m])) return -1.0;
       cell = cell * dims_[m] + (long)u;
     }
     double d2best = within * within, dbest = within;
