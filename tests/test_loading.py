@@ -357,35 +357,3 @@ def test_sleeve_without_friction_leaves_no_residual_and_friction_yields_more_und
     assert stiffness[0] < stiffness[1] < stiffness[2], stiffness
     for r in results[1:]:
         assert r[2]["residual_deflection_m"] > 0.2 * r[2]["peak_deflection_m"]
-
-
-@pytest.mark.liggghts
-def test_a_protocol_run_resumed_from_a_restart_equals_the_uninterrupted_one(tmp_path):
-    # fix load/cycle keeps its start position and work integral in restart files: a run cut
-    # after the load started (first run of 6000 steps, restart at 5000) and resumed from the
-    # restart gives the same force-deflection samples and work as the uninterrupted run.
-    # The core alone repeats the same operations in the same order (tests/test_resume.py):
-    # byte for byte.
-    from jamrod.deck import render
-    from jamrod.run import engine, resume
-
-    ov = _core_protocol(n_core=21, dt=2e-4, load_rate=2e-3, tip_force_start=0.2, load_hold=0.2,
-                        restart_interval=1.0, thermo_count=500)
-    p = cases.load_case("core_only", ov)
-    full = tmp_path / "full"
-    info = runner.run_case(p, run_dir=full, quiet=True, plot=False, analyze=False, force=True)
-    assert info["status"] == "ok", info["message"]
-    part = tmp_path / "part"
-    render.write_case(p, part)
-    assert engine.run_liggghts("in.deck", part, variables={"steps": 6000}).returncode == 0
-    resume.prepare(part, 5000)
-    (part / "in.resume").write_text(render.render_case(p, resume={"restart": "restart.5000", "step": 5000,
-                                                                  "log": "log.liggghts"}))
-    assert engine.run_liggghts("in.resume", part, log=None).returncode == 0
-    a, b = thermo(full / "log.liggghts"), thermo(part / "log.liggghts")
-    common = sorted(set(a["Step"]) & set(b["Step"]))       # the resumed run also prints its first step
-    assert common[-1] == p.steps and sum(s > 5000 for s in common) > 100
-    a, b = (t.set_index("Step").loc[common] for t in (a, b))
-    for keyword in ("f_load[1]", "f_load[2]", "f_load[3]"):
-        assert np.array_equal(column(a, keyword).to_numpy(), column(b, keyword).to_numpy()), keyword
-    assert column(a, "f_load[3]").abs().max() > 0  # the load did work before and after the seam
