@@ -8,7 +8,10 @@ writes, like dumps and thermo, under its output time ("Outpt time" of the log's 
 breakdown): the difference of the two runs' output times (min over repeats, run alternately)
 over the number of writes is the time per restart write, t_write; with the step time
 t_step = loop time / steps of the run without, the overhead at the case's own interval is
-t_write / (restart_every x t_step). Also the size of one restart file.
+t_write / (restart_every x t_step). LIGGGHTS also re-neighbours on every restart step (so that
+the contact history it writes is current): the difference of the loop times over the writes,
+t_total, counts that too (noisier: the whole run's jitter enters it). Also the size of one
+restart file.
 Results go to bench/out/restart/.
 """
 from __future__ import annotations
@@ -62,8 +65,10 @@ def measure(name: str, overrides: dict, steps: int, every: int, repeats: int, ou
     size = max(f.stat().st_size for f in folder.glob("restart.*"))
     writes = steps // every
     per_write = (min(t[1] for t in t_with) - min(t[1] for t in t_none)) / writes
+    per_total = (min(t[0] for t in t_with) - min(t[0] for t in t_none)) / writes
     per_step = min(t[0] for t in t_none) / steps
     return {"scene": name, "particles": p.n_core + p.n_beads, "per_write_ms": 1e3 * per_write,
+            "per_total_ms": 1e3 * per_total, "overhead_total": per_total / (p.restart_every * per_step),
             "per_step_us": 1e6 * per_step, "steps_per_write": per_write / per_step,
             "default_every": p.restart_every, "overhead": per_write / (p.restart_every * per_step),
             "size_kb": size / 1024}
@@ -81,11 +86,12 @@ def main(argv=None) -> int:
     print(f"{args.steps} steps, a restart every {args.every} ({args.steps // args.every} writes), "
           f"min of {args.repeats} runs")
     print(f"{'scene':30} {'particles':>9} {'write (ms)':>10} {'step (us)':>10} {'= steps':>8} "
-          f"{'size (kB)':>9} {'default every':>13} {'overhead':>9}")
+          f"{'size (kB)':>9} {'default every':>13} {'overhead':>9} {'total (ms)':>10} {'overhead':>9}")
     for name, ov in SCENES:
         r = measure(name, ov, args.steps, args.every, args.repeats, out)
         print(f"{r['scene']:30} {r['particles']:9d} {r['per_write_ms']:10.3f} {r['per_step_us']:10.1f} "
-              f"{r['steps_per_write']:8.2f} {r['size_kb']:9.1f} {r['default_every']:13d} {100 * r['overhead']:8.3f}%")
+              f"{r['steps_per_write']:8.2f} {r['size_kb']:9.1f} {r['default_every']:13d} {100 * r['overhead']:8.3f}% "
+              f"{r['per_total_ms']:10.3f} {100 * r['overhead_total']:8.3f}%")
     return 0
 
 
