@@ -1,8 +1,9 @@
 """Resuming an interrupted run from its last LIGGGHTS restart file.
 
 A run writes ``restart.<step>`` every ``restart_every`` steps (case key ``restart_interval``).
-``plan(run_dir, p)`` checks that the folder is a run of the same case and says where to go on
-from: the newest restart file known to be whole. ``prepare(run_dir, step)`` cuts ``dump.atoms``
+``check_run_folder(run_dir, p)`` checks that the folder is a run of the same case (naming the
+keys that changed), ``newest_whole_restart(run_dir, log)`` says where to go on from: the newest
+restart file known to be whole. ``prepare(run_dir, step)`` cuts ``dump.atoms``
 before the frames the resumed run writes again (it writes frame ``step`` at its set-up and every
 later one), so the dump holds every frame once; the log is appended to, and
 ``postproc.log.thermo`` lets the rows of the resumed run replace those of the interrupted one
