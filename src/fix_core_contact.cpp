@@ -104,7 +104,7 @@ inline bool turn_with_normal(double *v, const double *a, const double *b) {
 
 FixCoreContact::FixCoreContact(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), core_group(-1), core_bit(0), radius_c(-1.0), law(LAW_HOOKE), history(true),
-      hist(NULL), grid_built(false), bead_rmax(0.0), bead_mmin(1e300), ntypes_mat(0), dissipated(0.0), diss_total(0.0), accum_summed(0) {
+      hist(NULL), setting_up(false), grid_built(false), bead_rmax(0.0), bead_mmin(1e300), ntypes_mat(0), dissipated(0.0), diss_total(0.0), accum_summed(0) {
   char msg[512];
   bool have_radius = false;
   for (int iarg = 3; iarg < narg; iarg += 2) {
@@ -170,11 +170,14 @@ FixCoreContact::FixCoreContact(LAMMPS *lmp, int narg, char **arg)
   atom->add_callback(0);
   for (int i = 0; i < atom->nmax; ++i)
     for (int m = 0; m < NHIST; ++m) hist[i][m] = 0.0;
+  restart_global = restart_peratom = 1;  // springs and dissipated energy go into restart files
+  atom->add_callback(1);
   for (int m = 0; m < 4; ++m) accum_local[m] = accum_total[m] = 0.0;
 }
 
 FixCoreContact::~FixCoreContact() {
   atom->delete_callback(id, 0);
+  atom->delete_callback(id, 1);
   memory->destroy(hist);
 }
 
@@ -453,7 +456,9 @@ void FixCoreContact::check_pair_exclusion() {
 void FixCoreContact::setup(int vflag) {
   grid_built = false;  // atoms may have been moved between runs
   check_pair_exclusion();
+  setting_up = true;
   post_force(vflag);
+  setting_up = false;
 }
 
 // Positions, velocities and spins of every core node on every rank (owners contribute, one sum).
@@ -501,7 +506,10 @@ void FixCoreContact::post_force(int) {
   const double *radius = atom->radius, *rmass = atom->rmass;
   const int *mask = atom->mask, *type = atom->type;
   const int nlocal = atom->nlocal, w = ntypes_mat + 1;
-  const bool update_history = !update->setupflag;  // setup forces leave the springs as they are
+  // Set-up forces leave the springs as they are (whatever update->setupflag says: fix
+  // restart/verlet lowers it for the pair's history, whose restart copy predates the step's
+  // growth; this fix's copy is written after it).
+  const bool update_history = !setting_up && !update->setupflag;
   const double dt = update->dt;
   double energy = 0.0, contacts = 0.0, max_ratio = 0.0, fn_sum = 0.0, diss = 0.0;
 
@@ -674,3 +682,41 @@ int FixCoreContact::unpack_exchange(int nlocal, double *buf) {
 }
 
 double FixCoreContact::memory_usage() { return (double)NHIST * atom->nmax * sizeof(double); }
+
+// Restart files: every bead's spring (xi, its normal, in contact) and the dissipated energy, so a
+// resumed run continues the contacts as they were. A restart written at the end of step S holds
+// the springs after step S's growth; the set-up of the resumed run evaluates them without growing
+// them (the set-up never does), which with fix restart/verlet's half-step velocities repeats
+// step S's force. Global: [0] dissipated energy (J, all ranks summed).
+void FixCoreContact::write_restart(FILE *fp) {
+  double total = 0.0;
+  MPI_Allreduce(&dissipated, &total, 1, MPI_DOUBLE, MPI_SUM, world);
+  if (comm->me == 0) {
+    const int size = (int)sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(&total, sizeof(double), 1, fp);
+  }
+}
+
+void FixCoreContact::restart(char *buf) {
+  double total;
+  memcpy(&total, buf, sizeof(double));
+  dissipated = comm->me == 0 ? total : 0.0;  // per-rank accumulators are summed for output
+}
+
+int FixCoreContact::pack_restart(int i, double *buf) {
+  buf[0] = NHIST + 1;  // values of this fix, the count included (LIGGGHTS skips by it)
+  for (int m = 0; m < NHIST; ++m) buf[1 + m] = hist[i][m];
+  return NHIST + 1;
+}
+
+void FixCoreContact::unpack_restart(int nlocal, int nth) {
+  double **extra = atom->extra;
+  int m = 0;
+  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
+  for (int j = 0; j < NHIST; ++j) hist[nlocal][j] = extra[nlocal][m + 1 + j];
+}
+
+int FixCoreContact::size_restart(int) { return NHIST + 1; }
+
+int FixCoreContact::maxsize_restart() { return NHIST + 1; }

@@ -29,7 +29,8 @@
    Global scalar: elastic energy of the contacts (normal + tangential spring,
    J). Vector: [1] beads in contact with the core, [2] largest delta / r,
    [3] energy dissipated so far (J, damping and sliding), [4] sum of the
-   normal forces (N). Needs 3-D, newton off, atom IDs, a non-periodic box.
+   normal forces (N). Restart files carry the springs and the dissipated energy.
+   Needs 3-D, newton off, atom IDs, a non-periodic box.
 */
 #ifdef FIX_CLASS
 
@@ -65,6 +66,13 @@ class FixCoreContact : public Fix {
   int unpack_exchange(int, double *);
   double memory_usage();
 
+  void write_restart(FILE *);
+  void restart(char *);
+  int pack_restart(int, double *);
+  void unpack_restart(int, int);
+  int size_restart(int);
+  int maxsize_restart();
+
  protected:
   enum Law { LAW_HOOKE, LAW_HERTZ };
   std::string core_name;
@@ -75,6 +83,7 @@ class FixCoreContact : public Fix {
 
   // per-atom contact history: spring displacement (3), normal it lies in (3), in contact (1)
   double **hist;
+  bool setting_up;  // inside setup(): forces only, springs not advanced
 
   std::vector<int> chain;                          // core atom IDs, ascending
   std::vector<int> core_type;                      // per node: atom type (set at init)

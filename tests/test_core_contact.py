@@ -401,22 +401,54 @@ def test_damped_frictional_energy_never_increases_and_is_accounted(run_deck, tan
 
 # ----------------------------------------------------------------------------- MPI
 
-def mpi_deck(procs="") -> str:
+MPI_F, MPI_P = 0.5, 0.06
+MPI_PROPS = hooke_props(kn=1000.0, kt=800.0, gn=0.8, gt=0.05, mu=0.02)
+
+
+def mpi_fixes(extra: str = "") -> str:
+    return (contact_line()
+            + "group b1 id 12\ngroup b2 id 13\n"
+            + f"fix p1 b1 addforce {MPI_P} {-MPI_F} 0\nfix p2 b2 addforce 0 0 {MPI_F}\n"
+            + f"fix pc core addforce 0 {MPI_F / 11} {-MPI_F / 11}\n"
+            + f"fix chain core chain/kelvinvoigt kbond 2000 cbond 0.01 bend 2e-4 rest {DX} sections yes\n" + extra
+            + "fix ib beads nve/sphere\nfix ic core nve\ntimestep 1e-5\n")
+
+
+def mpi_deck(procs="", extra="", steps=1200) -> str:
     """A free 11-node core along x straddling x = 0 (the 2-rank split); a bead pressed onto it,
     pulled along +x hard enough to slide while spinning up (P > 7/2 mu N), starting at x = -2 mm:
     it crosses the split mid-slip with a loaded tangential spring. A second bead sits pressed
     on the far side. The core is held against the press by the opposite force on its nodes."""
     core = [(DX * (k - 5), 0.0, 0.0) for k in range(11)]
-    F, P = 0.5, 0.06
+    F = MPI_F
     beads = [(-0.002, RC + RB - F / 1000.0, 0.0), (0.012, 0.0, -(RC + RB - F / 1000.0))]
-    return (body(core, beads, hooke_props(kn=1000.0, kt=800.0, gn=0.8, gt=0.05, mu=0.02),
-                 contact_line(), procs=procs)
-            + "group b1 id 12\ngroup b2 id 13\n"
-            + f"fix p1 b1 addforce {P} {-F} 0\nfix p2 b2 addforce 0 0 {F}\n"
-            + f"fix pc core addforce 0 {F / 11} {-F / 11}\n"
-            + "fix chain core chain/kelvinvoigt kbond 2000 cbond 0.01 bend 2e-4 sections yes\n"
-            + "fix ib beads nve/sphere\nfix ic core nve\ntimestep 1e-5\n"
-            + dump_lines(100) + "run 1200\n")
+    return (body(core, beads, MPI_PROPS, "", procs=procs) + mpi_fixes(extra)
+            + dump_lines(100) + thermo("f_cc[3]", every=100) + f"run {steps}\n")
+
+
+def test_restart_continues_the_springs(run_deck, tmp_path):
+    # The same run straight through (1200 steps) and resumed from the restart file of step 600
+    # (fix restart/verlet repeats that step's force; this fix writes every bead's spring and the
+    # dissipated energy): the sliding bead's spring is loaded at step 600, so a resume that lost
+    # it would move the beads by ~1e-8 m. Tolerance 1e-12 m and 1e-9 of the dissipated energy:
+    # the same operations in the same order.
+    straight = run_deck(mpi_deck(extra="fix rv all restart/verlet every 600\n") .replace(
+        "run 1200", "restart 600 restart.*\nrun 1200"))
+    assert straight.path("restart.600").is_file()
+    resume = ("units si\natom_style sphere\natom_modify map array sort 0 0\nboundary f f f\nnewton off\n"
+              "communicate single vel yes\n"
+              f"read_restart {straight.path('restart.600')}\n"
+              "neighbor 0.002 bin\nneigh_modify delay 0\n" + MPI_PROPS
+              + "group core type 1\ngroup beads type 2\n"
+              + mpi_fixes("fix rv all restart/verlet every 600\n")
+              + dump_lines(100) + thermo("f_cc[3]", every=100) + "run 600\n")
+    second = run_deck(resume)
+    a, b = frames(straight), frames(second)
+    assert b[0].steps[-1] == a[0].steps[-1] == 1200
+    assert np.abs(a[1][-1] - b[1][-1]).max() < 1e-12
+    da = column(read_log(straight.log_path)[-1], "f_cc[3]").iloc[-1]
+    db = column(read_log(second.log_path)[-1], "f_cc[3]").iloc[-1]
+    assert da > 0 and db == pytest.approx(da, rel=1e-9)
 
 
 @pytest.mark.mpi
