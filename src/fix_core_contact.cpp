@@ -380,6 +380,25 @@ void FixCoreContact::read_materials() {
     hertz_type_targets[p]->assign(w, 0.0);
     for (int i = 1; i <= nt; ++i) (*hertz_type_targets[p])[i] = prop->compute_vector(i - 1);
   }
+  // Values a contact between the groups can use must be physical (named: type, property, value).
+  for (int t = 1; t <= nt; ++t) {
+    if (!bead_type_present[t] && !core_type_present[t]) continue;
+    if (!(Y[t] > 0.0) || !(nu[t] > -1.0 && nu[t] < 0.5 + 1e-12)) {
+      snprintf(msg, sizeof(msg), "%s: atom type %d has youngsModulus %g Pa and poissonsRatio %g: need Y > 0, "
+               "-1 < nu <= 0.5", STYLE, t, Y[t], nu[t]);
+      error->all(FLERR, msg);
+    }
+  }
+  for (int i = 1; i <= nt; ++i)
+    for (int j = 1; j <= nt; ++j)
+      if (bead_type_present[i] && core_type_present[j]) {
+        const double e = rest[i * w + j], mu = m_mu[i * w + j];
+        if (!(e > 0.0 && e <= 1.0) || !(mu >= 0.0)) {
+          snprintf(msg, sizeof(msg), "%s: types %d-%d have coefficientRestitution %g and coefficientFriction %g: "
+                   "need 0 < e <= 1, mu >= 0", STYLE, i, j, e, mu);
+          error->all(FLERR, msg);
+        }
+      }
   m_Y.assign(w * w, 0.0);
   m_G.assign(w * w, 0.0);
   m_beta.assign(w * w, 0.0);

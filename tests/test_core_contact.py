@@ -508,6 +508,18 @@ def test_bad_input_gives_clear_errors(run_deck, line, extra, message):
     assert message in run.error, run.error
 
 
+@pytest.mark.parametrize("props, message", [
+    (hertz_props(e=0.0), "types 2-1 have coefficientRestitution 0 and coefficientFriction 0: need 0 < e <= 1"),
+    (hertz_props().replace(f"poissonsRatio peratomtype {NU_CORE}", "poissonsRatio peratomtype 0.7"),
+     "atom type 1 has youngsModulus 5e+06 Pa and poissonsRatio 0.7"),
+])
+def test_unphysical_hertz_materials_are_named(run_deck, props, message):
+    core = [(0, 0, 0), (DX, 0, 0)]
+    run = run_deck(body(core, [(0.005, RC + RB - 1e-4, 0)], props, contact_line(law="hertz")) + "run 1\n",
+                   expect_ok=False)
+    assert message in run.error, run.error
+
+
 def test_missing_hooke_entry_is_named(run_deck):
     core = [(0, 0, 0), (DX, 0, 0)]
     deck = (body(core, [(0.005, RC + RB - 1e-4, 0)], pair_props(kn=1000.0, kt=800.0, gamman_abs=0.0,
