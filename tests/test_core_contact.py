@@ -456,11 +456,15 @@ def test_one_and_two_ranks_agree_with_a_contact_migrating_mid_slip(run_deck):
     # Same run on 1 and 2 ranks (split at x = 0): core state and reactions are summed with
     # MPI_Allreduce and the bead's spring travels with it (pack/unpack_exchange), so the runs
     # differ only by summation order: positions within 1e-10 m (a bead moves ~1e-2 m). The
-    # bead must cross the split while slipping (contact point speed > 1 mm/s).
-    one = frames(run_deck(mpi_deck()))
-    two = frames(run_deck(mpi_deck("processors 2 1 1"), np=2))
+    # bead must cross the split while slipping (contact point speed > 1 mm/s). The dissipated
+    # energy (per-rank accumulators, summed for output) agrees within 1e-9 relative.
+    run1, run2 = run_deck(mpi_deck()), run_deck(mpi_deck("processors 2 1 1"), np=2)
+    one, two = frames(run1), frames(run2)
     x1, x2 = one[1], two[1]
     assert np.abs(x1 - x2).max() < 1e-10
+    d1 = column(read_log(run1.log_path)[-1], "f_cc[3]").to_numpy()
+    d2 = column(read_log(run2.log_path)[-1], "f_cc[3]").to_numpy()
+    assert d1[-1] > 0 and np.allclose(d1, d2, rtol=1e-9, atol=1e-15)
     b = 11
     xb = x1[:, b, 0]
     cross = int(np.argmax(xb > 0.0))
