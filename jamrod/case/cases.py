@@ -74,6 +74,27 @@ SCHEMA: dict[str, Key] = {
     "contact_damping_tangential": Key("float", "N s/m", "tangential dashpot (absolute), capped by Coulomb", min=0),
     "friction": Key("float", "-", "Coulomb friction coefficient", min=0),
     "contact_tangential": Key("str", "-", "tangential law of the pair: no_history (viscous, capped by Coulomb: no static friction) or history (tangential spring kt = k_base, capped by Coulomb: static friction; needs vacuum_model membrane or none)", choices=("no_history", "history")),
+    # how beads touch the core, and the contact law (docs/core_contact.md, "Scenes")
+    "core_surface": Key("str", "-", "spheres: beads touch the core's node spheres through the pair style (the seed's); "
+                        "smooth: fix core/contact on the capsule of radius r_c around the core's centreline (no "
+                        "grooves between nodes; node spheres excluded from the pair)", choices=("spheres", "smooth")),
+    "contact_law": Key("str", "-", "hooke: hooke/stiffness with k_base and absolute dashpots (the seed scenes; fix "
+                       "vacuum/contact corrects it); hertz: Hertz-Mindlin from each body's materials (Young's "
+                       "modulus, Poisson ratio, restitution, friction)", choices=("hooke", "hertz")),
+    # materials per body (contact_law = "hertz"; friction also for hooke)
+    "bead_youngs_modulus": Key("float", "Pa", "bead Young's modulus (Hertz contacts)", min=0, min_open=True),
+    "bead_poisson_ratio": Key("float", "-", "bead Poisson ratio", min=0, max=0.5),
+    "bead_restitution": Key("float", "-", "bead coefficient of restitution", min=0, max=1, min_open=True),
+    "core_poisson_ratio": Key("float", "-", "core Poisson ratio (its Young's modulus is core_youngs_modulus)",
+                              min=0, max=0.5),
+    "core_restitution": Key("float", "-", "core coefficient of restitution", min=0, max=1, min_open=True),
+    "core_friction": Key("float", "-", "Coulomb friction coefficient of a bead on the core (hertz; hooke uses friction "
+                         "for every pair)", min=0),
+    "ground_youngs_modulus": Key("float", "Pa", "ground Young's modulus (Hertz contacts)", min=0, min_open=True),
+    "ground_poisson_ratio": Key("float", "-", "ground Poisson ratio", min=0, max=0.5),
+    "ground_restitution": Key("float", "-", "ground coefficient of restitution", min=0, max=1, min_open=True),
+    "contact_force_scale": Key("float", "-", "hertz: the stability estimate takes contacts at this x the largest "
+                               "steady contact load (membrane pressure on a bead, its weight, the tip load)", min=1),
     # ground
     "ground": Key("bool", "-", "the scene has a ground plane y = ground_y"),
     "ground_y": Key("float", "m", "ground plane height"),
@@ -250,6 +271,17 @@ def _load_chain(path: Path, seen: tuple = ()) -> dict:
     return values
 
 
+def parse_variables(items) -> dict:
+    """--var NAME=VALUE strings -> {NAME: VALUE} (LIGGGHTS -var values, kept as text)."""
+    out = {}
+    for text in items:
+        if "=" not in text:
+            raise UserError(f"--var {text!r}: expected NAME=VALUE")
+        key, value = text.split("=", 1)
+        out[key.strip()] = value.strip()
+    return out
+
+
 def parse_override(text: str) -> tuple[str, Any]:
     """'key=value' (value in TOML syntax, bare words taken as strings) -> (key, value)."""
     if "=" not in text:
@@ -289,6 +321,10 @@ DERIVED: dict[str, Key] = {
     "guard_load_work": Key("float", "J", "upper bound of the work the loads can do (_guard_load_work)"),
     "guard_ke_max": Key("float", "J", "fix guard/blowup's kinetic-energy bound: guard_ke_factor x guard_load_work"),
     "fidelity_preset": Key("dict?", "-", "the preset's n_core, dt fraction and resulting dt (None for custom)"),
+    "material_youngs_modulus": Key("list", "Pa", "Young's modulus per type (core, bead, ground)"),
+    "material_poisson_ratio": Key("list", "-", "Poisson ratio per type (core, bead, ground)"),
+    "material_restitution": Key("list", "-", "3x3 restitution per type pair: the softer body's (_derive_materials)"),
+    "material_friction": Key("list", "-", "3x3 Coulomb coefficient per type pair (hertz decks)"),
     "load_protocol": Key("bool", "-", "the tip follows the load -> unload cycles (load_max > 0)"),
     "load_unit_direction": Key("list", "-", "load_direction normalised"),
     "load_phase_time": Key("float?", "s", "duration of one load or unload phase, load_max / load_rate"),
@@ -427,6 +463,7 @@ def _derive(values: dict, path: Path) -> dict:
     p["membrane_work_bound"] = 0.0
     if p["vacuum_model"] in ("membrane", "both"):
         _derive_membrane(p, path)
+    p.update(_derive_materials(p, path))
     if p["contact_tangential"] == "history" and p["vacuum_model"] in ("contact", "both"):
         raise UserError(f"{path}: key 'contact_tangential' = 'history' with vacuum_model = {p['vacuum_model']!r}: "
                         f"fix vacuum/contact corrects a no_history pair only (use 'membrane' or 'no_history')")
@@ -459,6 +496,37 @@ def _derive(values: dict, path: Path) -> dict:
     p["guard_load_work"] = _guard_load_work(p)
     p["guard_ke_max"] = p["guard_ke_factor"] * p["guard_load_work"]
     return p
+
+
+def _derive_materials(p: dict, path: Path) -> dict:
+    """Per-type material lists and pair matrices (types core, bead, ground) and the contact keys' checks.
+
+    Restitution of a pair: that of the softer body (lower Young's modulus; the mean of the two when
+    equal): the softer body takes most of the contact's strain energy, so its losses set the
+    rebound, as its modulus sets the stiffness. Friction is a property of the pair of surfaces:
+    bead-bead ``friction``, bead-core ``core_friction``, anything on the ground ``ground_friction``.
+    """
+    if p["contact_law"] == "hertz" and p["vacuum_model"] in ("contact", "both"):
+        raise UserError(f"{path}: key 'contact_law' = 'hertz' with vacuum_model = {p['vacuum_model']!r}: fix "
+                        f"vacuum/contact scales a hooke/stiffness pair only (use contact_law = 'hooke', or "
+                        f"vacuum_model 'membrane' or 'none')")
+    if p["core_surface"] == "smooth":
+        if not p["sleeve"]:
+            raise UserError(f"{path}: key 'core_surface' = 'smooth' needs a sleeve (sleeve = false): there are no "
+                            f"beads to touch the core")
+        if p["vacuum_model"] in ("contact", "both"):
+            raise UserError(f"{path}: key 'core_surface' = 'smooth' with vacuum_model = {p['vacuum_model']!r}: fix "
+                            f"vacuum/contact does not scale fix core/contact's bead-core contacts (use "
+                            f"core_surface = 'spheres', or vacuum_model 'membrane' or 'none')")
+    youngs = [p["core_youngs_modulus"], p["bead_youngs_modulus"], p["ground_youngs_modulus"]]
+    poisson = [p["core_poisson_ratio"], p["bead_poisson_ratio"], p["ground_poisson_ratio"]]
+    rest = [p["core_restitution"], p["bead_restitution"], p["ground_restitution"]]
+    e = [[rest[i] if youngs[i] < youngs[j] else rest[j] if youngs[j] < youngs[i] else 0.5 * (rest[i] + rest[j])
+          for j in range(3)] for i in range(3)]
+    mu_g = p["ground_friction"]
+    mu = [[p["friction"], p["core_friction"], mu_g], [p["core_friction"], p["friction"], mu_g], [mu_g, mu_g, mu_g]]
+    return {"material_youngs_modulus": youngs, "material_poisson_ratio": poisson,
+            "material_restitution": e, "material_friction": mu}
 
 
 def _derive_loading(p: dict, path: Path) -> dict:

@@ -68,11 +68,14 @@ def modes(p: dict) -> list[Mode]:
     m_n = p["core_node_mass"]
     m_b = p["bead_mass"]
     dx = p["rest_length"]
-    if p["sleeve"]:
+    if p["sleeve"] and p["contact_law"] == "hertz":
+        out.extend(hertz_modes(p))
+    elif p["sleeve"]:
         scaled = p["vacuum_model"] in ("contact", "both")
         v = p["vacuum_level_max"] if scaled else 0.0
         k = p["contact_k_base"] * (1.0 + (p["vacuum_gain"] * v if scaled else 0.0))
-        pairs = {"bead-bead": m_b / 2.0, "bead-core": m_b * m_n / (m_b + m_n)}
+        core = "bead-surface" if p["core_surface"] == "smooth" else "bead-core"  # fix core/contact: the same kn
+        pairs = {"bead-bead": m_b / 2.0, core: m_b * m_n / (m_b + m_n)}
         pair, m_eff = min(pairs.items(), key=lambda kv: kv[1])
         c = p["contact_damping_normal"]
         if p["ground"]:
@@ -84,7 +87,7 @@ def modes(p: dict) -> list[Mode]:
         m_eff = m_b * m_n / (m_b + m_n)  # the wall spring couples a bead to its segment's nodes
         out.append(_mode("membrane", p["membrane_kwall"], m_eff, p["membrane_cwall"],
                          f"membrane wall: k = {p['membrane_kwall']:.4g} N/m, m* = {m_eff:.4g} kg"))
-    if p["ground"]:
+    if p["ground"] and p["contact_law"] == "hooke":
         m_min = min(m_n, m_b) if p["sleeve"] else m_n
         out.append(_mode("ground", p["ground_k"], m_min, p["ground_damping_normal"],
                          f"ground contact: k = {p['ground_k']:.4g} N/m, m = {m_min:.4g} kg"))
@@ -133,6 +136,90 @@ def loading_rate_message(p: dict) -> str | None:
     return (f"load_rate {p['load_rate']:.4g} {unit} is too high to be quasi-static: a phase lasts "
             f"{p['load_phase_time']:.4g} s, under {QUASI_STATIC_PERIODS:g} x the first bending period "
             f"{period:.4g} s of the segment (load_rate <= {slowest:.4g} {unit}); lower it, or --force to run anyway")
+
+
+def restitution_damping_ratio(e: float) -> float:
+    """Damping ratio of the Hertz dashpot from restitution e: sqrt(5/6) |beta|, beta = ln e / sqrt(ln^2 e + pi^2).
+
+    LIGGGHTS 3.8's hertz damping gn = -2 sqrt(5/6) beta sqrt(Sn m*) (docs/core_contact.md, "Damping from
+    restitution"), against 2 sqrt(Sn m*) of critical damping.
+    """
+    if e >= 1.0:
+        return 0.0
+    beta = math.log(e) / math.sqrt(math.log(e) ** 2 + math.pi ** 2)
+    return math.sqrt(5.0 / 6.0) * abs(beta)
+
+
+def hertz_stiffness(force: float, y1: float, nu1: float, y2: float, nu2: float, radius: float) -> tuple:
+    """(Sn, kt, delta) of a Hertz-Mindlin contact at normal force ``force`` (N).
+
+    Y* = 1 / ((1 - nu1^2)/Y1 + (1 - nu2^2)/Y2), G* = 1 / (2 (2 - nu1)(1 + nu1)/Y1 + 2 (2 - nu2)(1 + nu2)/Y2)
+    (as LIGGGHTS 3.8 and fix core/contact form them); F = 4/3 Y* sqrt(R) delta^(3/2) gives delta;
+    the tangent stiffness Sn = dF/d(delta) = 2 Y* sqrt(R delta), Mindlin's kt = 8 G* sqrt(R delta).
+    ``radius``: the effective radius R (sphere pair r1 r2 / (r1 + r2), a sphere on a plane r,
+    a sphere on the core's smooth surface sqrt(R' r), docs/core_contact.md).
+    """
+    ystar = 1.0 / ((1.0 - nu1 ** 2) / y1 + (1.0 - nu2 ** 2) / y2)
+    gstar = 1.0 / (2.0 * (2.0 - nu1) * (1.0 + nu1) / y1 + 2.0 * (2.0 - nu2) * (1.0 + nu2) / y2)
+    delta = (3.0 * force / (4.0 * ystar * math.sqrt(radius))) ** (2.0 / 3.0)
+    root = math.sqrt(radius * delta)
+    return 2.0 * ystar * root, 8.0 * gstar * root, delta
+
+
+def hertz_contact_force(p: dict) -> float:
+    """The force (N) at which the critical-step estimate takes a Hertz contact.
+
+    contact_force_scale x the largest steady load a contact carries: the membrane pressure on a bead's
+    pi r^2 (p_max, whatever the level: the scene's design load), the bead's weight, or the tip load.
+    Hertz stiffness grows as F^(1/3), so the margin costs little step (10x the force: 2.2x the stiffness).
+    """
+    loads = [p["bead_mass"] * math.sqrt(sum(c * c for c in p["gravity"])),
+             math.sqrt(sum(c * c for c in p["tip_force"]))]
+    if p["vacuum_model"] in ("membrane", "both"):
+        loads.append(p["membrane_pressure"] * math.pi * p["bead_radius"] ** 2)
+    return p["contact_force_scale"] * max(max(loads), 1e-12)
+
+
+def hertz_modes(p: dict) -> list:
+    """Normal and tangential modes of the Hertz-Mindlin contacts (contact_law = "hertz").
+
+    Each contact at hertz_contact_force: bead-bead (R = r/2, mass m/2), bead-core (node spheres:
+    R = r r_c / (r + r_c); smooth surface: R_e = sqrt(R' r), R' = r r_c / (r + r_c), docs/core_contact.md;
+    mass m_b m_n / (m_b + m_n), the contact at a node), bead-ground (R = r, the bead's mass). Normal:
+    the tangent stiffness Sn, damping ratio from the pair's restitution. Tangential (history): Mindlin's
+    kt with the sticking contact's translation-plus-rolling mass of _tangential_mode.
+    """
+    E, nu, e = p["material_youngs_modulus"], p["material_poisson_ratio"], p["material_restitution"]
+    core, bead, ground = 0, 1, 2
+    rb, rc = p["bead_radius"], p["core_radius"]
+    m_b, m_n = p["bead_mass"], p["core_node_mass"]
+    force = hertz_contact_force(p)
+    r_cross = rb * rc / (rb + rc)
+    smooth = p["core_surface"] == "smooth"
+    pairs = [("bead-bead", bead, 0.5 * rb, m_b / 2.0, 2.0 / m_b),
+             ("bead-surface" if smooth else "bead-core", core, math.sqrt(r_cross * rb) if smooth else r_cross,
+              m_b * m_n / (m_b + m_n), 1.0 / m_b + 1.0 / m_n)]
+    if p["ground"]:
+        pairs.append(("bead-ground", ground, rb, m_b, 1.0 / m_b))
+    rolling = 2.5 / m_b if p["rotation"] else 0.0           # r^2 / I of a solid sphere
+    core_rolling = 2.5 / m_n if p["rotation"] and p["core_nodes"] == "spheres" and not smooth else 0.0
+    out = []
+    for name, other, radius, m_eff, inv_t in pairs:
+        sn, kt, delta = hertz_stiffness(force, E[bead], nu[bead], E[other], nu[other], radius)
+        zeta = restitution_damping_ratio(e[bead][other])
+        c = 2.0 * zeta * math.sqrt(sn * m_eff)
+        out.append(_mode(f"hertz {name}", sn, m_eff, c,
+                         f"Hertz {name} contact at {force:.3g} N (overlap {delta:.3g} m): Sn = {sn:.4g} N/m, "
+                         f"m* = {m_eff:.4g} kg"))
+        if p["contact_tangential"] == "history":
+            inv = inv_t + (2.0 * rolling if name == "bead-bead" else rolling)
+            if name == "bead-core":
+                inv += core_rolling
+            mt = 1.0 / inv
+            out.append(_mode(f"mindlin {name}", kt, mt, 2.0 * zeta * math.sqrt(kt * mt),
+                             f"Mindlin {name} tangential spring at {force:.3g} N (static friction, rolling "
+                             f"included): kt = {kt:.4g} N/m, m* = {mt:.4g} kg"))
+    return out
 
 
 def _tangential_mode(p: dict, kt: float, m_b: float, m_n: float) -> Mode:
