@@ -30,18 +30,14 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from ..case import cases
+    from .options import parse_variables
     from ..run import runner
     from postproc.errors import UserError
 
     if args.np < 1:
         raise UserError(f"--np {args.np}: need at least 1 rank")
     overrides = dict(cases.parse_override(s) for s in args.overrides)
-    variables = {}
-    for s in args.variables:
-        if "=" not in s:
-            raise UserError(f"--var {s!r}: expected NAME=VALUE")
-        k, v = s.split("=", 1)
-        variables[k.strip()] = v.strip()
+    variables = parse_variables(args.variables)
     run_dir = args.output
     if args.resume is not None:
         from ..run import resume

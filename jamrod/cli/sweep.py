@@ -49,6 +49,7 @@ def _print_table(csv_path) -> list[dict]:
 
 def run(args) -> int:
     from ..case import cases
+    from .options import parse_variables
     from ..run import sweeps
     from postproc.errors import UserError
 
@@ -60,12 +61,7 @@ def run(args) -> int:
     if len(modes) > 1:
         raise UserError(f"--{modes[0]} and --{modes[1]}: give one of --resume, --emit, --collect")
     overrides = dict(cases.parse_override(s) for s in args.overrides)
-    variables = {}
-    for s in args.variables:
-        if "=" not in s:
-            raise UserError(f"--var {s!r}: expected NAME=VALUE")
-        k, v = s.split("=", 1)
-        variables[k.strip()] = v.strip()
+    variables = parse_variables(args.variables)
     if args.emit:
         kind, out_dir = args.emit
         path = sweeps.emit(args.sweep, kind, out_dir, np=args.np, overrides=overrides, force=args.force,

@@ -213,14 +213,7 @@ def run_sweep(name_or_path, jobs: int = 1, overrides: dict | None = None, force:
     if interrupted:
         say(f"sweep {sw['name']} interrupted: continue with `jamrod sweep {name_or_path} --resume"
             + (f" -o {root}" if out_root else "") + "` (the same --set and --var)")
-    rows = aggregate(sw, points, results)
-    csv_path = root / "sweep.csv"
-    write_csv(csv_path, rows)
-    if plot:
-        try:
-            plot_sweep(rows, root / "sweep.png", sw["key"])
-        except Exception as exc:  # the table is written; a plotting failure is only reported
-            say(f"  sweep.png not drawn: {type(exc).__name__}: {exc}")
+    rows, csv_path = _write_table(sw, points, results, root, plot, say)
     n_ok = sum(r["status"] == "ok" for r in rows)
     say(f"sweep {sw['name']}: {n_ok}/{len(rows)} points ok in {time.time() - t0:.1f} s; table {csv_path}")
     return csv_path
@@ -364,14 +357,7 @@ def collect(name_or_path, out_dir: Path | str, overrides: dict | None = None, va
     for pt in points:
         info = _point_info(root / pt.name)
         results[pt.name] = info if info else {"status": "missing"}
-    rows = aggregate(sw, points, results)
-    csv_path = root / "sweep.csv"
-    write_csv(csv_path, rows)
-    if plot:
-        try:
-            plot_sweep(rows, root / "sweep.png", sw["key"])
-        except Exception:  # the table is what collect is for; a plotting failure leaves no figure
-            pass
+    rows, csv_path = _write_table(sw, points, results, root, plot, lambda *a: None)
     not_done = [(pt.name, results[pt.name].get("status") or "missing") for pt in points
                 if results[pt.name].get("status") != "ok"]
     return csv_path, not_done
@@ -390,6 +376,19 @@ def _tip_mean(info: dict) -> float:
         except (ValueError, OSError):
             pass
     return float((info.get("figures") or {}).get("tip_y_mean_last", math.nan))
+
+
+def _write_table(sw: dict, points, results: dict, root: Path, plot: bool, say):
+    """sweep.csv (and sweep.png) of the points' results; returns (rows, csv path). A plot failure is only said."""
+    rows = aggregate(sw, points, results)
+    csv_path = root / "sweep.csv"
+    write_csv(csv_path, rows)
+    if plot:
+        try:
+            plot_sweep(rows, root / "sweep.png", sw["key"])
+        except Exception as exc:  # the table is what a sweep is for: a plotting failure is reported, not fatal
+            say(f"  sweep.png not drawn: {type(exc).__name__}: {exc}")
+    return rows, csv_path
 
 
 def aggregate(sw: dict, points: list[SweepPoint], results: dict[str, dict]) -> list[dict]:
