@@ -271,17 +271,6 @@ def _load_chain(path: Path, seen: tuple = ()) -> dict:
     return values
 
 
-def parse_variables(items) -> dict:
-    """--var NAME=VALUE strings -> {NAME: VALUE} (LIGGGHTS -var values, kept as text)."""
-    out = {}
-    for text in items:
-        if "=" not in text:
-            raise UserError(f"--var {text!r}: expected NAME=VALUE")
-        key, value = text.split("=", 1)
-        out[key.strip()] = value.strip()
-    return out
-
-
 def parse_override(text: str) -> tuple[str, Any]:
     """'key=value' (value in TOML syntax, bare words taken as strings) -> (key, value)."""
     if "=" not in text:
