@@ -18,6 +18,11 @@ The scene's modes, each against its lightest mass:
   omega^2 = 3.5 x that of the normal spring, the fastest mode of a packed frictional
   sleeve (3d_membrane_jammed: 5900 rad/s; at the step the membrane wall alone allowed,
   1.67e-4 s, the sleeve buzzed and never jammed: bench/membrane_timestep.py);
+- hertz (``contact_law = "hertz"``, hertz_modes): each Hertz contact (bead-bead, bead-core or
+  bead-surface with ``core_surface = "smooth"``, bead-ground) at contact_force_scale x the largest
+  steady load, its tangent stiffness Sn = dF/d(delta) and Mindlin's kt against the masses above,
+  the damping ratio from the pair's restitution (these replace the contact, tangential and ground
+  modes, whose k_base the hertz law does not use);
 - ground: k_ground against the lightest particle (a wall has infinite mass);
 - chain: the core's zig-zag mode, omega^2 = (4 k_bond + 16 EI / dx^3) / m_node
   (axial and bending zig-zag stiffness of a node, as fix chain/kelvinvoigt),
