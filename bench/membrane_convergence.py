@@ -1,13 +1,16 @@
 """Convergence of the membrane probe with the core's discretisation, the time step and the packing seed.
 
     .venv/bin/python bench/membrane_convergence.py [-j 2] [--reuse] [--only TAG,...] [--list]
+                                                   [--set KEY=VALUE ... --label NAME]
 
 The probe (cases/3d_membrane_unjammed.toml and 3d_membrane_jammed.toml) with beads on the core's
 smooth surface (core_surface = "smooth", fix core/contact) and Hertz-Mindlin contacts from the
 materials of cases/defaults.toml (contact_law = "hertz"). Each point runs both levels and, for the
 tangent stiffness, each with its twin load F + dF (4 runs):
 
-    tip deflection        -tip_y_mean_last at F (mean over the last keff_window of the run), m
+    tip deflection        tip y before the load (mean over the 0.2 s before tip_force_start, thermo)
+                          minus tip_y_mean_last at F (mean over the last keff_window of the run), m:
+                          a jammed sleeve can pre-bend the core while it settles
     secant stiffening     tip deflection unjammed / jammed
     tangent stiffening    k_eff(jammed) / k_eff(unjammed), k_eff = dF / d(tip) from the twins
 
@@ -17,6 +20,9 @@ list is ordered by what it tells (n_core 21 vs 41, dt vs dt/2, two seeds first),
 interrupted study still answers the main questions. Results: docs/membrane_convergence.json
 (every run's tip and the points' ratios), a table on stdout (the docs' table: docs/membrane.md,
 "Convergence").
+
+--set changes the probe for every run (e.g. the dense sleeve: --set beads_per_node=7 --set
+sleeve_rings=21 --label dense7); --label prefixes its points' tags and runs.
 """
 from __future__ import annotations
 
@@ -33,6 +39,7 @@ sys.path.insert(0, str(ROOT))
 from jamrod.case import cases, stability  # noqa: E402
 from jamrod.run import runner  # noqa: E402
 from postproc import analysis  # noqa: E402
+from postproc.log import read_log  # noqa: E402
 
 OUT = ROOT / "runs" / "membrane_convergence"
 RESULTS = ROOT / "docs" / "membrane_convergence.json"
@@ -42,9 +49,13 @@ SMOOTH = {"core_surface": "smooth", "contact_law": "hertz"}
 
 def base_dt(n_core: int) -> float:
     """The case's dt, or 0.99 x the largest step the stability check accepts at n_core (81 nodes)."""
-    p = cases.load_case(LEVELS["jammed"], dict(SMOOTH, n_core=n_core))
+    p = cases.load_case(LEVELS["jammed"], dict(SMOOTH, **EXTRA, n_core=n_core))
     limit = p["stability_safety"] * stability.assess(p).dt_crit
     return p["dt"] if p["dt"] <= limit else float(f"{0.99 * limit:.3g}")
+
+
+EXTRA: dict = {}   # --set values for every run
+LABEL = ""
 
 
 def points() -> list[dict]:
@@ -54,7 +65,8 @@ def points() -> list[dict]:
     out = []
     for n, div, seed in order:
         dt = base_dt(n) / div
-        out.append({"tag": f"n{n}_dt{div}_s{seed}", "n_core": n, "dt_divisor": div, "dt": dt, "seed": seed})
+        out.append({"tag": f"{LABEL + '_' if LABEL else ''}n{n}_dt{div}_s{seed}", "n_core": n, "dt_divisor": div,
+                    "dt": dt, "seed": seed, "probe": dict(EXTRA)})
     return out
 
 
@@ -70,7 +82,7 @@ def _job(args):
 def jobs_of(point: dict, reuse: bool) -> list:
     jobs = []
     for level, case in LEVELS.items():
-        ov = dict(SMOOTH, n_core=point["n_core"], dt=point["dt"], packing_seed=point["seed"])
+        ov = dict(SMOOTH, **EXTRA, n_core=point["n_core"], dt=point["dt"], packing_seed=point["seed"])
         p = cases.load_case(case, ov)
         twin = dict(ov, tip_force=[a + b for a, b in zip(p["tip_force"], p["tip_force_delta"])])
         jobs.append((f"{point['tag']}_{level}", case, ov, reuse))
@@ -78,13 +90,28 @@ def jobs_of(point: dict, reuse: bool) -> list:
     return jobs
 
 
+def _tip_before_load(run_dir: Path) -> float:
+    """Mean tip y (m) of the thermo lines within 0.2 s before the tip load starts."""
+    params = analysis.load_params(run_dir)
+    start = params["parameters"]["tip_force_start"]
+    t = read_log(run_dir / "log.liggghts")[-1]
+    time_, tip = t["Time"].to_numpy(), t["tip_y"].to_numpy()
+    window = (time_ >= start - 0.2) & (time_ <= start)
+    return float(tip[window].mean())
+
+
 def figures(point: dict) -> dict | None:
     """Tips, k_eff and the ratios of a finished point (None when a run is missing or failed)."""
     out = dict(point)
+    for level in LEVELS:
+        for suffix in ("", "_dF"):
+            run_json = OUT / f"{point['tag']}_{level}{suffix}" / "run.json"
+            if not run_json.is_file() or json.loads(run_json.read_text()).get("status") != "ok":
+                return None
     try:
         for level in LEVELS:
             d = OUT / f"{point['tag']}_{level}"
-            out[f"tip_{level}"] = -analysis.load_summary(d)["tip_y_mean_last"]
+            out[f"tip_{level}"] = _tip_before_load(d) - analysis.load_summary(d)["tip_y_mean_last"]
             out[f"keff_{level}"] = analysis.effective_stiffness(d, OUT / f"{point['tag']}_{level}_dF")
     except Exception:  # noqa: BLE001 -- a run that failed or is missing: the point is left out
         return None
@@ -108,7 +135,15 @@ def main(argv=None) -> int:
     ap.add_argument("--reuse", action="store_true", help="skip runs whose folder has a summary.json")
     ap.add_argument("--only", default="", help="comma-separated point tags (n21_dt1_s1,...)")
     ap.add_argument("--list", action="store_true", help="print the points and exit")
+    ap.add_argument("--report", action="store_true", help="no runs: tabulate the points already run")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a case key for every run")
+    ap.add_argument("--label", default="", help="prefix of the points' tags (with --set)")
     args = ap.parse_args(argv)
+    global LABEL
+    EXTRA.update(cases.parse_override(text) for text in args.set)
+    LABEL = args.label
+    if EXTRA and not LABEL:
+        ap.error("--set needs --label (the points' tags must differ from the probe's)")
     pts = points()
     if args.only:
         keep = set(args.only.split(","))
@@ -116,6 +151,14 @@ def main(argv=None) -> int:
     if args.list:
         for p in pts:
             print(p["tag"], p["dt"])
+        return 0
+    if args.report:  # no runs: the figures of every point whose runs are there
+        rows = [r for r in map(figures, pts) if r]
+        old = json.loads(RESULTS.read_text()) if RESULTS.is_file() else {"points": []}
+        merged = {r2["tag"]: r2 for r2 in old["points"]}
+        merged.update({r2["tag"]: r2 for r2 in rows})
+        RESULTS.write_text(json.dumps({"smooth": SMOOTH, "points": list(merged.values())}, indent=1) + "\n")
+        print(table(rows))
         return 0
     OUT.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
@@ -140,6 +183,7 @@ def main(argv=None) -> int:
                 merged = {r2["tag"]: r2 for r2 in old["points"]}
                 merged.update({r2["tag"]: r2 for r2 in rows})
                 RESULTS.write_text(json.dumps({"smooth": SMOOTH, "points": list(merged.values())}, indent=1) + "\n")
+    rows = [r for r in rows if r["tag"].startswith(LABEL)]
     print(table(rows))
     return 0
 
