@@ -31,7 +31,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from postproc import cases, decks, engine  # noqa: E402
+from jamrod.case import cases  # noqa: E402
+from jamrod.deck import render as decks  # noqa: E402
+from jamrod.run import engine  # noqa: E402
 
 
 def loop_time(deck_text: str, workdir: Path, repeat: int) -> float:

@@ -21,7 +21,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from postproc import cases, read_dump, runner  # noqa: E402
+from postproc import read_dump  # noqa: E402
+from jamrod.case import cases  # noqa: E402
+from jamrod.run import runner  # noqa: E402
 from postproc.newton import solve  # noqa: E402
 from postproc.newton.case import problem_from_case  # noqa: E402
 

@@ -31,7 +31,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from postproc import analysis, cases, read_dump, runner, sweeps  # noqa: E402
+from postproc import analysis, read_dump  # noqa: E402
+from jamrod.case import cases  # noqa: E402
+from jamrod.run import runner  # noqa: E402
+from jamrod.run import sweeps  # noqa: E402
 
 OUT = ROOT / "runs" / "membrane_study"
 FIG = ROOT / "docs" / "figures" / "membrane"

@@ -21,7 +21,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from postproc import analysis, cases, runner, stability  # noqa: E402
+from postproc import analysis  # noqa: E402
+from jamrod.case import cases  # noqa: E402
+from jamrod.run import runner  # noqa: E402
+from jamrod.case import stability  # noqa: E402
 
 OUT = ROOT / "runs" / "membrane_timestep"
 CASE = "3d_membrane_jammed"

@@ -40,7 +40,9 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from postproc import cases, runner, stability  # noqa: E402
+from jamrod.case import cases  # noqa: E402
+from jamrod.run import runner  # noqa: E402
+from jamrod.case import stability  # noqa: E402
 
 OUT = REPO / "bench" / "out"
 RUNS = OUT / "tradeoff"

@@ -28,7 +28,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import tradeoff  # noqa: E402
-from postproc import cases, runner, stability  # noqa: E402
+from jamrod.case import cases  # noqa: E402
+from jamrod.run import runner  # noqa: E402
+from jamrod.case import stability  # noqa: E402
 
 DT_CHANGES = (0.0, 4e-4, -4e-4, 8e-4)
 SEEDS = (2, 3, 4)
