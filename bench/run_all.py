@@ -6,6 +6,8 @@ Each prints its own ratios measured side by side in one run:
   bench_newton.py         Newton solve time for N = 21, 201, 2001
   bench_newton_vs_dem.py  Newton against the DEM core_only run to the same equilibrium
   bench_seed_set.py       the whole seed set (5 scenes + the vacuum sweep) end to end
+  bench_core_contact.py   cost of fix core/contact per bead-step against the rest of the step
+  bench_restart.py        cost of restart files against the run
 and finally the analysis of the default 3-D case against its LIGGGHTS run time.
 
     .venv/bin/python bench/run_all.py [--quick]   (--quick: a 100 MB dump, fewer repeats)
@@ -54,6 +56,8 @@ def main(argv=None) -> int:
     run("bench_newton.py", *quick)
     run("bench_newton_vs_dem.py", *quick)
     run("bench_seed_set.py")
+    run("bench_core_contact.py", *(["--steps", "2000", "--repeat", "2"] if args.quick else []))
+    run("bench_restart.py", *(["--repeats", "2"] if args.quick else []))
     analysis_vs_simulation(BENCH / "out" / "analysis")
     return 0
 
