@@ -20,6 +20,7 @@ MEMBRANE_FIX = "mem"      # fix vacuum/membrane
 CORE_CONTACT_FIX = "cc"   # fix core/contact: scalar elastic energy, [1] beads on the core, [2] max delta/r,
                           #   [3] dissipated energy, [4] sum of normal forces
 GUARD_FIX = "guard"       # fix guard/blowup
+LOCAL_DAMPING_FIX = "local_damping"  # fix damping/local
 LOAD_FIX = "load"         # fix load/cycle: [1] tip deflection along the load, [2] load force, [3] the load's work
 RESTART_FIX = "resume"    # fix restart/verlet: carries forces, torques and spins through a restart file
 

@@ -19,6 +19,7 @@
 #include "fix_guard_blowup.h"
 #include "fix_chain_kelvinvoigt.h"
 #include "fix_core_contact.h"
+#include "fix_damping_local.h"
 #include "fix_load_cycle.h"
 #include "fix_vacuum_contact.h"
 #include "fix_vacuum_membrane.h"
@@ -39,6 +40,7 @@ void register_styles(LAMMPS_NS::LAMMPS *lmp) {
   fixes["vacuum/contact"] = &create_fix<LAMMPS_NS::FixVacuumContact>;
   fixes["vacuum/membrane"] = &create_fix<LAMMPS_NS::FixVacuumMembrane>;
   fixes["core/contact"] = &create_fix<LAMMPS_NS::FixCoreContact>;
+  fixes["damping/local"] = &create_fix<LAMMPS_NS::FixDampingLocal>;
   fixes["load/cycle"] = &create_fix<LAMMPS_NS::FixLoadCycle>;
   fixes["restart/verlet"] = &create_fix<LAMMPS_NS::FixRestartVerlet>;
   fixes["guard/blowup"] = &create_fix<LAMMPS_NS::FixGuardBlowup>;

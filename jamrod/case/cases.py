@@ -59,6 +59,8 @@ SCHEMA: dict[str, Key] = {
     "bond_damping": Key("float", "N s/m", "axial dashpot c_bond of each bond", min=0),
     "bend_damping": Key("float", "N m^2 s", "bending dashpot cbend", min=0),
     "viscous_damping": Key("float", "N s/m", "global viscous drag on every free particle (fix viscous); 0 = none", min=0),
+    "local_damping": Key("float", "-", "Cundall's local damping on every free particle (fix damping/local): each force "
+                         "component reduced by this fraction of itself against the motion; 0 = none", min=0, max=0.99),
     # sleeve
     "sleeve": Key("bool", "-", "the scene has a bead sleeve"),
     "bead_radius": Key("float", "m", "bead radius", min=0, min_open=True),

@@ -1,0 +1,122 @@
+// fix damping/local: see fix_damping_local.h; the formula and its oscillator check in docs/model.md.
+#include "fix_damping_local.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "atom.h"
+#include "error.h"
+#include "force.h"
+#include "modify.h"
+#include "update.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+const char *const STYLE = "Fix damping/local";
+
+// The damping force on one component: a fraction alpha of the force's size, against the velocity.
+inline double local_damping(double f, double v, double alpha) {
+  if (v > 0.0) return -alpha * std::fabs(f);
+  if (v < 0.0) return alpha * std::fabs(f);
+  return 0.0;
+}
+}  // namespace
+
+FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), alpha(-1.0), damp_torque(true), power(0.0) {
+  char msg[256];
+  int iarg = 3;
+  while (iarg < narg) {
+    std::string key = arg[iarg];
+    if (iarg + 1 >= narg) {
+      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs a value", STYLE, key.c_str());
+      error->all(FLERR, msg);
+    }
+    if (key == "alpha") {
+      alpha = force->numeric(FLERR, arg[iarg + 1]);
+    } else if (key == "torque") {
+      std::string v = arg[iarg + 1];
+      if (v != "yes" && v != "no") {
+        snprintf(msg, sizeof(msg), "%s: torque '%s' must be yes or no", STYLE, v.c_str());
+        error->all(FLERR, msg);
+      }
+      damp_torque = v == "yes";
+    } else {
+      snprintf(msg, sizeof(msg), "%s: unknown keyword '%s' (alpha, torque)", STYLE, key.c_str());
+      error->all(FLERR, msg);
+    }
+    iarg += 2;
+  }
+  if (!(alpha >= 0.0 && alpha < 1.0)) {
+    snprintf(msg, sizeof(msg), "%s: alpha %g must be given, in [0, 1)", STYLE, alpha);
+    error->all(FLERR, msg);
+  }
+  scalar_flag = 1;
+  global_freq = 1;
+  extscalar = 0;
+}
+
+int FixDampingLocal::setmask() {
+  int mask = 0;
+  mask |= POST_FORCE;
+  return mask;
+}
+
+void FixDampingLocal::init() {
+  if (damp_torque && (!atom->torque_flag || !atom->omega_flag))
+    error->all(FLERR, "Fix damping/local: torque yes needs atoms with torque and spin (atom_style sphere), "
+                      "or give torque no");
+  // it must see the total force: every force-adding fix after it would escape the damping
+  bool after = false;
+  for (int i = 0; i < modify->nfix; i++) {
+    if (modify->fix[i] == this) {
+      after = true;
+      continue;
+    }
+    if (after && (modify->fmask[i] & POST_FORCE) && strcmp(modify->fix[i]->style, "enforce2d") != 0) {
+      char msg[256];
+      snprintf(msg, sizeof(msg), "%s: fix '%s' (%s) adds forces after it: define fix damping/local after it",
+               STYLE, modify->fix[i]->id, modify->fix[i]->style);
+      error->all(FLERR, msg);
+    }
+  }
+}
+
+void FixDampingLocal::setup(int vflag) { post_force(vflag); }
+
+void FixDampingLocal::post_force(int) {
+  double **f = atom->f, **v = atom->v;
+  int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  double p = 0.0;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    for (int k = 0; k < 3; k++) {
+      double d = local_damping(f[i][k], v[i][k], alpha);
+      f[i][k] += d;
+      p -= d * v[i][k];
+    }
+  }
+  if (damp_torque) {
+    double **t = atom->torque, **w = atom->omega;
+    for (int i = 0; i < nlocal; i++) {
+      if (!(mask[i] & groupbit)) continue;
+      for (int k = 0; k < 3; k++) {
+        double d = local_damping(t[i][k], w[i][k], alpha);
+        t[i][k] += d;
+        p -= d * w[i][k];
+      }
+    }
+  }
+  power = p;
+}
+
+double FixDampingLocal::compute_scalar() {
+  double all = 0.0;
+  MPI_Allreduce(&power, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+  return all;
+}
