@@ -67,7 +67,7 @@ def figures(rows):
     FIGURES.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(6, 4))
     for r in rows:
-        if not r["label"].startswith("p") or r["label"].endswith("_slow"):
+        if not r["label"][1:].isdigit():  # the pressure sweep at the reference rate only
             continue
         df = pd.read_csv(OUT / r["label"] / "force_deflection.csv")
         ax.plot(df.deflection_m * 1e3, df.force_N * 1e3, lw=1, label=f"{r['pressure_Pa']:g} Pa")
@@ -77,13 +77,18 @@ def figures(rows):
     ax.set_title("membrane probe, one displacement cycle")
     fig.savefig(FIGURES / "force_deflection.png", dpi=120, bbox_inches="tight")
     plt.close(fig)
-    sweep = [r for r in rows if r["label"].startswith("p") and not r["label"].endswith("_slow")]
+    sweep = [r for r in rows if r["label"][1:].isdigit()]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
     ps = [r["pressure_Pa"] for r in sweep]
-    a1.plot(ps, [r["initial_stiffness_N_per_m"] / r["bare_core_N_per_m"] for r in sweep], "o-")
+    def rate0(r, key):  # the rate-0 extrapolation where the half-rate run exists
+        return r.get(key + "_rate0") if r.get(key + "_rate0") is not None else r[key]
+
+    a1.plot(ps, [rate0(r, "initial_stiffness_N_per_m") / r["bare_core_N_per_m"] for r in sweep], "o-")
     a1.set_xlabel("membrane pressure (Pa)")
     a1.set_ylabel("initial stiffness / bare core's")
-    a2.plot(ps, [(r["yield_force_N"] or float("nan")) * 1e3 for r in sweep], "o-")
+    a2.plot(ps, [(rate0(r, "yield_force_N") or float("nan")) * 1e3 for r in sweep], "o-")
+    a1.set_title("rate 0 (extrapolated)", fontsize=9)
+    a2.set_title("rate 0 (extrapolated)", fontsize=9)
     a2.set_xlabel("membrane pressure (Pa)")
     a2.set_ylabel("yield load (mN)")
     fig.tight_layout()
@@ -137,6 +142,8 @@ def main(argv=None) -> int:
     jobs += [(f"p{int(p)}_slow", protocol(p, load_rate=2e-3)) for p in PRESSURES]
     jobs += [("dt_half", protocol(800.0, dt=2.5e-5)), ("n_core_41", protocol(800.0, n_core=41, dt=2.5e-5)),
              ("seed_2", protocol(800.0, packing_seed=2)), ("seed_3", protocol(800.0, packing_seed=3))]
+    # Cundall's local damping in place of the viscous drag (docs/loading.md, "Local damping instead of drag")
+    jobs += [(f"p{int(p)}_local", protocol(p, viscous_damping=0.0, local_damping=0.7)) for p in (0.0, 800.0)]
     done = {r["label"]: r for r in json.loads(RESULTS.read_text())["rows"]} if RESULTS.is_file() else {}
     if args.analyse_only:
         rows = list(done.values())
@@ -164,8 +171,7 @@ def main(argv=None) -> int:
     # the initial-stiffness law for the Newton solver: levels v = p / 800 Pa (the cases' p_max) up to 1
     from postproc.newton.stiffness_law import fit_law
 
-    sweep = [r for r in rows if r["label"].startswith("p") and not r["label"].endswith("_slow")
-             and r["pressure_Pa"] <= 800.0]
+    sweep = [r for r in rows if r["label"][1:].isdigit() and r["pressure_Pa"] <= 800.0]
     table = {"v": [r["pressure_Pa"] / 800.0 for r in sweep],
              "k_eff": [r.get("initial_stiffness_N_per_m_rate0") or r["initial_stiffness_N_per_m"] for r in sweep]}
     import pandas as pd
