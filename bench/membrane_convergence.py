@@ -129,6 +129,29 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def seed_table(rows: list[dict]) -> str:
+    """The docs' table: per (n_core, dt) the mean over seeds, with the seeds' min-max beside it."""
+    import numpy as np
+
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault((r["n_core"], r["dt"]), []).append(r)
+
+    def cell(rs, key, scale=1.0, fmt="{:.3f}"):
+        v = np.array([scale * r[key] for r in rs])
+        if len(v) == 1:
+            return fmt.format(v[0])
+        return f"{fmt.format(v.mean())} ({fmt.format(v.min())}-{fmt.format(v.max())})"
+
+    lines = ["| n_core | dt (s) | seeds | tip unjammed (mm) | tip jammed (mm) | secant | tangent |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for (n, dt), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], -kv[0][1])):
+        seeds = ", ".join(str(r["seed"]) for r in sorted(rs, key=lambda r: r["seed"]))
+        lines.append(f"| {n} | {dt:.3g} | {seeds} | {cell(rs, 'tip_unjammed', 1e3, '{:.2f}')} | "
+                     f"{cell(rs, 'tip_jammed', 1e3, '{:.2f}')} | {cell(rs, 'secant')} | {cell(rs, 'tangent')} |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("-j", type=int, default=2, help="parallel runs (default 2)")
@@ -159,6 +182,7 @@ def main(argv=None) -> int:
         merged.update({r2["tag"]: r2 for r2 in rows})
         RESULTS.write_text(json.dumps({"smooth": SMOOTH, "points": list(merged.values())}, indent=1) + "\n")
         print(table(rows))
+        print(seed_table(rows))
         return 0
     OUT.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
