@@ -210,6 +210,8 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
     curve = _force_deflection(thermo, protocol) if protocol else None
     if curve is not None:
         summary.update(_protocol_figures(curve, protocol, params["load"], summary["notes"]))
+    elif protocol:
+        summary["notes"].append("the run ended before the load started: no force-deflection curve")
     if summary["status"] != "ok" and not np.isfinite(core.positions[-1]).all():
         summary["notes"].append("non-finite core positions in the last frame (the run blew up)")
 
@@ -240,7 +242,8 @@ def _force_deflection(thermo, protocol: Protocol):
     ke = column(thermo, "KinEng")
     table = pd.DataFrame({"time_s": t, "deflection_m": d.to_numpy(dtype=float), "force_N": f.to_numpy(dtype=float),
                           "phase": phase, "kinetic_energy_J": ke.to_numpy(dtype=float) if ke is not None else np.nan})
-    return table[phase != ""].reset_index(drop=True)
+    table = table[phase != ""].reset_index(drop=True)
+    return table if len(table) else None  # the run ended before the load started
 
 
 def _protocol_figures(curve, protocol: Protocol, load: dict, notes: list) -> dict:
@@ -254,7 +257,7 @@ def _protocol_figures(curve, protocol: Protocol, load: dict, notes: list) -> dic
         notes.append("not quasi-static: kinetic energy reached "
                      + (f"{ratio:.3g}" if ratio is not None else "an unknown fraction")
                      + f" of the load's work (bound {load.get('ke_bound')}): load more slowly (load_rate)")
-    if curve["time_s"].iloc[-1] < protocol.start + 2 * protocol.cycles * protocol.phase_time:
+    if curve["time_s"].iloc[-1] < protocol.end - 1e-6 * protocol.phase_time:
         notes.append("the run ended before the protocol did: the later phases are missing")
     return resp.as_dict()
 

@@ -2,8 +2,8 @@
 
 A protocol (docs/loading.md) loads the tip from t0 for ``cycles`` cycles, each a load (the
 first) or reload phase and an unload phase of equal length T, then holds at zero load. The
-deck prints the tip's deflection along the load direction and the load's force on it
-(thermo ``v_load_deflection``, ``v_load_force``), both positive along the direction.
+deck's fix load/cycle prints the tip's deflection along the load direction and the load's force
+on it (thermo ``f_load[1]``, ``f_load[2]``), both positive along the direction.
 
 Definitions (the ones experiments on jamming beams report; docs/loading.md):
 
@@ -54,6 +54,11 @@ class Protocol:
         if not load.get("protocol"):
             return None
         return cls(float(load["start"]), float(load["phase_time"]), int(load["cycles"]))
+
+    @property
+    def end(self) -> float:
+        """End of the last unloading (s)."""
+        return self.start + 2 * self.cycles * self.phase_time
 
     def phase_index(self, time: np.ndarray) -> np.ndarray:
         """Phase number of every time: -1 before the start, 0, 1, ... during, the last phase's number after."""
@@ -146,7 +151,8 @@ def analyse(time, deflection, force, kinetic, protocol: Protocol, initial_range:
             ke_bound: float = 0.01) -> Response:
     """The Response of a protocol run from its samples (arrays of equal length, in time order).
 
-    ``initial_range`` d0 (m) of the initial stiffness; 0 takes a quarter of the first loading's peak.
+    ``initial_range`` d0 (m) of the initial stiffness (the runs' params.json always give it; 0 takes a
+    quarter of the first loading's peak, for curves from elsewhere).
     """
     time, deflection, force = (np.asarray(a, dtype=float) for a in (time, deflection, force))
     k = protocol.phase_index(time)
@@ -161,13 +167,12 @@ def analyse(time, deflection, force, kinetic, protocol: Protocol, initial_range:
     secant = secant_stiffness(d1, f1, at)
     y_defl, y_force = yield_point(d1, f1, k0, d0)
     loops = []
-    for c in range(protocol.cycles):
-        m = (k == 2 * c) | (k == 2 * c + 1)
-        if c == protocol.cycles - 1:  # the last unloading runs on through the hold
-            m &= time <= protocol.start + 2 * protocol.cycles * protocol.phase_time
+    for c in range(protocol.cycles):  # each cycle closed at both ends: its loading's start to its unloading's end
+        t0 = protocol.start + 2 * c * protocol.phase_time
+        m = (time >= t0) & (time <= t0 + 2 * protocol.phase_time)
         loops.append(work(deflection[m], force[m]) if m.sum() >= 2 else None)
     # quasi-static: the largest kinetic energy of the protocol against the first loading's work
-    in_protocol = (k >= 0) & (time <= protocol.start + 2 * protocol.cycles * protocol.phase_time)
+    in_protocol = (k >= 0) & (time <= protocol.end)
     loading_work = work(d1, f1)
     ratio = None
     if kinetic is not None and in_protocol.any() and loading_work > 0:

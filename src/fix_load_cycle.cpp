@@ -21,7 +21,8 @@ using namespace FixConst;
 
 namespace {
 const char *const STYLE = "Fix load/cycle";
-const int RESTART_VALUES = 9;  // started, x0[3], work, prev_delta, prev_force, and a version tag, count
+const int RESTART_VALUES = 9;  // started, x0[3], work, prev_delta, prev_force, the layout's version, count
+const double RESTART_VERSION = 1.0;
 }  // namespace
 
 FixLoadCycle::FixLoadCycle(LAMMPS *lmp, int narg, char **arg)
@@ -31,7 +32,7 @@ FixLoadCycle::FixLoadCycle(LAMMPS *lmp, int narg, char **arg)
   dir[0] = dir[1] = dir[2] = 0.0;
   x0[0] = x0[1] = x0[2] = 0.0;
   bool have_mode = false, have_max = false, have_rate = false, have_cycles = false, have_start = false,
-       have_dir = false;
+       have_dir = false, have_pusher = false;
   char msg[256];
   int iarg = 3;
   while (iarg < narg) {
@@ -73,6 +74,7 @@ FixLoadCycle::FixLoadCycle(LAMMPS *lmp, int narg, char **arg)
       cosine = v == "cosine";
     } else if (key == "pusher") {
       pusher_k = force->numeric(FLERR, arg[iarg + 1]);
+      have_pusher = true;
     } else {
       snprintf(msg, sizeof(msg), "%s: unknown keyword '%s' (mode, max, rate, cycles, start, dir, pusher, shape)", STYLE,
                key.c_str());
@@ -105,11 +107,11 @@ FixLoadCycle::FixLoadCycle(LAMMPS *lmp, int narg, char **arg)
   double norm = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
   if (!(norm > 0.0)) error->all(FLERR, "Fix load/cycle: dir is the zero vector");
   for (int k = 0; k < 3; k++) dir[k] /= norm;
-  if (displacement && !(pusher_k > 0.0)) {
+  if (displacement && !(have_pusher && pusher_k > 0.0)) {
     snprintf(msg, sizeof(msg), "%s: mode displacement needs 'pusher K' with K > 0 (got %g)", STYLE, pusher_k);
     error->all(FLERR, msg);
   }
-  if (!displacement && pusher_k != -1.0) error->all(FLERR, "Fix load/cycle: 'pusher' is for mode displacement only");
+  if (!displacement && have_pusher) error->all(FLERR, "Fix load/cycle: 'pusher' is for mode displacement only");
 
   scalar_flag = 1;
   vector_flag = 1;
@@ -212,7 +214,7 @@ double FixLoadCycle::compute_vector(int n) {
 
 void FixLoadCycle::write_restart(FILE *fp) {
   double list[RESTART_VALUES] = {static_cast<double>(started), x0[0], x0[1], x0[2], work, prev_delta,
-                                 prev_force, 1.0, static_cast<double>(RESTART_VALUES)};
+                                 prev_force, RESTART_VERSION, static_cast<double>(RESTART_VALUES)};
   if (comm->me == 0) {
     int size = RESTART_VALUES * sizeof(double);
     fwrite(&size, sizeof(int), 1, fp);
@@ -222,7 +224,7 @@ void FixLoadCycle::write_restart(FILE *fp) {
 
 void FixLoadCycle::restart(char *buf) {
   double *list = reinterpret_cast<double *>(buf);
-  if (static_cast<int>(list[RESTART_VALUES - 1]) != RESTART_VALUES)
+  if (static_cast<int>(list[RESTART_VALUES - 1]) != RESTART_VALUES || list[RESTART_VALUES - 2] != RESTART_VERSION)
     error->all(FLERR, "Fix load/cycle: the restart file holds another version of this fix's state");
   started = static_cast<int>(list[0]);
   for (int k = 0; k < 3; k++) x0[k] = list[1 + k];

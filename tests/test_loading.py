@@ -122,6 +122,8 @@ def test_protocol_case_keys_resolve_and_render():
     ({"load_direction": [0.0, 0.0, 0.0]}, "key 'load_direction' = [0.0, 0.0, 0.0] is the zero vector"),
     ({"load_max": 0.0}, "key 'load_max' = 0 with load_mode = 'displacement'"),
     ({"bend": False}, "key 'load_max' > 0 needs bend = true"),
+    ({"tip_force": [0.0, -0.01, 0.0]}, "with load_max > 0: the protocol is the tip's load"),
+    ({"duration": 5.0}, "--set duration: with a loading protocol (load_max > 0) the run lasts"),
 ])
 def test_protocol_errors_name_the_key(overrides, culprit):
     with pytest.raises(UserError, match=None) as exc:
@@ -294,16 +296,30 @@ def test_force_mode_is_the_dead_load_of_the_wave_and_its_work_is_exact(run_deck)
 
 
 @pytest.mark.liggghts
+def test_a_run_that_ends_before_the_load_is_analysed_with_a_note(tmp_path):
+    # A protocol deck cut short (-var steps) before tip_force_start: no curve, no protocol
+    # figures, a note that says why; the rest of the summary as for any run.
+    p = cases.load_case("core_only", _core_protocol())
+    info = runner.run_case(p, run_dir=tmp_path / "short", quiet=True, plot=False, variables={"steps": 200})
+    assert info["status"] == "ok"
+    s = json.loads((tmp_path / "short" / "summary.json").read_text())
+    assert "the run ended before the load started: no force-deflection curve" in s["notes"]
+    assert "initial_stiffness_N_per_m" not in s and not (tmp_path / "short" / "force_deflection.csv").exists()
+
+
+@pytest.mark.liggghts
 @pytest.mark.mpi
-def test_one_and_two_ranks_give_the_same_protocol_run(run_deck, tmp_path):
-    # The bare core's protocol deck split across two ranks along x (the tip on the second):
-    # the tip's position is reduced over ranks every step; the same trajectory to 1e-10 m.
+@pytest.mark.parametrize("processors", ["processors 2 1 1", "processors 1 2 1"])
+def test_one_and_two_ranks_give_the_same_protocol_run(run_deck, tmp_path, processors):
+    # The bare core's protocol deck split across two ranks along x (the tip on the second) and
+    # along y (the tip starts on the split at y = 0 and is pushed down across it): the tip's
+    # position is reduced over ranks every step; the same trajectory to 1e-10 m.
     p = cases.load_case("core_only", _core_protocol(load_rate=0.01, tip_force_start=0.01, load_hold=0.0,
                                                     load_max=0.005, dump_interval=0.01))
     from jamrod.deck.render import render_case
     deck = render_case(p)
     out = []
-    for np_, procs in ((1, ""), (2, "processors 2 1 1\n")):
+    for np_, procs in ((1, ""), (2, processors + "\n")):
         text = deck.replace("region box block", procs + "region box block", 1)
         run = run_deck(text, np=np_, variables={"steps": 4000})
         out.append(read_dump(run.path("dump.atoms")).positions)

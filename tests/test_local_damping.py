@@ -58,7 +58,7 @@ def test_speed_at_each_crossing_and_half_period_follow_the_piecewise_oscillator(
     assert len(speeds) >= 4
     ratio = math.sqrt((1 - alpha) / (1 + alpha))
     half = 0.5 * math.pi * math.sqrt(m / K) * (1 / math.sqrt(1 + alpha) + 1 / math.sqrt(1 - alpha))
-    # the first crossing is the start (speed V0); every later one a half cycle on
+    # the start at x = 0 is not counted; the n-th crossing comes n half cycles after it
     expected = V0 * ratio ** np.arange(1, len(speeds) + 1)
     assert np.allclose(speeds, expected, rtol=1e-3), (speeds, expected)
     assert np.allclose(np.diff(times), half, rtol=3e-3)

@@ -164,6 +164,7 @@ def test_load_protocol_resumes_mid_cycle(tmp_path, launcher_or_skip, mode, peak,
     step 600 of 1500, mid-loading: every thermo column, the load's deflection, force and work included,
     equal to the uninterrupted run's in every printed digit (exact: no neighbour list)."""
     ov = {"load_mode": mode, "load_max": peak, "load_rate": rate, "tip_force_start": 0.05, "load_hold": 0.05,
+          "tip_force": [0.0, 0.0, 0.0],
           "dump_interval": 0.01, "restart_interval": 0.04, "thermo_count": 150}
     p = cases.load_case("core_only", ov)
     assert p.load_protocol and p.steps == 1500

@@ -170,7 +170,7 @@ def test_every_stop_status_is_read_from_its_prefix_and_only_from_it():
         for line in (f"ERROR: {prefix}Fix x/y: some text (fix_x.cpp:12)",
                      f"ERROR on proc 1: {prefix}Fix x/y: some text (fix_x.cpp:12)"):
             assert runner._classify(1, line, {}, {}) == status, line
-    # The prefix only: the old wording of each status without it is "failed", as is a prefix
+    # The prefix only: each status's wording without the prefix is "failed", as is a prefix
     # that is not at the start of the message or names no status.
     for line in ("ERROR: Fix guard/blowup: run blew up at step 3: atom ID 1 has a non-finite x (x)",
                  "ERROR: Fix vacuum/contact: time step 0.1 s exceeds 0.5 x the critical step 0.01 s",

@@ -467,7 +467,10 @@ def _derive(values: dict, path: Path) -> dict:
     p["vacuum_level_max"] = max(levels)
     p["vacuum_boundary_x"] = p["vacuum_boundary_fraction"] * L
     if p["load_max"] > 0:  # the protocol sets the run's length: the cycles, then the hold at zero load
-        p["duration"] = p["tip_force_start"] + 2 * p["load_cycles"] * p["load_max"] / p["load_rate"] + p["load_hold"]
+        if "duration" in p["overrides"]:
+            raise UserError(f"--set duration: with a loading protocol (load_max > 0) the run lasts tip_force_start + "
+                            f"2 load_cycles load_max / load_rate + load_hold; change those instead")
+        p["duration"] = _protocol_end(p) + p["load_hold"]
     steps = round(p["duration"] / p["dt"])
     if steps < 1:
         raise UserError(f"{path}: keys 'duration'/'dt': duration {p['duration']} s is shorter than one step")
@@ -520,6 +523,11 @@ def _derive_materials(p: dict, path: Path) -> dict:
             "material_restitution": e, "material_friction": mu}
 
 
+def _protocol_end(p: dict) -> float:
+    """End of the last unloading (s): tip_force_start + 2 load_cycles load_max / load_rate."""
+    return p["tip_force_start"] + 2 * p["load_cycles"] * p["load_max"] / p["load_rate"]
+
+
 def _derive_loading(p: dict, path: Path) -> dict:
     """The loading protocol's derived values (see DERIVED) and its checks."""
     norm = math.sqrt(sum(c * c for c in p["load_direction"]))
@@ -544,8 +552,12 @@ def _derive_loading(p: dict, path: Path) -> dict:
                         f"is pulled (vacuum_ramp_time = {p['vacuum_ramp_time']:g} s)")
     if not p["bend"]:
         raise UserError(f"{path}: key 'load_max' > 0 needs bend = true: a pure chain has no static response to load")
+    if any(c != 0.0 for c in p["tip_force"]):
+        raise UserError(f"{path}: key 'tip_force' = {p['tip_force']} with load_max > 0: the protocol is the tip's "
+                        f"load (tip_force, its ramp and tip_force_delta are the constant probe's); set "
+                        f"tip_force = [0.0, 0.0, 0.0]")
     phase = p["load_max"] / p["load_rate"]
-    out.update(load_phase_time=phase, load_end_time=p["tip_force_start"] + 2 * p["load_cycles"] * phase,
+    out.update(load_phase_time=phase, load_end_time=_protocol_end(p),
                load_initial_range_m=p["load_initial_range"] or 0.02 * free_length)
     if p["load_mode"] == "displacement":
         out["load_pusher_k"] = p["load_pusher_stiffness"] * 3.0 * p["bend_EI"] / free_length ** 3
