@@ -19,29 +19,16 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from jamrod.case import cases  # noqa: E402
 from jamrod.deck import render  # noqa: E402
-from jamrod.run import engine  # noqa: E402
+from bench_fixes import loop_time  # noqa: E402  (best loop time of a deck over repeats)
 
 HERTZ_PROPS = ("fix m_Y all property/global youngsModulus peratomtype 5e6 2.5e9 2.5e9\n"
                "fix m_nu all property/global poissonsRatio peratomtype 0.45 0.35 0.35\n"
                "fix m_e all property/global coefficientRestitution peratomtypepair 3 "
                + " ".join(["0.5"] * 9) + "\n")
-
-
-def loop_time(deck_text: str, workdir: Path, repeat: int) -> float:
-    """Best Loop time (s) of the last run in deck_text over `repeat` runs."""
-    workdir.mkdir(parents=True, exist_ok=True)
-    (workdir / "in.deck").write_text(deck_text)
-    best = float("inf")
-    for _ in range(repeat):
-        proc = engine.run_liggghts("in.deck", workdir)
-        if proc.returncode:
-            raise SystemExit(f"{workdir}: {engine.error_message(workdir, proc)}")
-        m = re.findall(r"Loop time of ([0-9.eE+-]+)", (workdir / "log.liggghts").read_text())
-        best = min(best, float(m[-1]))
-    return best
 
 
 def scene(n_core: int, steps: int, warm: int, contact: str | None) -> tuple[str, int]:

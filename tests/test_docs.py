@@ -85,7 +85,8 @@ def test_patterns_catch_what_they_must():
     assert OUTSIDE.search("see " + "MODEL" + ".md, Clamp") and OUTSIDE.search("(VERIFICATION" + ".md section 3)")
     assert OUTSIDE.search("../" + "shared/design/x") and OUTSIDE.search("/work/" + "shared/design")
     assert not OUTSIDE.search("docs/model.md and docs/verification.md")
-    assert HISTORY.search("(issue 7)") and HISTORY.search("Issue 8 asks") and HISTORY.search("issues 2 and 3")
+    word = "iss" + "ue"  # spelt in pieces so that this file does not hold what it scans for
+    assert HISTORY.search(f"({word} 7)") and HISTORY.search(f"{word.title()} 8 asks") and HISTORY.search(f"{word}s 2 and 3")
     assert not HISTORY.search("the issue is the time step") and not HISTORY.search("tissue 3")
     assert slug("Core: Kelvin-Voigt bonds") == "core-kelvin-voigt-bonds"
     assert slug("`fix chain/kelvinvoigt`") == "fix-chainkelvinvoigt"
