@@ -10,19 +10,28 @@ contacts), ``f_mem`` (membrane).
 CORE_TYPE = 1     # core nodes (fix chain/kelvinvoigt's chain)
 BEAD_TYPE = 2     # sleeve beads
 GROUND_TYPE = 3   # material of the ground plane (fix wall/gran), no atoms of its own
+MEMBRANE_TYPE = 4  # nodes of the sealed bag's skin and caps (fix membrane/bag); bag scenes only
 
 CORE_GROUP = "core"
 BEAD_GROUP = "beads"
+MEMBRANE_GROUP = "membrane"  # every bag node (skin and caps)
+SKIN_GROUP = "skin"          # the bag nodes the deck integrates (the caps' nodes follow the clamp and the tip)
 
 CHAIN_FIX = "core"        # fix chain/kelvinvoigt: scalar elastic energy, [1] stretch, [2] bend
 CONTACT_FIX = "vac"       # fix vacuum/contact: scalar contact energy, [1..3] diagnostics, per-atom level
 MEMBRANE_FIX = "mem"      # fix vacuum/membrane
+BAG_FIX = "bag"           # fix membrane/bag: scalar skin elastic energy, [1] beads and core on the tip cap, [2] pressure
+                          #   on the cap, [3] pressure work, [4] skin triangles, [5] hoop / [6] axial stress, [7] max strain
 CORE_CONTACT_FIX = "cc"   # fix core/contact: scalar elastic energy, [1] beads on the core, [2] max delta/r,
                           #   [3] dissipated energy, [4] sum of normal forces
 GUARD_FIX = "guard"       # fix guard/blowup
 LOCAL_DAMPING_FIX = "local_damping"  # fix damping/local
 LOAD_FIX = "load"         # fix load/cycle: [1] tip deflection along the load, [2] load force, [3] the load's work
 RESTART_FIX = "resume"    # fix restart/verlet: carries forces, torques and spins through a restart file
+
+# The files a bag deck reads (written beside it by `jamrod render`, jamrod/case/bag.py)
+BAG_DATA_FILE = "bag.data"   # LIGGGHTS data file: core nodes, beads, bag nodes
+BAG_MESH_FILE = "bag.mesh"   # the bag's triangles and node roles (fix membrane/bag's mesh file)
 
 # First word of the message a fix prints when it stops a run for a reason the runner reports
 # as a status (``jamrod-status: unstable ...``, ``jamrod-status: refused ...``).

@@ -128,7 +128,7 @@ SCHEMA: dict[str, Key] = {
                                  min=0, min_open=True),
     "load_ke_bound": Key("float", "-", "quasi-static bound: kinetic energy / work of the load", min=0, min_open=True),
     # vacuum
-    "vacuum_model": Key("str", "-", "contact: fix vacuum/contact (stiffness scaling); membrane: fix vacuum/membrane (confining pressure); both; none: no vacuum fix", choices=("contact", "membrane", "both", "none")),
+    "vacuum_model": Key("str", "-", "contact: fix vacuum/contact (stiffness scaling); membrane: fix vacuum/membrane (confining pressure); both; bag: a sealed elastic skin with end caps around a multi-layer packing (fix membrane/bag, docs/bag.md); none: no vacuum fix", choices=("contact", "membrane", "both", "bag", "none")),
     "vacuum_gain": Key("float", "-", "gamma in k(v) = k_base (1 + gamma v)", min=0),
     "vacuum_profile": Key("str", "-", "uniform: one level; half: proximal/distal levels", choices=("uniform", "half")),
     "vacuum_level": Key("float", "-", "uniform vacuum level v", min=0, max=1),
@@ -146,6 +146,19 @@ SCHEMA: dict[str, Key] = {
     "membrane_cwall": Key("float", "N s/m", "membrane radial dashpot", min=0),
     "membrane_band": Key("float", "m", "drape depth H: beads whose outer surface is within H of R_m carry the pressure", min=0),
     "membrane_chambers": Key("bool", "-", "half profile: a septum at the boundary x = vacuum_boundary_x splits the sleeve into separate proximal/distal chambers (fix vacuum/membrane septum; needs vacuum_profile half)"),
+    # sealed bag (fix membrane/bag, vacuum_model = "bag"; docs/bag.md)
+    "skin_thickness": Key("float", "m", "skin (bag membrane) thickness t", min=0, min_open=True),
+    "skin_youngs_modulus": Key("float", "Pa", "skin Young's modulus E_m (in-plane elasticity and bead contacts)",
+                               min=0, min_open=True),
+    "skin_poisson_ratio": Key("float", "-", "skin Poisson ratio", min=0, max=0.5),
+    "skin_density": Key("float", "kg/m^3", "skin density (node mass = rho t x its share of the skin's area)",
+                        min=0, min_open=True),
+    "skin_friction": Key("float", "-", "Coulomb friction coefficient of a bead on the skin", min=0),
+    "skin_restitution": Key("float", "-", "skin coefficient of restitution", min=0, max=1, min_open=True),
+    "skin_node_spacing": Key("float", "m", "edge length of the skin's triangles; 0 = the bead radius", min=0),
+    "bead_size_spread": Key("float", "-", "bead radii uniform in r_b (1 +- this) (bag packing)", min=0, max=0.5),
+    "packing_solid_fraction": Key("float", "-", "bag packing: bead volume / annulus volume as packed (before the "
+                                  "vacuum compacts it)", min=0.05, max=0.62),
     # run
     "dt": Key("float", "s", "time step", min=0, min_open=True),
     "duration": Key("float", "s", "simulated time T; with a loading protocol (load_max > 0) it is set to "
@@ -312,10 +325,18 @@ DERIVED: dict[str, Key] = {
     "guard_load_work": Key("float", "J", "upper bound of the work the loads can do (_guard_load_work)"),
     "guard_ke_max": Key("float", "J", "fix guard/blowup's kinetic-energy bound: guard_ke_factor x guard_load_work"),
     "fidelity_preset": Key("dict?", "-", "the preset's n_core, dt fraction and resulting dt (None for custom)"),
-    "material_youngs_modulus": Key("list", "Pa", "Young's modulus per type (core, bead, ground)"),
-    "material_poisson_ratio": Key("list", "-", "Poisson ratio per type (core, bead, ground)"),
-    "material_restitution": Key("list", "-", "3x3 restitution per type pair: the softer body's (_derive_materials)"),
-    "material_friction": Key("list", "-", "3x3 Coulomb coefficient per type pair (hertz decks)"),
+    "material_youngs_modulus": Key("list", "Pa", "Young's modulus per type (core, bead, ground; bag node in a bag scene)"),
+    "material_poisson_ratio": Key("list", "-", "Poisson ratio per type (core, bead, ground; bag node in a bag scene)"),
+    "material_restitution": Key("list", "-", "restitution per type pair (3x3, 4x4 in a bag scene): the softer body's "
+                                "(_derive_materials)"),
+    "material_friction": Key("list", "-", "Coulomb coefficient per type pair (3x3, 4x4 in a bag scene; hertz decks)"),
+    "skin_radius": Key("float?", "m", "bag: radius of the skin's node centres (membrane_radius, or the sleeve's outer "
+                       "radius + the node radius); None without a bag"),
+    "skin_node_radius": Key("float?", "m", "bag: contact radius of a bag node, half the node spacing; None without a bag"),
+    "n_membrane_nodes": Key("int", "-", "bag: nodes of the skin and its caps (0 without a bag)"),
+    "bag_skin_ids": Key("list?", "-", "bag: first and last atom ID of the skin's free nodes"),
+    "bag_base_ids": Key("list?", "-", "bag: first and last atom ID of the base cap's nodes (held with the clamp)"),
+    "bag_cap_ids": Key("list?", "-", "bag: first and last atom ID of the tip cap's nodes (carried by the core's tip)"),
     "load_protocol": Key("bool", "-", "the tip follows the load -> unload cycles (load_max > 0)"),
     "load_unit_direction": Key("list", "-", "load_direction normalised"),
     "load_phase_time": Key("float?", "s", "duration of one load or unload phase, load_max / load_rate"),
@@ -326,7 +347,7 @@ DERIVED: dict[str, Key] = {
 }
 
 _PY_TYPES = {"int": int, "float": float, "bool": bool, "str": str, "vec3": list, "dict": dict, "list": list,
-             "float?": float | None, "dict?": dict | None}
+             "float?": float | None, "dict?": dict | None, "list?": list | None}
 
 
 class _CaseMapping(Mapping):
@@ -452,8 +473,13 @@ def _derive(values: dict, path: Path) -> dict:
             raise UserError(f"{path}: key 'vacuum_model' = {p['vacuum_model']!r} needs a sleeve "
                             f"(sleeve = false): set vacuum_model = \"none\"")
     p["membrane_work_bound"] = 0.0
+    p.update(skin_radius=None, skin_node_radius=None, n_membrane_nodes=0, bag_skin_ids=None, bag_base_ids=None,
+             bag_cap_ids=None)
     if p["vacuum_model"] in ("membrane", "both"):
         _derive_membrane(p, path)
+    if p["vacuum_model"] == "bag":
+        from . import bag  # late: the bag's geometry imports numpy and scipy
+        bag.derive(p, path)
     p.update(_derive_materials(p, path))
     if p["contact_tangential"] == "history" and p["vacuum_model"] in ("contact", "both"):
         raise UserError(f"{path}: key 'contact_tangential' = 'history' with vacuum_model = {p['vacuum_model']!r}: "
@@ -493,7 +519,8 @@ def _derive(values: dict, path: Path) -> dict:
 
 
 def _derive_materials(p: dict, path: Path) -> dict:
-    """Per-type material lists and pair matrices (types core, bead, ground) and the contact keys' checks.
+    """Per-type material lists and pair matrices (types core, bead, ground, and the bag node in a bag scene)
+    and the contact keys' checks.
 
     Restitution of a pair: that of the softer body (lower Young's modulus; the mean of the two when
     equal): the softer body takes most of the contact's strain energy, so its losses set the
@@ -515,10 +542,17 @@ def _derive_materials(p: dict, path: Path) -> dict:
     youngs = [p["core_youngs_modulus"], p["bead_youngs_modulus"], p["ground_youngs_modulus"]]
     poisson = [p["core_poisson_ratio"], p["bead_poisson_ratio"], p["ground_poisson_ratio"]]
     rest = [p["core_restitution"], p["bead_restitution"], p["ground_restitution"]]
-    e = [[rest[i] if youngs[i] < youngs[j] else rest[j] if youngs[j] < youngs[i] else 0.5 * (rest[i] + rest[j])
-          for j in range(3)] for i in range(3)]
     mu_g = p["ground_friction"]
     mu = [[p["friction"], p["core_friction"], mu_g], [p["core_friction"], p["friction"], mu_g], [mu_g, mu_g, mu_g]]
+    if p["vacuum_model"] == "bag":  # the fourth type: the bag's nodes (skin material)
+        youngs.append(p["skin_youngs_modulus"])
+        poisson.append(p["skin_poisson_ratio"])
+        rest.append(p["skin_restitution"])
+        mu = [row + [mu_g] for row in mu] + [[mu_g, p["skin_friction"], mu_g, mu_g]]
+        mu[1][3] = p["skin_friction"]
+    n = len(youngs)
+    e = [[rest[i] if youngs[i] < youngs[j] else rest[j] if youngs[j] < youngs[i] else 0.5 * (rest[i] + rest[j])
+          for j in range(n)] for i in range(n)]
     return {"material_youngs_modulus": youngs, "material_poisson_ratio": poisson,
             "material_restitution": e, "material_friction": mu}
 
