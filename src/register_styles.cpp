@@ -24,10 +24,17 @@
 #include "fix_vacuum_contact.h"
 #include "fix_vacuum_membrane.h"
 #include "fix_restart_verlet.h"
+#include "fix_settle_stop.h"
+#include "integrate_styles.h"
+#include "verlet_settle.h"
 
 namespace {
 template <typename T>
 LAMMPS_NS::Fix *create_fix(LAMMPS_NS::LAMMPS *lmp, int narg, char **arg) {
+  return new T(lmp, narg, arg);
+}
+template <typename T>
+LAMMPS_NS::Integrate *create_integrate(LAMMPS_NS::LAMMPS *lmp, int narg, char **arg) {
   return new T(lmp, narg, arg);
 }
 }  // namespace
@@ -44,6 +51,9 @@ void register_styles(LAMMPS_NS::LAMMPS *lmp) {
   fixes["load/cycle"] = &create_fix<LAMMPS_NS::FixLoadCycle>;
   fixes["restart/verlet"] = &create_fix<LAMMPS_NS::FixRestartVerlet>;
   fixes["guard/blowup"] = &create_fix<LAMMPS_NS::FixGuardBlowup>;
+  fixes["settle/stop"] = &create_fix<LAMMPS_NS::FixSettleStop>;
+  // run styles: no map in LIGGGHTS 3.8, see integrate_styles.h
+  jamrod::add_integrate_style("verlet/settle", &create_integrate<LAMMPS_NS::VerletSettle>);
 }
 
 }  // namespace jamrod

@@ -13,5 +13,8 @@
 #define JAMROD_STATUS_UNSTABLE "jamrod-status: unstable "
 // The run cannot go on for another reason (an atom the fix needs is gone).
 #define JAMROD_STATUS_FAILED "jamrod-status: failed "
+// Not an error: fix settle/stop found the run settled (a log line of its own, the run goes on or ends
+// cleanly at that step); the runner's status stays ok.
+#define JAMROD_STATUS_SETTLED "jamrod-status: settled "
 
 #endif
