@@ -23,6 +23,7 @@
 #include "fix_load_cycle.h"
 #include "fix_vacuum_contact.h"
 #include "fix_vacuum_membrane.h"
+#include "fix_membrane_bag.h"
 #include "fix_restart_verlet.h"
 #include "fix_settle_stop.h"
 #include "integrate_styles.h"
@@ -46,6 +47,7 @@ void register_styles(LAMMPS_NS::LAMMPS *lmp) {
   fixes["chain/kelvinvoigt"] = &create_fix<LAMMPS_NS::FixChainKelvinVoigt>;
   fixes["vacuum/contact"] = &create_fix<LAMMPS_NS::FixVacuumContact>;
   fixes["vacuum/membrane"] = &create_fix<LAMMPS_NS::FixVacuumMembrane>;
+  fixes["membrane/bag"] = &create_fix<LAMMPS_NS::FixMembraneBag>;
   fixes["core/contact"] = &create_fix<LAMMPS_NS::FixCoreContact>;
   fixes["damping/local"] = &create_fix<LAMMPS_NS::FixDampingLocal>;
   fixes["load/cycle"] = &create_fix<LAMMPS_NS::FixLoadCycle>;

@@ -1,0 +1,184 @@
+/* fix membrane/bag: a sealed elastic bag, a triangulated skin of sphere atoms under follower pressure.
+
+   fix ID GROUP membrane/bag mesh FILE youngs E thickness T poisson NU pressure P level V
+       [region REG level V ...] [tag static|dynamic] [core CORE_GROUP] [tip_cap core|free]
+
+   GROUP   every bag node (atoms of the mesh; every group atom must be a mesh node).
+   mesh    text file (format below) naming each node's role and the triangles.
+   youngs  E > 0 (Pa), thickness T > 0 (m), poisson NU in [0, 0.5] (-): the skin's material.
+   pressure P (Pa at level 1): a triangle of level v takes f = -P v A n (A current area, n
+           current unit outward normal), 1/3 on each node; P v > 0 presses the skin inward
+           (vacuum inside), P < 0 inflates. level / region / tag: the vacuum zones
+           (vacuum_zones.h); a triangle's zone is its centroid's, at set-up (`tag static`,
+           the default) or every step (`tag dynamic`). A `septum` triangle (an internal disc
+           between two chambers) takes f = P (v_out - v_in) A n, v_out / v_in the levels of
+           the zones at centroid +/- 0.01 sqrt(2 A) n.
+   core    the core chain's group: the cap rides on its last segment (the two highest atom IDs).
+   tip_cap core (default with `core`) | free (a rigid cap translating without rotation,
+           integrated by this fix): see "Cap" below. A mesh with cap nodes needs one of them.
+
+   Mesh file (# starts a comment; blank lines are skipped):
+     nodes N
+     triangles M
+     Nodes
+     TAG ROLE            N lines, ROLE skin | base | cap (atom IDs as in the data file)
+     Triangles
+     T1 T2 T3 KIND       M lines, KIND skin | septum; (x2 - x1) x (x3 - x1) points out of the bag
+   Checked (errors name the file and line): malformed lines, counts, unknown or repeated tags, a
+   repeated triangle, roles and kinds; the skin triangles must close: every edge belongs to
+   exactly two skin triangles, of opposite orientation ("caps that do not close" names an open
+   edge); a septum's edges are shared with another septum triangle or lie on the skin; the
+   enclosed volume must be positive (normals out); every node must be in GROUP.
+
+   Skin: constant-strain triangles, St Venant-Kirchhoff in plane stress. Reference = node
+   positions at the first init (kept in restart files): per triangle the 2x2 shape Dm in its own
+   plane, A0 = its area. F = [x2-x1, x3-x1] Dm^-1 (3x2), Green strain E = (F^T F - I)/2,
+   W = A0 T (lambda/2 (tr E)^2 + mu E:E), lambda = E NU/(1 - NU^2), mu = E/(2 (1 + NU)),
+   nodal forces -dW/dx analytic. Triangles with no skin node are rigid (no energy). No bending.
+
+   Roles. skin: integrated by the deck (fix nve: translation only). base: held; this fix zeroes
+   their force (do not integrate them). cap: moved by this fix (do not integrate them; an
+   error names a time integrator that does):
+     tip_cap core: cap node x = x_tip + Q d, v = v_tip + w x (Q d), d the node's offset from the
+       tip node at the reference, Q the smallest rotation taking the reference last-segment
+       direction t0 to the current t, w = t x dt/dt + t ((t x t0) . dt/dt)/(1 + t0 . t) its
+       angular velocity. The summed force F and moment M about the tip node of the cap nodes
+       (forces and torques on them: pair contacts, fixes defined before this one, pressure,
+       skin elasticity) are moved to the core: F on the tip node, the couple f = (M_perp x t)/l
+       on the tip node and -f on the node before (l the segment length); M's axial part is
+       dropped (the core carries no twist). The cap's own inertia is not modelled.
+     tip_cap free: the cap translates rigidly, mass = sum of its nodes' masses, velocity Verlet
+       from the summed force.
+   Forces other fixes add to cap or base nodes count only if they are defined before this fix.
+
+   Global scalar: elastic energy of the skin (J). Vector (t = the core tip's current direction,
+   +x with tip_cap free; forces summed over the cap nodes):
+     [1] -t . (force on the cap from the pair style and the fixes defined before this one: the
+         beads' push, positive toward the base) (N)
+     [2] t . (pressure force on the cap) (N; about -P v pi R^2 for a cap of radius R)
+     [3] pressure work so far, trapezoid rule on sum f_p . v at full steps (J)
+     [4] number of skin triangles (at least one skin node)
+     [5] mean hoop Cauchy stress sigma_theta (Pa) and [6] mean axial sigma_x (Pa) over the skin
+         triangles whose centroid lies in the middle third of the reference x-range of the
+         nodes: sigma = F S F^T / (J lambda3), S = lambda tr(E) I + 2 mu E, J = A / A0,
+         lambda3 = sqrt(1 - 2 NU/(1 - NU) tr E) the thickness stretch of plane stress;
+         theta about the x axis (y = z = 0)
+     [7] largest |eigenvalue| of the Green strain over the skin triangles (-)
+   Parallel: triangles are replicated; every rank computes each triangle with an owned node and
+   adds forces to its owned nodes only (no reverse communication, energies counted by the owner
+   of the first node). Ghosts must reach the longest edge: extend_cut_ghost() asks for it.
+   Needs atom IDs with a map, a non-periodic box, 3-D.
+*/
+#ifdef FIX_CLASS
+
+FixStyle(membrane/bag,FixMembraneBag)
+
+#else
+
+#ifndef LMP_FIX_MEMBRANE_BAG_H
+#define LMP_FIX_MEMBRANE_BAG_H
+
+#include <string>
+#include <vector>
+
+#include "fix.h"
+#include "vacuum_zones.h"
+
+namespace LAMMPS_NS {
+
+class FixMembraneBag : public Fix {
+ public:
+  FixMembraneBag(class LAMMPS *, int, char **);
+  ~FixMembraneBag();
+  int setmask();
+  void init();
+  void setup(int);
+  void initial_integrate(int);
+  void post_integrate();
+  void post_force(int);
+  void final_integrate();
+  void end_of_step();
+  double compute_scalar();
+  double compute_vector(int);
+  double extend_cut_ghost();
+  void write_restart(FILE *);
+  void restart(char *);
+
+ protected:
+  enum Role { SKIN = 0, BASE = 1, CAP = 2 };
+  enum CapMode { CAP_NONE, CAP_CORE, CAP_FREE };
+  struct Tri {
+    int tag[3];
+    int septum;     // KIND septum
+    int elastic;    // at least one skin node
+    int line;       // line in the mesh file
+    double dinv[4];  // Dm^-1, row major
+    double area0;    // m^2
+    int zone[2];     // static zone (skin: [0]; septum: out, in)
+  };
+
+  jamrod::VacuumZones *zones;
+  std::string mesh_file, core_name;
+  double youngs, thick, poisson, pressure, lam, mu;
+  int core_group, core_bit;
+  CapMode cap_mode;
+
+  std::vector<int> node_tag;       // mesh nodes, ascending tags
+  std::vector<int> node_role;      // per node
+  std::vector<int> node_of_tag;    // tag -> node index, -1 outside the mesh
+  std::vector<int> cap_of_tag;     // tag -> cap index, -1 for other nodes
+  std::vector<Tri> tris;
+  int ncap, nskin_tri;
+  double tag_checksum;
+
+  bool ref_set;                    // reference shapes, zones, frame and offsets stored
+  double ref_xmin, ref_xmax;       // reference x-range of the nodes (m)
+  double ref_len;                  // longest reference edge (m)
+  double cur_len;                  // longest current edge at the last init (m)
+  int tip_tag, prev_tag;
+  double t0[3];                    // reference last-segment direction
+  std::vector<double> cap_offset;  // 3 per cap node, reference offset from the tip node
+  double tipx[3], tipv[3], prevx[3], prevv[3];
+
+  double cap_mass, cap_v[3], cap_force[3];  // tip_cap free
+  bool cap_started;                          // cap_v taken from the atoms (first set-up) or a restart file
+
+  // local triangle list (rebuilt on re-neighbouring steps and at set-up)
+  std::vector<int> local_tri;     // indices into tris
+  std::vector<int> local_idx;     // 3 local atom indices per entry
+  std::vector<int> local_cap;     // owned cap atoms
+  std::vector<int> local_base;    // owned base atoms
+  std::vector<double> fpress;     // pressure force on owned atoms (3 per atom), this step
+  bigint built_step;              // neighbor->lastcall of the lists above
+
+  // outputs
+  double energy_local, stat_local[4], strain_local;  // sums of sigma_theta, sigma_x, count; max strain
+  double out_axial, out_press;
+  double out_energy, out_stat[3], out_strain;
+  int out_summed;
+  double work_committed;  // global pressure work up to the run's start (rank 0 holds it)
+  double work_local;      // this rank's dt sum P of this run's steps
+  double power_local;     // this rank's power at the current step
+  double pend_local;      // dt/2 power_local: the trapezoid's open end, subtracted from the output
+  double power_restart;   // global full-step power at the restart's step
+  bool have_power_restart;
+
+  void read_mesh();
+  void mesh_error(int line, const char *what);
+  void check_closed();
+  void gather_reference(std::vector<double> &pos, bool need_tip);
+  void set_reference(const std::vector<double> &pos);
+  void check_integrators();
+  void build_local();
+  void gather_tip();
+  void tip_frame(double *q, double *w, double *t, double &len);
+  void place_cap();
+  double power_at_step() const;
+  int tri_zone(const double *c) const;
+  double tri_level(const Tri &tr, const double *c, const double *n, double area) const;
+};
+
+}  // namespace LAMMPS_NS
+
+#endif
+#endif
