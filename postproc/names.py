@@ -28,6 +28,8 @@ GUARD_FIX = "guard"       # fix guard/blowup
 LOCAL_DAMPING_FIX = "local_damping"  # fix damping/local
 LOAD_FIX = "load"         # fix load/cycle: [1] tip deflection along the load, [2] load force, [3] the load's work
 RESTART_FIX = "resume"    # fix restart/verlet: carries forces, torques and spins through a restart file
+SETTLE_FIX = "settle"     # fix settle/stop: [1] settled 0/1, [2] time of settling, [3] kinetic energy, [4] force
+                          #   ratio, [5] tip speed
 
 # The files a bag deck reads (written beside it by `jamrod render`, jamrod/case/bag.py)
 BAG_DATA_FILE = "bag.data"   # LIGGGHTS data file: core nodes, beads, bag nodes

@@ -248,3 +248,61 @@ def test_one_and_two_ranks_settle_at_the_same_step(run_deck):
 def test_errors_name_the_culprit(run_deck, settle, run_style, message):
     run = run_deck(oscillator_deck(settle, run_style=run_style, runs="run 10\n"), expect_ok=False)
     assert message in run.error
+
+
+# ---------------------------------------------------------------- case keys and the rendered deck
+
+
+def _render(name, **overrides):
+    from jamrod.case import cases
+    from jamrod.deck import render
+
+    p = cases.load_case(name, overrides)
+    return p, render.render_case(p)
+
+
+def test_rendered_deck_defines_the_fix_before_every_force_fix():
+    """settle on: the fix (group free, the case's bounds, `after` = the end of the tip force's
+    ramp, tip_force_start + tip_force_ramp = 1 + 1 s in the membrane case file) comes before
+    every force-adding fix, and run_style verlet/settle is set for action stop only."""
+    p, deck = _render("3d_membrane_jammed", settle_ke_max=1e-6, settle_tip_speed_max=1e-4)
+    assert p.settle and p.settle_after_time == p.tip_force_start + p.tip_force_ramp == 2.0
+    lines = deck.splitlines()
+    fix_at = next(i for i, line in enumerate(lines) if line.startswith("fix settle "))
+    assert lines[fix_at] == ("fix settle free settle/stop every ${settle_every} window ${settle_window} "
+                             "ke_max ${settle_ke_max} vmax ${settle_tip_speed_max} tip tip after ${settle_after} "
+                             "action stop")
+    assert "variable settle_after index 2 " in deck
+    force_fixes = [i for i, line in enumerate(lines)
+                   if re.match(r"fix \S+ \S+ (vacuum/membrane|addforce|chain/kelvinvoigt|viscous|gravity)", line)]
+    assert force_fixes and fix_at < min(force_fixes)
+    assert deck.count("run_style verlet/settle") == 1
+    _, noted = _render("3d_membrane_jammed", settle_ratio_max=1e-3, settle_action="note")
+    assert "ratio_max ${settle_ratio_max}" in noted and "action note" in noted and "run_style" not in noted
+    _, off = _render("3d_membrane_jammed")
+    assert "settle" not in off
+
+
+def test_settle_after_past_the_run_is_refused():
+    from postproc.errors import UserError
+
+    with pytest.raises(UserError, match="key 'settle_after'.*never settle"):
+        _render("core_only", settle_ke_max=1e-9, settle_after=5.0)  # duration 5 s
+
+
+def test_rendered_core_only_stops_settled(run_deck):
+    """core_only (gravity + damping, the cantilever the Newton solver matches) with a tip speed
+    bound: `run ${steps}` ends before its 25000 steps, at the settling step; the tip then
+    differs from the full run's by less than the bound x the first mode's time constant, which
+    core_only.toml damps about critically (1 / omega_1 = 1 / 2.9 rad/s = 0.35 s): 3.5e-6 m.
+    Under plain verlet action stop is refused, naming the run style."""
+    _, deck = _render("core_only", settle_tip_speed_max=1e-5)
+    deck = deck.replace("thermo_modify norm no flush yes", "thermo_modify norm no flush yes format float %.17g")
+    stopped = run_deck(deck)
+    full = run_deck(deck.replace("run_style verlet/settle", "run_style verlet"), expect_ok=False)
+    assert "action stop needs 'run_style verlet/settle'" in full.error
+    full = run_deck(deck.replace("action stop", "action note").replace("run_style verlet/settle", ""))
+    (step, _), = settled_lines(stopped.log)
+    a, b = read_log(stopped.log_path)[-1], read_log(full.log_path)[-1]
+    assert int(a["Step"].iloc[-1]) == step < int(b["Step"].iloc[-1]) == 25000
+    assert abs(column(a, "v_tip_y").iloc[-1] - column(b, "v_tip_y").iloc[-1]) < 3.5e-6

@@ -179,6 +179,19 @@ SCHEMA: dict[str, Key] = {
     "guard_ke_factor": Key("float", "-", "kinetic-energy bound = this x the work the loads can do (guard_ke_max, J)", min=0, min_open=True),
     "guard_overlap_max": Key("float", "-", "largest allowed overlap over the smaller radius", min=0, min_open=True),
     "keff_window": Key("float", "-", "fraction of the run at its end averaged for tip_y_mean_last", min=0, max=1, min_open=True),
+    # settle criterion (fix settle/stop, docs/runs.md "Stopping when settled"): on when any bound is > 0
+    "settle_ke_max": Key("float", "J", "settled (with the other bounds given) when the free particles' kinetic energy (translational + "
+                         "rotational) is at most this; 0 = not a criterion", min=0),
+    "settle_ratio_max": Key("float", "-", "settled (with the other bounds given) when the unbalanced force ratio sum |F_i| / sum (|P_i| + |F_i - P_i|) "
+                            "(F net force, P the pair style's) is at most this; 0 = not a criterion", min=0, max=1),
+    "settle_tip_speed_max": Key("float", "m/s", "settled (with the other bounds given) when the tip node's speed is at most this; 0 = not a criterion",
+                                min=0),
+    "settle_every": Key("int", "-", "steps between settle checks", min=1, max=1000000),
+    "settle_window": Key("int", "-", "consecutive passing checks that make the run settled", min=1, max=1000000),
+    "settle_after": Key("float", "s", "checks count from this time on; 0 = the end of the loads' ramps (vacuum ramp, "
+                        "tip force ramp, loading protocol)", min=0),
+    "settle_action": Key("str", "-", "stop: the run ends at the settling step (run_style verlet/settle); note: it "
+                         "is only recorded (log line, fix output)", choices=("stop", "note")),
 }
 
 META_KEYS = {"base"}
@@ -325,6 +338,10 @@ DERIVED: dict[str, Key] = {
     "guard_load_work": Key("float", "J", "upper bound of the work the loads can do (_guard_load_work)"),
     "guard_ke_max": Key("float", "J", "fix guard/blowup's kinetic-energy bound: guard_ke_factor x guard_load_work"),
     "fidelity_preset": Key("dict?", "-", "the preset's n_core, dt fraction and resulting dt (None for custom)"),
+    "settle": Key("bool", "-", "the deck has fix settle/stop (settle_ke_max, settle_ratio_max or settle_tip_speed_max "
+                  "> 0)"),
+    "settle_after_time": Key("float", "s", "time the settle checks count from: settle_after, or when 0 the end of the "
+                             "loads' ramps (_settle_after_time)"),
     "material_youngs_modulus": Key("list", "Pa", "Young's modulus per type (core, bead, ground; bag node in a bag scene)"),
     "material_poisson_ratio": Key("list", "-", "Poisson ratio per type (core, bead, ground; bag node in a bag scene)"),
     "material_restitution": Key("list", "-", "restitution per type pair (3x3, 4x4 in a bag scene): the softer body's "
@@ -515,7 +532,33 @@ def _derive(values: dict, path: Path) -> dict:
         p["ground_y"] = None
     p["guard_load_work"] = _guard_load_work(p)
     p["guard_ke_max"] = p["guard_ke_factor"] * p["guard_load_work"]
+    p.update(_derive_settle(p, path))
     return p
+
+
+def _derive_settle(p: dict, path: Path) -> dict:
+    """settle (on or off), settle_after_time, and their check against the run's length.
+
+    settle_after = 0 counts from the end of the last ramp of a load: the vacuum levels'
+    (vacuum_ramp_time), the tip force's (tip_force_start + tip_force_ramp, when there is a tip
+    force) and the loading protocol's last unloading (load_end_time): before then the scene is
+    still being loaded, and a slow ramp can look settled.
+    """
+    on = p["settle_ke_max"] > 0 or p["settle_ratio_max"] > 0 or p["settle_tip_speed_max"] > 0
+    after = p["settle_after"]
+    if after == 0.0:
+        ends = [0.0]
+        if p["vacuum_model"] != "none":
+            ends.append(p["vacuum_ramp_time"])
+        if any(c != 0.0 for c in p["tip_force"]):
+            ends.append(p["tip_force_start"] + p["tip_force_ramp"])
+        if p["load_protocol"]:
+            ends.append(p["load_end_time"])
+        after = max(ends)
+    if on and after >= p["duration"]:
+        raise UserError(f"{path}: key 'settle_after': the settle checks would count from {after:g} s, at or after the "
+                        f"run's end ({p['duration']:g} s): the run can never settle")
+    return {"settle": on, "settle_after_time": after}
 
 
 def _derive_materials(p: dict, path: Path) -> dict:
