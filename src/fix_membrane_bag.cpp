@@ -423,7 +423,7 @@ void FixMembraneBag::gather_reference(std::vector<double> &pos, bool need_tip) {
   const int extra = need_tip ? 2 : 0;
   std::vector<double> mine(4 * (n + extra), 0.0);
   pos.assign(4 * (n + extra), 0.0);
-  int stray = -1, outside = 0;
+  int stray = -1, outside = 0, not_in_group = 0;
   for (int i = 0; i < atom->nlocal; ++i) {
     const int t = atom->tag[i];
     const int k = (t >= 0 && t < (int)node_of_tag.size()) ? node_of_tag[t] : -1;
@@ -434,18 +434,19 @@ void FixMembraneBag::gather_reference(std::vector<double> &pos, bool need_tip) {
       stray = t;
       ++outside;
     }
-    if (k >= 0 && !(atom->mask[i] & groupbit)) {
-      snprintf(msg, sizeof(msg), "%s: mesh %s node %d is not in group %s", STYLE, mesh_file.c_str(), t,
-               group->names[igroup]);
-      error->one(FLERR, msg);
-    }
+    if (k >= 0 && !(atom->mask[i] & groupbit)) not_in_group = std::max(not_in_group, t);
     if (slot < 0) continue;
     for (int m = 0; m < 3; ++m) mine[4 * slot + m] = atom->x[i][m];
     mine[4 * slot + 3] += 1.0;
   }
-  int local[2] = {outside, stray}, total[2];
+  int local[3] = {outside, stray, not_in_group}, total[3];
   MPI_Allreduce(&local[0], &total[0], 1, MPI_INT, MPI_SUM, world);
-  MPI_Allreduce(&local[1], &total[1], 1, MPI_INT, MPI_MAX, world);
+  MPI_Allreduce(&local[1], &total[1], 2, MPI_INT, MPI_MAX, world);
+  if (total[2]) {
+    snprintf(msg, sizeof(msg), "%s: mesh %s node %d is not in group %s", STYLE, mesh_file.c_str(), total[2],
+             group->names[igroup]);
+    error->all(FLERR, msg);
+  }
   if (total[0]) {
     snprintf(msg, sizeof(msg), "%s: %d atoms of group %s are not mesh nodes (e.g. atom %d): list them in %s",
              STYLE, total[0], group->names[igroup], total[1], mesh_file.c_str());
@@ -624,6 +625,7 @@ void FixMembraneBag::build_local() {
   local_cap.clear();
   local_base.clear();
   const int tagmax = atom->map_tag_max;
+  int missing = -1, missing_tag = -1;
   for (size_t e = 0; e < tris.size(); ++e) {
     const Tri &tr = tris[e];
     int idx[3];
@@ -633,19 +635,31 @@ void FixMembraneBag::build_local() {
       if (idx[m] >= 0 && idx[m] < nlocal) owned = true;
     }
     if (!owned) continue;
-    for (int m = 0; m < 3; ++m)
-      if (idx[m] < 0) {
-        snprintf(msg, sizeof(msg),
-                 JAMROD_STATUS_FAILED
-                 "%s: triangle %d %d %d (mesh %s:%d): node %d is neither owned nor a ghost on rank %d; the ghost "
-                 "cutoff must reach the longest edge (%g m at set-up, %g m requested with margin): the bag has "
-                 "stretched beyond it or the comm cutoff is too small (comm_modify cutoff)",
-                 STYLE, tr.tag[0], tr.tag[1], tr.tag[2], mesh_file.c_str(), tr.line, tr.tag[m], comm->me,
-                 std::max(ref_len, cur_len), extend_cut_ghost());
-        error->one(FLERR, msg);
+    if (idx[0] < 0 || idx[1] < 0 || idx[2] < 0) {
+      if (missing < 0) {
+        missing = (int)e;
+        missing_tag = idx[0] < 0 ? tr.tag[0] : (idx[1] < 0 ? tr.tag[1] : tr.tag[2]);
       }
+      continue;
+    }
     local_tri.push_back((int)e);
     for (int m = 0; m < 3; ++m) local_idx.push_back(idx[m]);
+  }
+  // collective (every rank rebuilds at the same step): the first triangle a rank cannot complete
+  int local[2] = {missing < 0 ? -1 : missing, missing < 0 ? -1 : comm->me}, total[2];
+  MPI_Allreduce(local, total, 2, MPI_INT, MPI_MAX, world);
+  if (total[0] >= 0) {
+    int tag_local = missing == total[0] ? missing_tag : -1, tag_total;
+    MPI_Allreduce(&tag_local, &tag_total, 1, MPI_INT, MPI_MAX, world);
+    const Tri &tr = tris[total[0]];
+    snprintf(msg, sizeof(msg),
+             JAMROD_STATUS_FAILED
+             "%s: triangle %d %d %d (mesh %s:%d): node %d is neither owned nor a ghost on a rank that owns "
+             "another of its nodes; the ghost cutoff must reach the longest edge (%g m at set-up, %g m requested "
+             "with margin): the bag has stretched beyond it (`communicate single cutoff C` raises it)",
+             STYLE, tr.tag[0], tr.tag[1], tr.tag[2], mesh_file.c_str(), tr.line, tag_total,
+             std::max(ref_len, cur_len), extend_cut_ghost());
+    error->all(FLERR, msg);
   }
   for (int i = 0; i < nlocal; ++i) {
     const int t = atom->tag[i];

@@ -34,8 +34,9 @@ def cylinder_files(tmp_path, n_theta=N_THETA, n_seg=N_SEG, core=None, **kw):
 
 
 def bag_fix(tmp_path, pressure=-P, level="v_ramp", extra="tip_cap free", youngs=Y, thickness=T0, poisson=NU):
-    return (f"fix bag bag membrane/bag mesh {tmp_path / 'bag.mesh'} youngs {youngs:.17g} thickness {thickness:.17g} "
-            f"poisson {poisson:.17g} pressure {pressure:.17g} level {level} {extra}\n")
+    return (f"fix bag bag membrane/bag mesh {tmp_path / 'bag.mesh'} youngs {float(youngs)!r} "
+            f"thickness {float(thickness)!r} poisson {float(poisson)!r} pressure {float(pressure)!r} "
+            f"level {level} {extra}\n")
 
 
 RAMP = ("variable T equal {ramp}\n"
@@ -205,3 +206,202 @@ def test_energy_is_rotation_invariant(tmp_path, run_deck):
     assert b[1] == pytest.approx(a[1], rel=1e-12)
     fa, fb = a[2:].reshape(4, 3), b[2:].reshape(4, 3)
     assert np.abs(fa @ Q.T - fb).max() < 1e-10 * np.abs(fa).max()
+
+
+# ---------------------------------------------------------------- tip cap on the core
+CORE_X = np.array([0.0, 0.0075, 0.015, 0.0225, 0.03])  # core nodes on the axis; the cap plane is at x = L
+P_VAC = 1000.0                                          # vacuum pressure (Pa), level 1
+
+
+def core_bag_files(tmp_path, n_seg=8):
+    core = np.column_stack([CORE_X, np.zeros(len(CORE_X)), np.zeros(len(CORE_X))])
+    return cylinder_files(tmp_path, n_seg=n_seg, core=core)
+
+
+def core_head(tmp_path, info):
+    n = len(CORE_X)
+    return (bk.head(str(tmp_path / "bag.data"), dt=DT) + bk.role_groups(info["ranges"])
+            + f"group core id <> 1 {n}\ngroup clamp id 1\ngroup free_core subtract core clamp\n")
+
+
+def test_core_carries_the_cap_pressure(tmp_path, run_deck):
+    """Vacuum (P v = 1000 Pa) on a bag whose cap rides on a straight chain of 4 Kelvin-Voigt
+    bonds (node 1 clamped). The skin nodes are held (not integrated: without beads a membrane
+    under external pressure has no stable shape), so the cap's load goes to the core and to
+    the ring of skin triangles next to the cap, which the cap stretches by the tip's
+    displacement u. At rest u = F/(k_chain + k_skin): F = P n/2 R^2 sin(2 pi/n) (the cap's
+    n-gon; its rim triangles' radial pressure cancels), k_chain = kbond/4 (bonds in series),
+    k_skin = Y t (n chord) / h for that ring (nu = 0: no lateral coupling; it is 0.04 % of
+    k_chain, the skin's share of the load). Tolerance 2 % (the brief's); the pressure force
+    [2] is -F to 1e-6 (the rim's radial parts cancel to round-off)."""
+    _, info = core_bag_files(tmp_path)
+    kbond, y_skin, t_skin = 4.0 * 3140.0, 1e3, 1e-4
+    n, h = N_THETA, L / 8
+    chord = 2.0 * R * math.sin(math.pi / n)
+    F = P_VAC * n / 2.0 * R**2 * math.sin(2.0 * math.pi / n)
+    k_chain, k_skin = kbond / 4.0, y_skin * t_skin * n * chord / h
+    text = (core_head(tmp_path, info) + RAMP.format(ramp=0.002)
+            + bag_fix(tmp_path, pressure=P_VAC, extra="core core", youngs=y_skin, thickness=t_skin, poisson=0.0)
+            + f"fix chain core chain/kelvinvoigt kbond {kbond} cbond 0.5\n"
+            + "fix nve free_core nve\nfix drag free_core viscous 2.0\n"
+            + f"variable tipx equal x[{len(CORE_X)}]\n"
+            + "thermo_style custom step ke f_bag f_bag[1] f_bag[2] v_tipx\n"
+              "thermo_modify format float %.17g norm no\nthermo 100\nrun 1500\n")
+    run = run_deck(text)
+    last = bk.thermo_table(run.log)[-1]
+    u = CORE_X[-1] - last[5]
+    assert last[1] < 1e-12, "not at rest"
+    assert last[4] == pytest.approx(-F, rel=1e-6)
+    assert u == pytest.approx(F / (k_chain + k_skin), rel=0.02)
+    assert F == pytest.approx(P_VAC * math.pi * R**2, rel=0.02)  # the 48-gon's area (0.3 % short)
+
+
+def pressure_on_nodes(bag, tags_first, pressure, level=1.0):
+    """Follower pressure -p v A n, a third per node: an independent numpy evaluation."""
+    f = np.zeros_like(bag.x)
+    a, b, c = (bag.x[bag.tri[:, k]] for k in range(3))
+    fa = -pressure * level * 0.5 * np.cross(b - a, c - a) / 3.0
+    for k in range(3):
+        np.add.at(f, bag.tri[:, k], fa)
+    return f
+
+
+def test_cap_load_moves_to_the_core_exactly(tmp_path, run_deck):
+    """run 0 at the reference (no elastic force) with vacuum and lateral point loads on the cap
+    (fix addforce, defined before the bag fix so the cap's sum sees them): the force on the
+    held tip node and the node before it are the transfer alone. Force balance: f_tip + f_prev
+    = the cap's total force; moment balance about the tip: (x_prev - x_tip) x f_prev = the
+    component of the cap's moment perpendicular to the segment (its axial part is dropped).
+    The cap's loads are recomputed here (pressure from the mesh with numpy, the point loads
+    as given); tolerance 1e-10 relative (round-off of sums of ~100 terms)."""
+    bag, info = core_bag_files(tmp_path)
+    cap = info["ranges"]["cap"]
+    one = cap[0]                     # a rim node: its lateral load has an axial moment too
+    F_all = np.array([0.0, 0.01, -0.004])
+    F_one = np.array([0.003, 0.0, 0.02])
+    text = (core_head(tmp_path, info)
+            + f"group one id {one}\n"
+            + f"fix push cap addforce {F_all[0]} {F_all[1]} {F_all[2]}\n"
+            + f"fix poke one addforce {F_one[0]} {F_one[1]} {F_one[2]}\n"
+            + bag_fix(tmp_path, pressure=P_VAC, level="1", extra="core core")
+            + DUMP.format(every=1) + "run 0\n")
+    run = run_deck(text)
+    frame = bk.last_frame(run.path("dump.bag"))["data"]
+    ntip = len(CORE_X)
+    f_tip, f_prev = frame[ntip - 1, 7:10], frame[ntip - 2, 7:10]
+    x_tip, x_prev = frame[ntip - 1, 1:4], frame[ntip - 2, 1:4]
+    fp = pressure_on_nodes(bag, bag.first_tag, P_VAC)
+    is_cap = np.array([r == "cap" for r in bag.role])
+    f_cap = fp[is_cap] + F_all
+    f_cap[list(np.flatnonzero(is_cap)).index(one - bag.first_tag)] += F_one
+    r_cap = bag.x[is_cap] - x_tip
+    F_total = f_cap.sum(axis=0)
+    M = np.cross(r_cap, f_cap).sum(axis=0)
+    t = (x_tip - x_prev) / np.linalg.norm(x_tip - x_prev)
+    M_perp = M - t * (t @ M)
+    assert np.abs(f_tip + f_prev - F_total).max() < 1e-10 * np.abs(F_total).max()
+    assert np.abs(np.cross(x_prev - x_tip, f_prev) - M_perp).max() < 1e-10 * np.abs(M).max()
+    assert abs(t @ M) > 1e-3 * np.abs(M).max(), "the loads have an axial moment to drop"
+    # the cap's own nodes keep no force (it went to the core); the base keeps none (held)
+    assert np.abs(frame[ntip:, 7:10][np.array([r != "skin" for r in bag.role])]).max() == 0.0
+
+
+# ---------------------------------------------------------------- restart
+def restart_deck(tmp_path, info, mode, start):
+    """`start`: read_data (a straight run of 400 steps writing restart.200) or a restart file
+    (its last 200 steps)."""
+    if mode == "free":
+        body = (RAMP.format(ramp=0.002) + "fix dcap cap viscous 0.005\n" + bag_fix(tmp_path)
+                + "fix nve skin nve\nfix dskin skin viscous 0.005\n")
+    else:
+        body = (RAMP.format(ramp=0.002) + bag_fix(tmp_path, extra="core core")
+                + f"fix chain core chain/kelvinvoigt kbond 2000 cbond 0.05 rest {float(CORE_X[1])!r}\n"
+                + "fix nve skin nve\nfix dskin skin viscous 0.005\nfix nvec free_core nve\n")
+    body += "fix resume all restart/verlet every 200\n"
+    if start == "data":
+        head = core_head(tmp_path, info) if mode == "core" else (
+            bk.head(str(tmp_path / "bag.data"), dt=DT) + bk.role_groups(info["ranges"]))
+        return head + body + "restart 200 restart.*\n" + DUMP.format(every=400) + THERMO.format(every=100) + "run 400\n"
+    head = ("units si\natom_style sphere\natom_modify map array sort 0 0\nboundary f f f\nnewton off\n"
+            f"communicate single vel yes\nread_restart {start}\nneighbor 0.001 bin\n"
+            f"neigh_modify delay 0 exclude type 4 4\ntimestep {DT:.17g}\n")
+    return head + body + DUMP.format(every=400) + THERMO.format(every=100) + "run 200\n"
+
+
+@pytest.mark.parametrize("mode", ["free", "core"])
+def test_restart_continues_the_run(tmp_path, run_deck, mode):
+    """Inflation (P < 0, tension: stable) of a bag with a free cap or a cap on the core, damped:
+    400 steps straight against 200 + write/read restart + 200. The restart file carries the
+    reference shapes, the cap's offsets and frame, the pressure work and the free cap's
+    velocity; fix restart/verlet the half-step velocities the drag sees. Positions agree to
+    1e-12 m, the pressure work to 1e-9 relative (positions: only the neighbour rebuild's sum
+    order differs; with no pair style nothing does)."""
+    if mode == "core":
+        _, info = core_bag_files(tmp_path, n_seg=8)
+    else:
+        _, info = cylinder_files(tmp_path, n_theta=32, n_seg=8)
+    straight = run_deck(restart_deck(tmp_path, info, mode, "data"))
+    resumed = run_deck(restart_deck(tmp_path, info, mode, str(straight.path("restart.200"))))
+    a = bk.last_frame(straight.path("dump.bag"))["data"]
+    b = bk.last_frame(resumed.path("dump.bag"))["data"]
+    assert np.abs(a[:, 1:4] - b[:, 1:4]).max() < 1e-12
+    assert np.abs(a[:, 4:7]).max() > 1e-4, "the bag moves"
+    wa, wb = bk.thermo_table(straight.log)[-1][5], bk.thermo_table(resumed.log)[-1][5]
+    assert wb == pytest.approx(wa, rel=1e-9)
+
+
+# ---------------------------------------------------------------- errors
+def error_deck(tmp_path, info, fix_line, group="bag"):
+    return (bk.head(str(tmp_path / "bag.data")) + bk.role_groups(info["ranges"]) + RAMP.format(ramp=0.01)
+            + fix_line.replace("fix bag bag", f"fix bag {group}") + "run 0\n")
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"thickness": 0.0}, "thickness must be positive (skin thickness, m), got 0"),
+    ({"youngs": -1.0}, "youngs must be positive (skin Young's modulus, Pa), got -1"),
+    ({"poisson": 0.6}, "poisson must be in [0, 0.5] (skin Poisson ratio), got 0.6"),
+])
+def test_material_errors(tmp_path, run_deck, change, message):
+    _, info = cylinder_files(tmp_path, n_theta=8, n_seg=2)
+    run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path, **change)), expect_ok=False)
+    assert run.returncode != 0 and message in run.error
+
+
+def test_mesh_errors(tmp_path, run_deck):
+    """An open mesh names its open edge; a malformed line names file:line; a cap needs a core
+    or `tip_cap free`; a mesh node outside the fix's group is named."""
+    bag, info = cylinder_files(tmp_path, n_theta=8, n_seg=2)
+    mesh = tmp_path / "bag.mesh"
+    good = mesh.read_text().splitlines()
+    tri_start = good.index("Triangles") + 1
+    # one triangle removed: its three edges are open; the first found is named
+    a, b, c = (int(v) for v in good[tri_start].split()[:3])
+    lines = [l.replace(f"triangles {len(bag.tri)}", f"triangles {len(bag.tri) - 1}") for l in good]
+    del lines[tri_start]
+    mesh.write_text("\n".join(lines) + "\n")
+    run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path)), expect_ok=False)
+    assert "caps that do not close: edge" in run.error
+    edge = run.error.split("edge ")[1].split(" ")[0]
+    assert set(int(v) for v in edge.split("-")) <= {a, b, c}
+    # malformed triangle line
+    lines = list(good)
+    lines[tri_start + 2] = "1 2 x skin"
+    mesh.write_text("\n".join(lines) + "\n")
+    run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path)), expect_ok=False)
+    assert f"bag.mesh:{tri_start + 3}: expected 'T1 T2 T3 KIND'" in run.error
+    # unknown tag
+    lines = list(good)
+    lines[tri_start + 1] = "1 2 99999 skin"
+    mesh.write_text("\n".join(lines) + "\n")
+    run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path)), expect_ok=False)
+    assert f"bag.mesh:{tri_start + 2}: triangle node 99999 is not in the Nodes section" in run.error
+    # a cap without core or tip_cap free
+    mesh.write_text("\n".join(good) + "\n")
+    run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path, extra="")), expect_ok=False)
+    assert "cap nodes but neither 'core CORE_GROUP'" in run.error
+    # a mesh node not in the group
+    run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path), group="skin"), expect_ok=False)
+    assert "is not in group skin" in run.error
+    # cap nodes integrated by the deck
+    run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path) + "fix nve bag nve\n"), expect_ok=False)
+    assert "fix nve (nve) integrates" in run.error
