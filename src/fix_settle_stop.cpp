@@ -30,7 +30,7 @@ const double INERTIA = 0.4;  // solid sphere, I = 2/5 m r^2 (LIGGGHTS' compute e
 
 FixSettleStop::FixSettleStop(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), every(0), window(0), ke_max(0.0), ratio_max(0.0), vmax(0.0), after(0.0),
-      tip_igroup(-1), tip_groupbit(0), stop_action(true), count(0), settled(false), stop_flag(false),
+      tip_igroup(-1), tip_groupbit(0), rotation_group(arg[1]), rotation_groupbit(0), stop_action(true), count(0), settled(false), stop_flag(false),
       settle_time(-1.0), run_first(-1), pair_force_step(-1) {
   char msg[512];
   bool have_vmax = false;
@@ -38,10 +38,10 @@ FixSettleStop::FixSettleStop(LAMMPS *lmp, int narg, char **arg)
     const char *key = arg[iarg];
     const bool known = !strcmp(key, "every") || !strcmp(key, "window") || !strcmp(key, "ke_max") ||
                        !strcmp(key, "ratio_max") || !strcmp(key, "vmax") || !strcmp(key, "tip") ||
-                       !strcmp(key, "after") || !strcmp(key, "action");
+                       !strcmp(key, "after") || !strcmp(key, "action") || !strcmp(key, "rotation");
     if (!known) {
       snprintf(msg, sizeof(msg),
-               "%s: unknown keyword '%s' (expected every, window, ke_max, ratio_max, vmax, tip, after, action)",
+               "%s: unknown keyword '%s' (expected every, window, ke_max, ratio_max, vmax, tip, rotation, after, action)",
                STYLE, key);
       error->all(FLERR, msg);
     }
@@ -57,6 +57,10 @@ FixSettleStop::FixSettleStop(LAMMPS *lmp, int narg, char **arg)
         error->all(FLERR, msg);
       }
       tip_groupbit = group->bitmask[tip_igroup];
+      continue;
+    }
+    if (!strcmp(key, "rotation")) {
+      rotation_group = val;
       continue;
     }
     if (!strcmp(key, "action")) {
@@ -119,6 +123,16 @@ void FixSettleStop::init() {
              "or use action note to only record the settling",
              STYLE, id, RUN_STYLE, update->integrate_style);
     error->all(FLERR, msg);
+  }
+  rotation_groupbit = 0;
+  if (rotation_group != "none") {
+    const int irot = group->find(rotation_group.c_str());
+    if (irot < 0) {
+      snprintf(msg, sizeof(msg), "%s %s: rotation group '%s' does not exist (a group ID or none)", STYLE, id,
+               rotation_group.c_str());
+      error->all(FLERR, msg);
+    }
+    rotation_groupbit = group->bitmask[irot];
   }
   if (tip_igroup >= 0 && group->count(tip_igroup) == 0) {
     snprintf(msg, sizeof(msg), "%s %s: tip group '%s' has no atoms", STYLE, id, group->names[tip_igroup]);
@@ -188,8 +202,9 @@ void FixSettleStop::measure(bool with_ratio) {
   for (int i = 0; i < nlocal; i++) {
     if (tip_groupbit && (mask[i] & tip_groupbit)) vtip_local = std::max(vtip_local, std::sqrt(jamrod::dot3(v[i], v[i])));
     if (!(mask[i] & groupbit)) continue;
-    local[0] += 0.5 * rmass[i] * (jamrod::dot3(v[i], v[i]) +
-                                  INERTIA * radius[i] * radius[i] * jamrod::dot3(omega[i], omega[i]));
+    double vv = jamrod::dot3(v[i], v[i]);
+    if (mask[i] & rotation_groupbit) vv += INERTIA * radius[i] * radius[i] * jamrod::dot3(omega[i], omega[i]);
+    local[0] += 0.5 * rmass[i] * vv;
     if (have_pair) {
       const double *p = &pair_force[3 * i];
       double rest[3];

@@ -1,12 +1,17 @@
 /* fix settle/stop: a quasi-static run stage ends when it has settled.
 
    fix ID group settle/stop every N window W [ke_max E] [ratio_max R] [vmax V tip TIPGROUP]
-                            [after T] [action stop|note]
+                            [rotation ROTGROUP|none] [after T] [action stop|note]
 
    Every N steps (at the end of the step, after the final integration) the fix measures, over
    the group's atoms (sums and maxima reduced over all ranks, so every rank decides alike):
      ke     kinetic energy  sum_i m_i |v_i|^2 / 2 + I_i |omega_i|^2 / 2,  I_i = 2/5 m_i r_i^2
-            (solid sphere, as compute erotate/sphere), J;
+            (solid sphere, as compute erotate/sphere), J; the spin term over the atoms of the group
+            that are also in ROTGROUP only (default: the fix's group; none: translation only;
+            the group is looked up at init). Why a choice: a spin that nothing damps (a bead
+            spinning about its contact normal has no twisting friction in LIGGGHTS'
+            Hertz-Mindlin; a core node's spin set by fix chain/kelvinvoigt sections) can hold
+            the energy above a bound the motion has long passed;
      ratio  unbalanced force ratio  sum_i |F_i| / sum_i (|P_i| + |F_i - P_i|), where F_i is the
             net force on atom i at the end of the step and P_i the force of the pair style and
             bonds alone (captured in this fix's post_force, before any later-defined fix adds
@@ -40,6 +45,7 @@ FixStyle(settle/stop,FixSettleStop)
 #ifndef LMP_FIX_SETTLE_STOP_H
 #define LMP_FIX_SETTLE_STOP_H
 
+#include <string>
 #include <vector>
 
 #include "fix.h"
@@ -65,6 +71,8 @@ class FixSettleStop : public Fix {
   int every, window;
   double ke_max, ratio_max, vmax, after;  // 0: criterion off (after: from t = 0)
   int tip_igroup, tip_groupbit;           // -1: no tip group
+  std::string rotation_group;             // atoms whose spin counts in ke ("none": no atom)
+  int rotation_groupbit;
   bool stop_action;
 
   int count;            // consecutive passing checks

@@ -218,6 +218,31 @@ def test_free_fall_ratio_is_one(run_deck):
     assert column(table, "f_settle[4]").iloc[0] == -1.0  # not measured at the set-up
 
 
+def test_rotation_group_selects_the_spin_energy(run_deck, tmp_path):
+    """Two spinning beads without forces: the energy is (1/2) m |v|^2 + (1/2) (2/5) m r^2 |omega|^2
+    summed over the rotation group's spins only (closed form; round-off)."""
+    m = RHO * 4.0 / 3.0 * math.pi * R**3
+    spin = 0.5 * 0.4 * m * R**2 * 3.0**2
+    data = tmp_path / "spinning.data"
+    data.write_text(f"two beads\n\n2 atoms\n1 atom types\n-1 1 xlo xhi\n-1 1 ylo yhi\n-1 1 zlo zhi\n\n"
+                    f"Atoms\n\n1 1 {2 * R} {RHO} -0.5 0 0\n2 1 {2 * R} {RHO} 0.5 0 0\n\n"
+                    f"Velocities\n\n1 0.2 0 0 0 0 3\n2 0 0 0 0 0 3\n")
+
+    def energy(rotation):
+        deck = ("units si\natom_style sphere\natom_modify map array\nboundary f f f\nnewton off\n"
+                f"communicate single vel yes\nread_data {data}\nneighbor 0.002 bin\n" + materials(KN)
+                + "group second id 2\n"
+                + f"fix settle all settle/stop every 10 window 5 ke_max 1e-30 {rotation} action note\n"
+                + "fix integ all nve/sphere\ntimestep 1e-5\n"
+                + "thermo_style custom step f_settle[3]\nthermo_modify format float %.17g\nthermo 10\nrun 20\n")
+        return column(read_log(run_deck(deck).log_path)[-1], "f_settle[3]").iloc[-1]
+
+    trans = 0.5 * m * 0.2**2
+    assert energy("") == pytest.approx(trans + 2 * spin, rel=1e-12)
+    assert energy("rotation second") == pytest.approx(trans + spin, rel=1e-12)
+    assert energy("rotation none") == pytest.approx(trans, rel=1e-12)
+
+
 @pytest.mark.mpi
 def test_one_and_two_ranks_settle_at_the_same_step(run_deck):
     """The column split across 2 ranks (4 beads each, a contact across the boundary) settles
@@ -243,6 +268,7 @@ def test_one_and_two_ranks_settle_at_the_same_step(run_deck):
     ("every 10 window 5 vmax 1", "run_style verlet/settle", "vmax needs 'tip TIPGROUP'"),
     ("every 10 window 5 vmax 1 tip nowhere", "run_style verlet/settle", "tip group 'nowhere' does not exist"),
     ("every 10 window 5 ke_max 1 action halt", "run_style verlet/settle", "action must be stop or note, got 'halt'"),
+    ("every 10 window 5 ke_max 1 rotation spinners", "run_style verlet/settle", "rotation group 'spinners' does not"),
     ("every 10 window 5 ke_max 1", "run_style verlet/settle extra", "run_style verlet/settle takes no arguments"),
 ])
 def test_errors_name_the_culprit(run_deck, settle, run_style, message):
@@ -270,7 +296,7 @@ def test_rendered_deck_defines_the_fix_before_every_force_fix():
     lines = deck.splitlines()
     fix_at = next(i for i, line in enumerate(lines) if line.startswith("fix settle "))
     assert lines[fix_at] == ("fix settle free settle/stop every ${settle_every} window ${settle_window} "
-                             "ke_max ${settle_ke_max} vmax ${settle_tip_speed_max} tip tip after ${settle_after} "
+                             "ke_max ${settle_ke_max} rotation none vmax ${settle_tip_speed_max} tip tip after ${settle_after} "
                              "action stop")
     assert "variable settle_after index 2 " in deck
     force_fixes = [i for i, line in enumerate(lines)
@@ -279,6 +305,8 @@ def test_rendered_deck_defines_the_fix_before_every_force_fix():
     assert deck.count("run_style verlet/settle") == 1
     _, noted = _render("3d_membrane_jammed", settle_ratio_max=1e-3, settle_action="note")
     assert "ratio_max ${settle_ratio_max}" in noted and "action note" in noted and "run_style" not in noted
+    _, spun = _render("3d_membrane_jammed", settle_ke_max=1e-6, settle_ke_rotation=True)
+    assert "ke_max ${settle_ke_max} rotation free_sleeve after" in spun  # the beads' spin, not the core's
     _, off = _render("3d_membrane_jammed")
     assert "settle" not in off
 

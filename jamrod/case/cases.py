@@ -182,6 +182,8 @@ SCHEMA: dict[str, Key] = {
     # settle criterion (fix settle/stop, docs/runs.md "Stopping when settled"): on when any bound is > 0
     "settle_ke_max": Key("float", "J", "settled (with the other bounds given) when the free particles' kinetic energy (translational + "
                          "rotational) is at most this; 0 = not a criterion", min=0),
+    "settle_ke_rotation": Key("bool", "-", "settle_ke_max's energy includes the beads' spin (false: translation only; a "
+                              "bead's spin about its contact normal is undamped, no twisting friction)"),
     "settle_ratio_max": Key("float", "-", "settled (with the other bounds given) when the unbalanced force ratio sum |F_i| / sum (|P_i| + |F_i - P_i|) "
                             "(F net force, P the pair style's) is at most this; 0 = not a criterion", min=0, max=1),
     "settle_tip_speed_max": Key("float", "m/s", "settled (with the other bounds given) when the tip node's speed is at most this; 0 = not a criterion",
