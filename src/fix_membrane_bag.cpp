@@ -194,7 +194,9 @@ FixMembraneBag::FixMembraneBag(LAMMPS *lmp, int narg, char **arg)
   extlist[0] = extlist[1] = extlist[2] = extlist[3] = 1;
   extlist[4] = extlist[5] = extlist[6] = 0;
   restart_global = 1;
-  time_integrate = cap_mode == CAP_FREE ? 1 : 0;
+  // The free cap is integrated here, but the flag stays 0: LIGGGHTS would count the skin nodes of
+  // GROUP as integrated twice; check_integrators() refuses other integrators on cap and base nodes.
+  time_integrate = 0;
 }
 
 FixMembraneBag::~FixMembraneBag() { delete zones; }
@@ -655,8 +657,9 @@ void FixMembraneBag::build_local() {
     snprintf(msg, sizeof(msg),
              JAMROD_STATUS_FAILED
              "%s: triangle %d %d %d (mesh %s:%d): node %d is neither owned nor a ghost on a rank that owns "
-             "another of its nodes; the ghost cutoff must reach the longest edge (%g m at set-up, %g m requested "
-             "with margin): the bag has stretched beyond it (`communicate single cutoff C` raises it)",
+             "another of its nodes: it left the box (lost), or the triangle stretched beyond the ghost cutoff, "
+             "which must reach the longest edge (%g m at set-up, %g m requested with margin; `communicate single "
+             "cutoff C` raises it)",
              STYLE, tr.tag[0], tr.tag[1], tr.tag[2], mesh_file.c_str(), tr.line, tag_total,
              std::max(ref_len, cur_len), extend_cut_ghost());
     error->all(FLERR, msg);

@@ -46,7 +46,7 @@ def _orient_out(x: np.ndarray, tri: np.ndarray, centre) -> np.ndarray:
 
 
 def cylinder(radius: float, length: float, n_theta: int, n_seg: int, x0: float = 0.0,
-             cap: str = "cap") -> Bag:
+             cap: str = "cap", base: str = "base", septum_ring: int | None = None) -> Bag:
     """Closed cylinder along +x from x0 to x0 + length, flat end discs.
 
     Rings k = 0..n_seg of n_theta nodes at x0 + k length/n_seg; ring 0 and the base disc's
@@ -66,10 +66,14 @@ def cylinder(radius: float, length: float, n_theta: int, n_seg: int, x0: float =
 
     for k in range(1, n_seg):
         add_ring(k, "skin")
-    add_ring(0, "base")
+    septum_centre = len(pts)
+    if septum_ring is not None:
+        pts.append((x0 + septum_ring * length / n_seg, 0.0, 0.0))
+        role.append("skin")
+    add_ring(0, base)
     base_centre = len(pts)
     pts.append((x0, 0.0, 0.0))
-    role.append("base")
+    role.append(base)
     add_ring(n_seg, cap)
     tip_centre = len(pts)
     pts.append((x0 + length, 0.0, 0.0))
@@ -87,7 +91,14 @@ def cylinder(radius: float, length: float, n_theta: int, n_seg: int, x0: float =
         tris.append((tip_centre, ring_index[n_seg] + j, ring_index[n_seg] + j1))
     x = np.array(pts, dtype=float)
     tri = _orient_out(x, np.array(tris, dtype=int), (x0 + 0.5 * length, 0.0, 0.0))
-    return Bag(x=x, role=role, tri=tri, kind=["skin"] * len(tri))
+    kind = ["skin"] * len(tri)
+    if septum_ring is not None:
+        sep = np.array([(septum_centre, ring_index[septum_ring] + j, ring_index[septum_ring] + (j + 1) % n_theta)
+                        for j in range(n_theta)], dtype=int)
+        sep = _orient_out(x, sep, (x0 + septum_ring * length / n_seg - 1.0, 0.0, 0.0))  # normals +x
+        tri = np.vstack([tri, sep])
+        kind += ["septum"] * len(sep)
+    return Bag(x=x, role=role, tri=tri, kind=kind)
 
 
 def tetrahedron(size: float = 0.01) -> Bag:

@@ -405,3 +405,62 @@ def test_mesh_errors(tmp_path, run_deck):
     # cap nodes integrated by the deck
     run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path) + "fix nve bag nve\n"), expect_ok=False)
     assert "fix nve (nve) integrates" in run.error
+
+
+@pytest.mark.parametrize("tag", ["static", "dynamic"])
+def test_septum_between_two_chambers(tmp_path, run_deck, tag):
+    """A septum disc at x = L/2 (normals +x) splits the bag: the chamber x < L/2 (a region) at
+    level 1, the other at the default 0. run 0 at the reference (no elastic force), every node
+    skin (none held): the septum takes P (v_out - v_in) A n = -P A x; its centre node, in
+    septum triangles only, a third of that: -P A_n-gon/3 along x. The chamber at level 0 takes
+    no pressure (its skin nodes off the septum's rim have no force), and the bag as a whole
+    none (each chamber is closed). Tolerances 1e-12 of the septum's force (round-off of the
+    reference strain, ~1e-16)."""
+    n_seg = 4
+    bag = bk.cylinder(R, L, 16, n_seg, cap="skin", base="skin", septum_ring=n_seg // 2)
+    info = bk.write_bag(tmp_path, bag, RHO, T0, D_NODE)
+    region = f"region vac block -1 {L / 2!r} -1 1 -1 1 units box\n"
+    text = (bk.head(str(tmp_path / "bag.data")) + region
+            + bag_fix(tmp_path, pressure=P_VAC, level="0", extra=f"region vac level 1 tag {tag}")
+            + DUMP.format(every=1) + "run 0\n")
+    run = run_deck(text)
+    f = bk.last_frame(run.path("dump.bag"))["data"][:, 7:10]
+    area = 16 / 2.0 * R**2 * math.sin(2.0 * math.pi / 16)
+    centre = [i for i, k in enumerate(bag.kind) if k == "septum"]
+    c = int(np.bincount(bag.tri[centre].ravel()).argmax())  # the fan's centre: in every septum triangle
+    scale = P_VAC * area
+    assert np.abs(f[c] - [-scale / 3.0, 0.0, 0.0]).max() < 1e-12 * scale
+    assert np.abs(f.sum(axis=0)).max() < 1e-12 * scale
+    far = [i for i in range(len(bag.x)) if bag.x[i, 0] > L / 2 + 1e-9]
+    assert np.abs(f[far]).max() < 1e-12 * scale  # elastic round-off of the reference only
+    near = [i for i in range(len(bag.x)) if bag.x[i, 0] < L / 2 - 1e-9]
+    assert np.abs(f[near]).max() > 1e-3 * scale
+
+
+def test_bead_push_on_the_cap(tmp_path, run_deck):
+    """A bead (pair gran hooke/stiffness, type 2) pressed by a constant force F_b (fix addforce)
+    onto the free cap of an inflated bag; everything damped to rest. The cap's contact output
+    [1] (-t . the pair force on the cap, t = +x) equals F_b at rest: the bead's force balance
+    (the drag vanishes with the velocity). The inflation keeps the skin in tension (axial
+    N 2 pi R = P pi R^2 = 0.31 N against F_b = 0.01 N). Tolerance 1e-6 relative (residual
+    drag of the settling run: the kinetic energy is checked to be < 1e-20 J)."""
+    from deckkit import materials
+
+    _, info = cylinder_files(tmp_path, n_theta=32, n_seg=8)
+    rb, fb = 0.002, 0.01
+    xb = L + 0.5 * D_NODE + rb
+    text = (bk.head(str(tmp_path / "bag.data"), dt=DT) + bk.role_groups(info["ranges"])
+            + materials(kn=100.0, gamman=0.0, ntypes=4)
+            + f"create_atoms 2 single {xb!r} 0 0 units box\ngroup bead type 2\n"
+            # LIGGGHTS' granular properties need a type-1 atom: a held one in a corner, out of reach
+            + "create_atoms 1 single -0.008 -0.018 -0.018 units box\ngroup dummy type 1\n"
+            + f"set group dummy diameter {D_NODE!r}\nset group dummy density 1000\n"
+            + f"set group bead diameter {2 * rb!r}\nset group bead density 1000\n"
+            + RAMP.format(ramp=0.005) + "fix dcap cap viscous 0.01\n" + bag_fix(tmp_path)
+            + "fix nve skin nve\nfix dskin skin viscous 0.01\n"
+            + f"fix push bead addforce {-fb!r} 0 0\nfix nveb bead nve/sphere\nfix db bead viscous 0.05\n"
+            + THERMO.format(every=500) + "run 5000\n")
+    run = run_deck(text)
+    last = bk.thermo_table(run.log)[-1]
+    assert last[1] < 1e-20
+    assert last[3] == pytest.approx(fb, rel=1e-6)
