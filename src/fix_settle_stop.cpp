@@ -31,7 +31,7 @@ const double INERTIA = 0.4;  // solid sphere, I = 2/5 m r^2 (LIGGGHTS' compute e
 FixSettleStop::FixSettleStop(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), every(0), window(0), ke_max(0.0), ratio_max(0.0), vmax(0.0), after(0.0),
       tip_igroup(-1), tip_groupbit(0), rotation_group(arg[1]), rotation_groupbit(0), stop_action(true), count(0), settled(false), stop_flag(false),
-      settle_time(-1.0), run_first(-1), pair_force_step(-1) {
+      settle_time(-1.0), run_first(-1), pair_force_step(-1), restored_count(-1) {
   char msg[512];
   bool have_vmax = false;
   for (int iarg = 3; iarg < narg; iarg += 2) {
@@ -106,6 +106,7 @@ FixSettleStop::FixSettleStop(LAMMPS *lmp, int narg, char **arg)
   size_vector = 5;
   global_freq = every;
   extvector = 0;
+  restart_global = 1;
   reset();
 }
 
@@ -169,7 +170,24 @@ void FixSettleStop::reset() {
 // A run's set-up: unsettled again; the quantities at the run's first step, not counted.
 void FixSettleStop::setup(int) {
   reset();
+  if (restored_count >= 0) count = restored_count;
+  restored_count = -1;
   measure(false);
+}
+
+// The checks passed in a row so far (0 once settled: a resumed run counts afresh).
+void FixSettleStop::write_restart(FILE *fp) {
+  if (comm->me != 0) return;
+  const double value = settled ? 0.0 : (double)count;
+  const int size = sizeof(double);
+  fwrite(&size, sizeof(int), 1, fp);
+  fwrite(&value, sizeof(double), 1, fp);
+}
+
+void FixSettleStop::restart(char *buf) {
+  double value;
+  memcpy(&value, buf, sizeof(double));
+  restored_count = (int)value;
 }
 
 // At check steps: the force so far, that of the pair style and bonds (see the header).

@@ -31,7 +31,11 @@
 
    Each run starts unsettled (the count, the flag and the settling time are reset at the
    run's set-up, and at a run's first check when the set-up was skipped by `run ... pre no`;
-   with `run N every M` each chunk is a run). The fix keeps nothing in restart files.
+   with `run N every M` each chunk is a run). A restart file carries the count of passing
+   checks in a row, unless the run had settled when it was written: the first run after
+   read_restart (the fix defined again with the same ID) goes on counting, so a run resumed
+   from a periodic restart file settles at the uninterrupted run's step, and one resumed from
+   a file written after it settled starts counting afresh.
 
    Global vector: [1] settled 0/1, [2] time of settling (s; -1 before), [3] last ke (J),
    [4] last ratio (-1 before its first measurement), [5] last tip speed (m/s; -1 without vmax).
@@ -61,6 +65,8 @@ class FixSettleStop : public Fix {
   void post_force(int);
   void end_of_step();
   double compute_vector(int);
+  void write_restart(FILE *);
+  void restart(char *);
 
   // For run_style verlet/settle: true once the run has settled with action stop.
   bool stop_requested() const { return stop_flag; }
@@ -83,6 +89,7 @@ class FixSettleStop : public Fix {
 
   std::vector<double> pair_force;  // P_i of the owned atoms at a check step (3 per atom)
   bigint pair_force_step;
+  int restored_count;   // count read from a restart file for the next set-up; -1: none
 
   void reset();
   void measure(bool with_ratio);

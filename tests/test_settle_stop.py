@@ -141,6 +141,25 @@ def test_resumed_from_the_settled_state(run_deck, tmp_path):
     assert step2 == step + WINDOW * EVERY
 
 
+def test_resumed_inside_the_window_settles_at_the_same_step(run_deck):
+    """Resumed from the periodic restart file of step 46000, inside the window that ends at the
+    settling step (45300 .. 47750), the run settles at the uninterrupted run's step (exact):
+    the restart file carries the count of passing checks, fix restart/verlet the trajectory.
+    Counting afresh settles at 46000 + 2500 = 48500 (measured with the fix under another ID)."""
+    deck = oscillator_deck(f"every {EVERY} window {WINDOW} ke_max {KE_MAX}")
+    deck = deck.replace("fix integrate all nve/sphere\n",
+                        "fix integrate all nve/sphere\nfix resume all restart/verlet every 1000\n")
+    deck = deck.replace("run 100000\n", "restart 1000 restart.*\nrun 100000\n")
+    first = run_deck(deck)
+    (step, time), = settled_lines(first.log)
+    assert 46000 - (WINDOW - 1) * EVERY < step - (WINDOW - 1) * EVERY < 46000 < step
+    resumed = (f"units si\natom_style sphere\natom_modify map array sort 0 0\nnewton off\n"
+               f"communicate single vel yes\nread_restart {first.path('restart.46000')}\nneighbor 0.002 bin\n"
+               + deck[deck.index("fix settle"):deck.index("restart 1000")] + "run 100000 upto\n")
+    second = run_deck(resumed)
+    assert settled_lines(second.log) == [(step, time)]
+
+
 # ---------------------------------------------------------------- bead column
 # N beads stacked on a ground plane under gravity, contacts a pure spring (no pair damping),
 # a drag on every bead: the only pair force is kn delta, so the ratio can be recomputed.
