@@ -223,7 +223,7 @@ void FixMembraneBag::read_mesh() {
   int nnodes = -1, ntris = -1, section = 0;  // 0 header, 1 Nodes, 2 Triangles
   int line_no = 0;
   std::string raw;
-  std::vector<int> tags, roles, node_line;
+  std::vector<int> tags, roles, lines;
   while (std::getline(in, raw)) {
     ++line_no;
     const size_t hash = raw.find('#');
@@ -268,7 +268,7 @@ void FixMembraneBag::read_mesh() {
       }
       tags.push_back(tag);
       roles.push_back(w[1] == "skin" ? SKIN : (w[1] == "base" ? BASE : CAP));
-      node_line.push_back(line_no);
+      lines.push_back(line_no);
     } else {
       Tri tr;
       if (w.size() != 4 || !parse_int(w[0], tr.tag[0]) || !parse_int(w[1], tr.tag[1]) ||
@@ -300,13 +300,15 @@ void FixMembraneBag::read_mesh() {
   std::sort(order.begin(), order.end(), [&](int a, int b) { return tags[a] < tags[b]; });
   node_tag.resize(tags.size());
   node_role.resize(tags.size());
+  node_line.resize(tags.size());
   for (size_t k = 0; k < order.size(); ++k) {
     node_tag[k] = tags[order[k]];
     node_role[k] = roles[order[k]];
+    node_line[k] = lines[order[k]];
     if (k > 0 && node_tag[k] == node_tag[k - 1]) {
-      snprintf(what, sizeof(what), "node %d is listed twice (line %d and line %d)", node_tag[k],
-               node_line[order[k - 1]], node_line[order[k]]);
-      mesh_error(node_line[order[k]], what);
+      snprintf(what, sizeof(what), "node %d is listed twice (line %d and line %d)", node_tag[k], node_line[k - 1],
+               node_line[k]);
+      mesh_error(node_line[k], what);
     }
   }
   const int maxtag = node_tag.back();
@@ -445,8 +447,8 @@ void FixMembraneBag::gather_reference(std::vector<double> &pos, bool need_tip) {
   MPI_Allreduce(&local[0], &total[0], 1, MPI_INT, MPI_SUM, world);
   MPI_Allreduce(&local[1], &total[1], 2, MPI_INT, MPI_MAX, world);
   if (total[2]) {
-    snprintf(msg, sizeof(msg), "%s: mesh %s node %d is not in group %s", STYLE, mesh_file.c_str(), total[2],
-             group->names[igroup]);
+    snprintf(msg, sizeof(msg), "%s: mesh %s:%d: node %d is not in group %s", STYLE, mesh_file.c_str(),
+             node_line[node_of_tag[total[2]]], total[2], group->names[igroup]);
     error->all(FLERR, msg);
   }
   if (total[0]) {

@@ -125,6 +125,7 @@ class FixMembraneBag : public Fix {
 
   std::vector<int> node_tag;       // mesh nodes, ascending tags
   std::vector<int> node_role;      // per node
+  std::vector<int> node_line;      // per node: its line in the mesh file
   std::vector<int> node_of_tag;    // tag -> node index, -1 outside the mesh
   std::vector<int> cap_of_tag;     // tag -> cap index, -1 for other nodes
   std::vector<Tri> tris;

@@ -50,9 +50,10 @@ THERMO = ("thermo_style custom step ke f_bag f_bag[1] f_bag[2] f_bag[3] f_bag[4]
           "thermo {every}\n")
 
 
-def inflation_deck(tmp_path, info, steps, ramp, damping, dump_every=None, processors=""):
+def inflation_deck(tmp_path, info, steps, ramp, damping, dump_every=None, processors="", neighbor=0.001):
     damp = (f"fix dcap cap viscous {damping}\n" if damping else "")  # before the bag fix: it sums the cap's forces
-    text = (bk.head(str(tmp_path / "bag.data"), dt=DT, processors=processors) + bk.role_groups(info["ranges"])
+    text = (bk.head(str(tmp_path / "bag.data"), dt=DT, processors=processors, neighbor=neighbor)
+            + bk.role_groups(info["ranges"])
             + RAMP.format(ramp=ramp) + damp + bag_fix(tmp_path) + "fix nve skin nve\n"
             + (f"fix dskin skin viscous {damping}\n" if damping else "")
             + THERMO.format(every=steps // 10) + DUMP.format(every=dump_every or steps) + f"run {steps}\n")
@@ -83,7 +84,7 @@ def test_inflated_cylinder_follows_laplace(tmp_path, run_deck):
     ref = bag.x
     mid = [i for i in range(len(ref)) if bag.role[i] == "skin" and L / 3 <= ref[i, 0] <= 2 * L / 3]
     r_now = np.mean(np.hypot(xyz[mid, 1], xyz[mid, 2]))
-    # axial strain: two rings in the middle, their spacing now and at the reference
+    # axial strain: two rings in the middle, their current and reference spacing
     k1, k2 = 6, 10
     ring = lambda k: [i for i in range(len(ref)) if abs(ref[i, 0] - k * L / N_SEG) < 1e-12]
     dx_now = np.mean(xyz[ring(k2), 0]) - np.mean(xyz[ring(k1), 0])
@@ -118,12 +119,15 @@ def test_energy_balance_of_undamped_inflation(tmp_path, run_deck):
 def test_one_and_two_ranks_agree(tmp_path, run_deck):
     """processors 2 1 1 cuts the cylinder at x = L/2, through a ring of triangles: node
     positions after 300 steps agree with one rank's to 1e-10 m (only the order of floating-point
-    sums differs: the cap's summed force)."""
+    sums may differ: the cap's summed force). A 20 um neighbour skin makes the run re-neighbour
+    (and exchange atoms, and rebuild the fix's triangle lists) many times."""
     _, info = cylinder_files(tmp_path, n_theta=32, n_seg=8)
     runs = []
     for np_, procs in ((1, ""), (2, "processors 2 1 1")):
         runs.append(run_deck(inflation_deck(tmp_path, info, steps=300, ramp=0.002, damping=0.005,
-                                            processors=procs), np=np_))
+                                            processors=procs, neighbor=2e-5), np=np_))
+    builds = int(runs[1].log.split("Neighbor list builds = ")[1].split()[0])
+    assert builds >= 10
     a = bk.last_frame(runs[0].path("dump.bag"))["data"]
     b = bk.last_frame(runs[1].path("dump.bag"))["data"]
     assert np.array_equal(a[:, 0], b[:, 0])
@@ -368,8 +372,9 @@ def test_material_errors(tmp_path, run_deck, change, message):
 
 
 def test_mesh_errors(tmp_path, run_deck):
-    """An open mesh names its open edge; a malformed line names file:line; a cap needs a core
-    or `tip_cap free`; a mesh node outside the fix's group is named."""
+    """An open mesh names its open edge; a malformed line, an unknown node and a repeated
+    triangle name file:line; a cap needs a core or `tip_cap free`; a mesh node outside the fix's
+    group is named with its line; an integrator on cap or base nodes is refused."""
     bag, info = cylinder_files(tmp_path, n_theta=8, n_seg=2)
     mesh = tmp_path / "bag.mesh"
     good = mesh.read_text().splitlines()
@@ -395,13 +400,20 @@ def test_mesh_errors(tmp_path, run_deck):
     mesh.write_text("\n".join(lines) + "\n")
     run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path)), expect_ok=False)
     assert f"bag.mesh:{tri_start + 2}: triangle node 99999 is not in the Nodes section" in run.error
+    # a triangle repeated (its nodes in another order)
+    lines = list(good)
+    a, b, c, kind = good[tri_start].split()
+    lines[tri_start + 4] = f"{b} {c} {a} {kind}"
+    mesh.write_text("\n".join(lines) + "\n")
+    run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path)), expect_ok=False)
+    assert f"bag.mesh:{tri_start + 5}: triangle {b} {c} {a} repeats the triangle of line {tri_start + 1}" in run.error
     # a cap without core or tip_cap free
     mesh.write_text("\n".join(good) + "\n")
     run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path, extra="")), expect_ok=False)
     assert "cap nodes but neither 'core CORE_GROUP'" in run.error
     # a mesh node not in the group
     run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path), group="skin"), expect_ok=False)
-    assert "is not in group skin" in run.error
+    assert ": node " in run.error and "is not in group skin" in run.error and "bag.mesh:" in run.error
     # cap nodes integrated by the deck
     run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path) + "fix nve bag nve\n"), expect_ok=False)
     assert "fix nve (nve) integrates" in run.error
