@@ -16,7 +16,7 @@ APT_PACKAGES := liggghts libliggghts-dev libopenmpi-dev openmpi-bin
 SOURCES := $(wildcard src/*.cpp)
 HEADERS := $(wildcard src/*.h)
 
-.PHONY: setup apt venv build decks run-case sweep test bench bench-tradeoff clean
+.PHONY: setup apt venv build decks run-case sweep test bench bench-peer-deps bench-tradeoff clean
 
 setup: apt venv
 
@@ -55,8 +55,18 @@ sweep: setup build
 test: setup build
 	$(PY) -m pytest -q
 
-bench: setup build
+bench: setup build bench-peer-deps
 	$(PY) bench/run_all.py
+
+# LAMMPS for bench/bench_lammps_peer.py only, in its own venv (its MPICH mpiexec stays off .venv's PATH).
+PEER_VENV := .venv-peer
+LAMMPS_WHEEL ?= lammps[mpi]==2025.7.22.4.0
+$(PEER_VENV)/.installed:
+	python3 -m venv $(PEER_VENV)
+	$(PEER_VENV)/bin/python -m pip install -q '$(LAMMPS_WHEEL)'
+	touch $@
+
+bench-peer-deps: $(PEER_VENV)/.installed
 
 bench-tradeoff: setup build
 	$(PY) bench/tradeoff.py
