@@ -31,7 +31,7 @@ const double INERTIA = 0.4;  // solid sphere, I = 2/5 m r^2 (LIGGGHTS' compute e
 FixSettleStop::FixSettleStop(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), every(0), window(0), ke_max(0.0), ratio_max(0.0), vmax(0.0), after(0.0),
       tip_igroup(-1), tip_groupbit(0), rotation_group(arg[1]), rotation_groupbit(0), stop_action(true), count(0), settled(false), stop_flag(false),
-      settle_time(-1.0), run_first(-1), pair_force_step(-1), restored_count(-1) {
+      settle_time(-1.0), run_first(-1), pair_force_step(-1), restored_count(-1), measure_pending(false) {
   char msg[512];
   bool have_vmax = false;
   for (int iarg = 3; iarg < narg; iarg += 2) {
@@ -167,12 +167,15 @@ void FixSettleStop::reset() {
   last[4] = -1.0;
 }
 
-// A run's set-up: unsettled again; the quantities at the run's first step, not counted.
+// A run's set-up: unsettled again. The quantities at the run's first step (not counted) are
+// measured when first asked for, by the set-up's thermo output (every rank evaluates thermo
+// keywords, so the reduction is collective): after every fix's set-up, fix restart/verlet's
+// restoring of the velocities included.
 void FixSettleStop::setup(int) {
   reset();
   if (restored_count >= 0) count = restored_count;
   restored_count = -1;
-  measure(false);
+  measure_pending = true;
 }
 
 // The checks passed in a row so far (0 once settled: a resumed run counts afresh).
@@ -204,6 +207,7 @@ void FixSettleStop::post_force(int) {
 void FixSettleStop::end_of_step() {
   if (update->ntimestep % every) return;
   if (update->firststep != run_first) reset();  // a run whose set-up was skipped (run ... pre no)
+  measure_pending = false;
   measure(ratio_max > 0.0);
   check();
 }
@@ -279,4 +283,10 @@ void FixSettleStop::check() {
   if (logfile) fputs(line, logfile);
 }
 
-double FixSettleStop::compute_vector(int n) { return last[n]; }
+double FixSettleStop::compute_vector(int n) {
+  if (measure_pending) {
+    measure_pending = false;
+    measure(false);
+  }
+  return last[n];
+}

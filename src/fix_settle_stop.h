@@ -90,6 +90,7 @@ class FixSettleStop : public Fix {
   std::vector<double> pair_force;  // P_i of the owned atoms at a check step (3 per atom)
   bigint pair_force_step;
   int restored_count;   // count read from a restart file for the next set-up; -1: none
+  bool measure_pending; // the set-up's quantities are measured at the first compute_vector
 
   void reset();
   void measure(bool with_ratio);

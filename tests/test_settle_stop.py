@@ -158,6 +158,12 @@ def test_resumed_inside_the_window_settles_at_the_same_step(run_deck):
                + deck[deck.index("fix settle"):deck.index("restart 1000")] + "run 100000 upto\n")
     second = run_deck(resumed)
     assert settled_lines(second.log) == [(step, time)]
+    # the set-up's energy is that of the restored v(S), not of the half-step velocities fix
+    # restart/verlet puts on the atoms for the set-up's force (they differ by ~1e-3 here)
+    start = read_log(second.log_path)[-1].iloc[0]
+    assert int(start["Step"]) == 46000
+    assert column(start.to_frame().T, "f_settle[3]").iloc[0] == pytest.approx(
+        start["KinEng"] + column(start.to_frame().T, "c_erot").iloc[0], rel=1e-12)
 
 
 # ---------------------------------------------------------------- bead column
