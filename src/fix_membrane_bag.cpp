@@ -591,16 +591,24 @@ void FixMembraneBag::check_integrators() {
   for (int f = 0; f < modify->nfix; ++f) {
     Fix *other = modify->fix[f];
     if (other == this || !other->time_integrate) continue;
-    int local[2] = {0, 0}, total[2];
+    int local[3] = {0, 0, 0}, total[3];
     for (int i = 0; i < atom->nlocal; ++i) {
       if (!(atom->mask[i] & other->groupbit)) continue;
       const int t = atom->tag[i];
       const int k = (t < (int)node_of_tag.size()) ? node_of_tag[t] : -1;
       if (k < 0) continue;
-      if (node_role[k] == CAP) ++local[0];
-      if (node_role[k] == BASE) ++local[1];
+      ++local[node_role[k]];
     }
-    MPI_Allreduce(local, total, 2, MPI_INT, MPI_SUM, world);
+    MPI_Allreduce(local, total, 3, MPI_INT, MPI_SUM, world);
+    // a rolling skin node would turn the beads' friction into its own spin
+    if (total[SKIN] && strcmp(other->style, "nve/sphere") == 0 && comm->me == 0) {
+      snprintf(msg, sizeof(msg),
+               "%s: fix %s (nve/sphere) spins %d skin nodes: the beads' friction on the skin turns them; "
+               "integrate the skin with fix nve (translation only)", STYLE, other->id, total[SKIN]);
+      error->warning(FLERR, msg);
+    }
+    total[0] = total[CAP];
+    total[1] = total[BASE];
     if (total[0] || total[1]) {
       snprintf(msg, sizeof(msg),
                "%s: fix %s (%s) integrates %d cap and %d base nodes of mesh %s: this fix moves the cap and holds "
@@ -795,7 +803,9 @@ void FixMembraneBag::setup(int vflag) {
     pg = power_restart;  // full-step velocities of the restart's step (the set-up may see half-step ones)
     have_power_restart = false;
   }
+  // the trapezoid's first half step, left open (pend) until the next step closes it: a run 0 adds nothing
   if (comm->me == 0) work_committed += 0.5 * update->dt * pg;
+  pend_local = comm->me == 0 ? 0.5 * update->dt * pg : 0.0;
   power_local = p;
   out_summed = 0;
 }

@@ -57,7 +57,7 @@
          beads' push, positive toward the base) (N)
      [2] t . (pressure force on the cap) (N; about -P v pi R^2 for a cap of radius R)
      [3] pressure work so far, trapezoid rule on sum f_p . v at full steps (J)
-     [4] number of skin triangles (at least one skin node)
+     [4] number of elastic triangles (KIND skin with a skin node, or KIND septum)
      [5] mean hoop Cauchy stress sigma_theta (Pa) and [6] mean axial sigma_x (Pa) over the skin
          triangles whose centroid lies in the middle third of the reference x-range of the
          nodes: sigma = F S F^T / (J lambda3), S = lambda tr(E) I + 2 mu E, J = A / A0,

@@ -135,6 +135,23 @@ def test_one_and_two_ranks_agree(tmp_path, run_deck):
     assert np.abs(a[:, 4:7]).max() > 1e-3, "the bag moves"
 
 
+def test_cap_on_the_core_one_and_two_ranks_agree(tmp_path, run_deck):
+    """The cap on the core, inflating (the restart test's deck, 300 steps): processors 1 2 1
+    splits along y, so the cap's nodes lie on both ranks and the tip node on one: positions
+    agree with one rank's to 1e-10 m."""
+    _, info = core_bag_files(tmp_path)
+    runs = []
+    for np_, procs in ((1, ""), (2, "processors 1 2 1")):
+        text = restart_deck(tmp_path, info, "core", "data", processors=procs).replace("run 400", "run 300")
+        text = text.replace("dump d all custom 400", "dump d all custom 300")
+        runs.append(run_deck(text, np=np_))
+    assert "1 by 2 by 1" in runs[1].log
+    a = bk.last_frame(runs[0].path("dump.bag"))["data"]
+    b = bk.last_frame(runs[1].path("dump.bag"))["data"]
+    assert np.abs(a[:, 1:4] - b[:, 1:4]).max() < 1e-10
+    assert np.abs(a[:5, 4:7]).max() > 1e-4, "the core moves"
+
+
 def fd_deck(tmp_path, info, states, extra_fix=""):
     """run 0 for each state (list of (n, 3) positions of the bag's nodes): the first sets the
     reference (the fix's first init). Thermo rows: step, energy, then each node's force."""
@@ -222,9 +239,9 @@ def core_bag_files(tmp_path, n_seg=8):
     return cylinder_files(tmp_path, n_seg=n_seg, core=core)
 
 
-def core_head(tmp_path, info):
+def core_head(tmp_path, info, processors=""):
     n = len(CORE_X)
-    return (bk.head(str(tmp_path / "bag.data"), dt=DT) + bk.role_groups(info["ranges"])
+    return (bk.head(str(tmp_path / "bag.data"), dt=DT, processors=processors) + bk.role_groups(info["ranges"])
             + f"group core id <> 1 {n}\ngroup clamp id 1\ngroup free_core subtract core clamp\n")
 
 
@@ -311,7 +328,7 @@ def test_cap_load_moves_to_the_core_exactly(tmp_path, run_deck):
 
 
 # ---------------------------------------------------------------- restart
-def restart_deck(tmp_path, info, mode, start):
+def restart_deck(tmp_path, info, mode, start, processors=""):
     """`start`: read_data (a straight run of 400 steps writing restart.200) or a restart file
     (its last 200 steps)."""
     if mode == "free":
@@ -323,8 +340,8 @@ def restart_deck(tmp_path, info, mode, start):
                 + "fix nve skin nve\nfix dskin skin viscous 0.005\nfix nvec free_core nve\n")
     body += "fix resume all restart/verlet every 200\n"
     if start == "data":
-        head = core_head(tmp_path, info) if mode == "core" else (
-            bk.head(str(tmp_path / "bag.data"), dt=DT) + bk.role_groups(info["ranges"]))
+        head = core_head(tmp_path, info, processors) if mode == "core" else (
+            bk.head(str(tmp_path / "bag.data"), dt=DT, processors=processors) + bk.role_groups(info["ranges"]))
         return head + body + "restart 200 restart.*\n" + DUMP.format(every=400) + THERMO.format(every=100) + "run 400\n"
     head = ("units si\natom_style sphere\natom_modify map array sort 0 0\nboundary f f f\nnewton off\n"
             f"communicate single vel yes\nread_restart {start}\nneighbor 0.001 bin\n"
