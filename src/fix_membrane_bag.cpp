@@ -71,6 +71,28 @@ const double RESTART_VERSION = 1.0;
 const int RESTART_HEAD = 6;   // version, triangles, cap nodes, tag checksum, free-cap mode, count of doubles
 const int TRI_VALUES = 7;     // Dm^-1 (4), A0, zone (2)
 
+// Deformation of a constant-strain triangle: F = [e1 e2] Dm^-1 (columns F0, F1), Green strain E,
+// 2nd Piola-Kirchhoff stress S (plane-stress SVK).
+struct Strain {
+  double F0[3], F1[3];
+  double E00, E11, E01, trE;
+  double S00, S11, S01;
+};
+
+inline void strain_of(const double *D, const double *e1, const double *e2, double lam, double mu, Strain &s) {
+  for (int m = 0; m < 3; ++m) {
+    s.F0[m] = e1[m] * D[0] + e2[m] * D[2];
+    s.F1[m] = e1[m] * D[1] + e2[m] * D[3];
+  }
+  s.E00 = 0.5 * (dot3(s.F0, s.F0) - 1.0);
+  s.E11 = 0.5 * (dot3(s.F1, s.F1) - 1.0);
+  s.E01 = 0.5 * dot3(s.F0, s.F1);
+  s.trE = s.E00 + s.E11;
+  s.S00 = lam * s.trE + 2.0 * mu * s.E00;
+  s.S11 = lam * s.trE + 2.0 * mu * s.E11;
+  s.S01 = 2.0 * mu * s.E01;
+}
+
 bool parse_int(const std::string &s, int &v) {
   char *end = NULL;
   const long x = strtol(s.c_str(), &end, 10);
@@ -84,7 +106,7 @@ FixMembraneBag::FixMembraneBag(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), zones(NULL), youngs(-1.0), thick(-1.0), poisson(-1.0), pressure(0.0), lam(0.0),
       mu(0.0), core_group(-1), core_bit(0), cap_mode(CAP_NONE), ncap(0), nskin_tri(0), tag_checksum(0.0),
       ref_set(false), ref_xmin(0.0), ref_xmax(0.0), ref_len(0.0), cur_len(0.0), tip_tag(-1), prev_tag(-1),
-      cap_mass(0.0), cap_started(false), built_step(-1), energy_local(0.0), strain_local(0.0), out_axial(0.0), out_press(0.0), out_energy(0.0),
+      cap_mass(0.0), cap_started(false), built_step(-1), energy_local(0.0), stats_sampled(false), out_axial(0.0), out_press(0.0), out_energy(0.0),
       out_strain(0.0), out_summed(0), work_committed(0.0), work_local(0.0), power_local(0.0), pend_local(0.0), power_restart(0.0),
       have_power_restart(false) {
   char msg[1024];
@@ -92,7 +114,6 @@ FixMembraneBag::FixMembraneBag(LAMMPS *lmp, int narg, char **arg)
   bool have[5] = {false, false, false, false, false};  // mesh youngs thickness poisson pressure
   int tip_choice = -1;                                  // -1 unset, 0 core, 1 free
   for (int k = 0; k < 3; ++k) t0[k] = tipx[k] = tipv[k] = prevx[k] = prevv[k] = cap_v[k] = cap_force[k] = 0.0;
-  for (int k = 0; k < 4; ++k) stat_local[k] = 0.0;
   for (int k = 0; k < 3; ++k) out_stat[k] = 0.0;
   int iarg = 3;
   while (iarg < narg) {
@@ -864,10 +885,8 @@ void FixMembraneBag::post_force(int) {
   double **x = atom->x, **f = atom->f;
   const int nlocal = atom->nlocal;
   fpress.assign(3 * nlocal, 0.0);
-  double energy = 0.0, s_theta = 0.0, s_x = 0.0, n_mid = 0.0, max_strain = 0.0;
+  double energy = 0.0;
   double cap_el[3] = {0.0, 0.0, 0.0};
-  const double third = (ref_xmax - ref_xmin) / 3.0, mid_lo = ref_xmin + third, mid_hi = ref_xmax - third;
-  const double e33_per_trE = -poisson / (1.0 - poisson);
 
   for (size_t j = 0; j < local_tri.size(); ++j) {
     const Tri &tr = tris[local_tri[j]];
@@ -880,51 +899,20 @@ void FixMembraneBag::post_force(int) {
     const double twice_area = std::sqrt(dot3(cr, cr));
     double fe[3][3] = {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
     double W = 0.0;
-    const bool first_owned = idx[0] < nlocal;
     if (tr.elastic) {
       const double *D = tr.dinv;
-      // F = Ds Dm^-1 (3x2): columns F0, F1
-      double F0[3], F1[3];
-      for (int m = 0; m < 3; ++m) {
-        F0[m] = e1[m] * D[0] + e2[m] * D[2];
-        F1[m] = e1[m] * D[1] + e2[m] * D[3];
-      }
-      const double E00 = 0.5 * (dot3(F0, F0) - 1.0), E11 = 0.5 * (dot3(F1, F1) - 1.0), E01 = 0.5 * dot3(F0, F1);
-      const double trE = E00 + E11;
-      const double S00 = lam * trE + 2.0 * mu * E00, S11 = lam * trE + 2.0 * mu * E11, S01 = 2.0 * mu * E01;
+      Strain st;
+      strain_of(D, e1, e2, lam, mu, st);
       const double vol0 = tr.area0 * thick;
-      W = vol0 * (0.5 * lam * trE * trE + mu * (E00 * E00 + E11 * E11 + 2.0 * E01 * E01));
+      W = vol0 * (0.5 * lam * st.trE * st.trE + mu * (st.E00 * st.E00 + st.E11 * st.E11 + 2.0 * st.E01 * st.E01));
       // P = F S (3x2), H = vol0 P Dm^-T: dW/de1 = H col 0, dW/de2 = H col 1
-      double P0[3], P1[3];
       for (int m = 0; m < 3; ++m) {
-        P0[m] = F0[m] * S00 + F1[m] * S01;
-        P1[m] = F0[m] * S01 + F1[m] * S11;
-      }
-      for (int m = 0; m < 3; ++m) {
-        const double h0 = vol0 * (P0[m] * D[0] + P1[m] * D[1]);
-        const double h1 = vol0 * (P0[m] * D[2] + P1[m] * D[3]);
+        const double P0 = st.F0[m] * st.S00 + st.F1[m] * st.S01, P1 = st.F0[m] * st.S01 + st.F1[m] * st.S11;
+        const double h0 = vol0 * (P0 * D[0] + P1 * D[1]);
+        const double h1 = vol0 * (P0 * D[2] + P1 * D[3]);
         fe[1][m] = -h0;
         fe[2][m] = -h1;
         fe[0][m] = h0 + h1;
-      }
-      if (first_owned) {
-        const double disc = std::sqrt(0.25 * (E00 - E11) * (E00 - E11) + E01 * E01);
-        max_strain = std::max(max_strain, std::max(std::fabs(0.5 * trE + disc), std::fabs(0.5 * trE - disc)));
-        double c[3];
-        for (int m = 0; m < 3; ++m) c[m] = (x1[m] + x2[m] + x3[m]) / 3.0;
-        const double r = std::sqrt(c[1] * c[1] + c[2] * c[2]);
-        if (!tr.septum && c[0] >= mid_lo && c[0] <= mid_hi && r > 0.0) {
-          // sigma = F S F^T / (J lambda3); components along e_theta = (0, -z, y)/r and e_x
-          const double J = 0.5 * twice_area / tr.area0;
-          const double lambda3 = std::sqrt(std::max(1e-12, 1.0 + 2.0 * e33_per_trE * trE));
-          const double et[3] = {0.0, -c[2] / r, c[1] / r};
-          const double a0 = dot3(F0, et), a1 = dot3(F1, et);  // F^T e_theta
-          const double b0 = F0[0], b1 = F1[0];               // F^T e_x
-          const double scale = 1.0 / (J * lambda3);
-          s_theta += scale * (a0 * (S00 * a0 + S01 * a1) + a1 * (S01 * a0 + S11 * a1));
-          s_x += scale * (b0 * (S00 * b0 + S01 * b1) + b1 * (S01 * b0 + S11 * b1));
-          n_mid += 1.0;
-        }
       }
     }
     // follower pressure: f = coef A n = coef cr / 2, a third on each node
@@ -947,7 +935,7 @@ void FixMembraneBag::post_force(int) {
       if (cap_mode != CAP_NONE && cap_of_tag[tr.tag[k]] >= 0)
         for (int m = 0; m < 3; ++m) cap_el[m] += fe[k][m];
     }
-    if (first_owned) energy += W;
+    if (idx[0] < nlocal) energy += W;
   }
 
   for (size_t j = 0; j < local_base.size(); ++j)
@@ -994,11 +982,52 @@ void FixMembraneBag::post_force(int) {
     out_press = dot3(t, &all[6]);
   }
   energy_local = energy;
-  stat_local[0] = s_theta;
-  stat_local[1] = s_x;
-  stat_local[2] = n_mid;
-  strain_local = max_strain;
   out_summed = 0;
+  stats_sampled = false;
+}
+
+// Stress and strain statistics of the owned skin triangles ([5]-[7]), on demand: the positions
+// are those of this step's force (final_integrate changes only velocities).
+void FixMembraneBag::sample_stresses() {
+  double **x = atom->x;
+  const int nlocal = atom->nlocal;
+  const double third = (ref_xmax - ref_xmin) / 3.0, mid_lo = ref_xmin + third, mid_hi = ref_xmax - third;
+  const double e33_per_trE = -poisson / (1.0 - poisson);
+  double s_theta = 0.0, s_x = 0.0, n_mid = 0.0, max_strain = 0.0;
+  for (size_t j = 0; j < local_tri.size(); ++j) {
+    const Tri &tr = tris[local_tri[j]];
+    const int *idx = &local_idx[3 * j];
+    if (!tr.elastic || idx[0] >= nlocal) continue;
+    const double *x1 = x[idx[0]], *x2 = x[idx[1]], *x3 = x[idx[2]];
+    double e1[3], e2[3], cr[3];
+    sub3(x2, x1, e1);
+    sub3(x3, x1, e2);
+    Strain st;
+    strain_of(tr.dinv, e1, e2, lam, mu, st);
+    const double disc = std::sqrt(0.25 * (st.E00 - st.E11) * (st.E00 - st.E11) + st.E01 * st.E01);
+    max_strain = std::max(max_strain, std::max(std::fabs(0.5 * st.trE + disc), std::fabs(0.5 * st.trE - disc)));
+    double c[3];
+    for (int m = 0; m < 3; ++m) c[m] = (x1[m] + x2[m] + x3[m]) / 3.0;
+    const double r = std::sqrt(c[1] * c[1] + c[2] * c[2]);
+    if (tr.septum || c[0] < mid_lo || c[0] > mid_hi || !(r > 0.0)) continue;
+    // sigma = F S F^T / (J lambda3); components along e_theta = (0, -z, y)/r and e_x
+    cross3(e1, e2, cr);
+    const double J = 0.5 * std::sqrt(dot3(cr, cr)) / tr.area0;
+    const double lambda3 = std::sqrt(std::max(1e-12, 1.0 + 2.0 * e33_per_trE * st.trE));
+    const double et[3] = {0.0, -c[2] / r, c[1] / r};
+    const double a0 = dot3(st.F0, et), a1 = dot3(st.F1, et);  // F^T e_theta
+    const double b0 = st.F0[0], b1 = st.F1[0];               // F^T e_x
+    const double scale = 1.0 / (J * lambda3);
+    s_theta += scale * (a0 * (st.S00 * a0 + st.S01 * a1) + a1 * (st.S01 * a0 + st.S11 * a1));
+    s_x += scale * (b0 * (st.S00 * b0 + st.S01 * b1) + b1 * (st.S01 * b0 + st.S11 * b1));
+    n_mid += 1.0;
+  }
+  double sums[3] = {s_theta, s_x, n_mid}, all[3];
+  MPI_Allreduce(sums, all, 3, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(&max_strain, &out_strain, 1, MPI_DOUBLE, MPI_MAX, world);
+  out_stat[0] = all[2] > 0.0 ? all[0] / all[2] : 0.0;
+  out_stat[1] = all[2] > 0.0 ? all[1] / all[2] : 0.0;
+  stats_sampled = true;
 }
 
 void FixMembraneBag::end_of_step() {
@@ -1014,16 +1043,13 @@ double FixMembraneBag::compute_scalar() { return compute_vector(-1); }
 // index -1: elastic energy; 0..6: vector [1]..[7] (fix_membrane_bag.h).
 double FixMembraneBag::compute_vector(int idx) {
   if (!out_summed) {
-    double sums[5] = {energy_local, stat_local[0], stat_local[1], stat_local[2],
-                      (comm->me == 0 ? work_committed : 0.0) + work_local - pend_local}, all[5];
-    MPI_Allreduce(sums, all, 5, MPI_DOUBLE, MPI_SUM, world);
-    MPI_Allreduce(&strain_local, &out_strain, 1, MPI_DOUBLE, MPI_MAX, world);
+    double sums[2] = {energy_local, (comm->me == 0 ? work_committed : 0.0) + work_local - pend_local}, all[2];
+    MPI_Allreduce(sums, all, 2, MPI_DOUBLE, MPI_SUM, world);
     out_energy = all[0];
-    out_stat[0] = all[3] > 0.0 ? all[1] / all[3] : 0.0;
-    out_stat[1] = all[3] > 0.0 ? all[2] / all[3] : 0.0;
-    out_stat[2] = all[4];
+    out_stat[2] = all[1];
     out_summed = 1;
   }
+  if (idx >= 4 && !stats_sampled) sample_stresses();  // collective: every rank asks for the same entry
   switch (idx) {
     case -1: return out_energy;
     case 0: return out_axial;

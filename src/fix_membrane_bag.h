@@ -153,7 +153,8 @@ class FixMembraneBag : public Fix {
   bigint built_step;              // neighbor->lastcall of the lists above
 
   // outputs
-  double energy_local, stat_local[4], strain_local;  // sums of sigma_theta, sigma_x, count; max strain
+  double energy_local;             // this rank's elastic energy (J)
+  bool stats_sampled;              // [5]-[7] computed for this step's positions
   double out_axial, out_press;
   double out_energy, out_stat[3], out_strain;
   int out_summed;
@@ -175,6 +176,7 @@ class FixMembraneBag : public Fix {
   void tip_frame(double *q, double *w, double *t, double &len);
   void place_cap();
   double power_at_step() const;
+  void sample_stresses();
   int tri_zone(const double *c) const;
   double tri_level(const Tri &tr, const double *c, const double *n, double area) const;
 };
