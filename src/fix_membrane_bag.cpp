@@ -344,7 +344,9 @@ void FixMembraneBag::read_mesh() {
   std::vector<std::pair<long long, int> > keys;  // sorted tag triple -> triangle
   const long long base = (long long)maxtag + 1;
   nskin_tri = 0;
-  tag_checksum = 0.0;
+  // FNV-1a over the triangles' tags in file order and their kinds (a reordered or edited mesh
+  // changes it), kept to 52 bits so the restart file's double holds it exactly
+  unsigned long long hash = 1469598103934665603ULL;
   for (size_t e = 0; e < tris.size(); ++e) {
     Tri &tr = tris[e];
     for (int m = 0; m < 3; ++m) {
@@ -364,8 +366,14 @@ void FixMembraneBag::read_mesh() {
     int s[3] = {tr.tag[0], tr.tag[1], tr.tag[2]};
     std::sort(s, s + 3);
     keys.push_back(std::make_pair(((long long)s[0] * base + s[1]) * base + s[2], (int)e));
-    tag_checksum += (double)tr.tag[0] + 3.0 * tr.tag[1] + 7.0 * tr.tag[2];
+    const unsigned long long words[4] = {(unsigned long long)tr.tag[0], (unsigned long long)tr.tag[1],
+                                         (unsigned long long)tr.tag[2], (unsigned long long)tr.septum};
+    for (int m = 0; m < 4; ++m) {
+      hash ^= words[m];
+      hash *= 1099511628211ULL;
+    }
   }
+  tag_checksum = (double)(hash & ((1ULL << 52) - 1));
   std::sort(keys.begin(), keys.end());
   for (size_t k = 1; k < keys.size(); ++k)
     if (keys[k].first == keys[k - 1].first) {
@@ -1111,7 +1119,7 @@ void FixMembraneBag::restart(char *buf) {
       (int)list[4] != (int)cap_mode) {
     snprintf(msg, sizeof(msg),
              "%s: the restart file's bag (%d triangles, %d cap nodes, cap mode %d) is not mesh %s (%d triangles, "
-             "%d cap nodes, cap mode %d)", STYLE, (int)list[1], (int)list[2], (int)list[4], mesh_file.c_str(),
+             "%d cap nodes, cap mode %d, or its triangles differ)", STYLE, (int)list[1], (int)list[2], (int)list[4], mesh_file.c_str(),
              (int)tris.size(), ncap, (int)cap_mode);
     error->all(FLERR, msg);
   }

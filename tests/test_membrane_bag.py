@@ -356,7 +356,8 @@ def test_restart_continues_the_run(tmp_path, run_deck, mode):
     reference shapes, the cap's offsets and frame, the pressure work and the free cap's
     velocity; fix restart/verlet the half-step velocities the drag sees. Positions agree to
     1e-12 m, the pressure work to 1e-9 relative (positions: only the neighbour rebuild's sum
-    order differs; with no pair style nothing does)."""
+    order differs; with no pair style nothing does). A mesh listing its triangles in another
+    order is refused (the reference shapes are stored by triangle)."""
     if mode == "core":
         _, info = core_bag_files(tmp_path, n_seg=8)
     else:
@@ -369,6 +370,14 @@ def test_restart_continues_the_run(tmp_path, run_deck, mode):
     assert np.abs(a[:, 4:7]).max() > 1e-4, "the bag moves"
     wa, wb = bk.thermo_table(straight.log)[-1][5], bk.thermo_table(resumed.log)[-1][5]
     assert wb == pytest.approx(wa, rel=1e-9)
+    if mode == "free":  # a mesh whose triangles are listed in another order is not the restart's bag
+        mesh = tmp_path / "bag.mesh"
+        lines = mesh.read_text().splitlines()
+        k = lines.index("Triangles") + 1
+        lines[k], lines[k + 1] = lines[k + 1], lines[k]
+        mesh.write_text("\n".join(lines) + "\n")
+        wrong = run_deck(restart_deck(tmp_path, info, mode, str(straight.path("restart.200"))), expect_ok=False)
+        assert "the restart file's bag" in wrong.error and "or its triangles differ" in wrong.error
 
 
 # ---------------------------------------------------------------- errors
@@ -383,6 +392,7 @@ def error_deck(tmp_path, info, fix_line, group="bag"):
     ({"poisson": 0.6}, "poisson must be in [0, 0.5] (skin Poisson ratio), got 0.6"),
 ])
 def test_material_errors(tmp_path, run_deck, change, message):
+    """Each bad material value stops the run with a message naming keyword, unit and value."""
     _, info = cylinder_files(tmp_path, n_theta=8, n_seg=2)
     run = run_deck(error_deck(tmp_path, info, bag_fix(tmp_path, **change)), expect_ok=False)
     assert run.returncode != 0 and message in run.error
