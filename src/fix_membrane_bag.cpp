@@ -785,7 +785,7 @@ void FixMembraneBag::tip_frame(double *q, double *w, double *t, double &len) {
 void FixMembraneBag::place_cap() {
   double q[9], w[3], t[3], len;
   tip_frame(q, w, t, len);
-  double **x = atom->x, **v = atom->v;
+  double **x = atom->x, **v = atom->v, **omega = atom->omega;
   for (size_t j = 0; j < local_cap.size(); ++j) {
     const int i = local_cap[j];
     const double *d = &cap_offset[3 * cap_of_tag[atom->tag[i]]];
@@ -795,6 +795,7 @@ void FixMembraneBag::place_cap() {
     for (int m = 0; m < 3; ++m) {
       x[i][m] = tipx[m] + r[m];
       v[i][m] = tipv[m] + wr[m];
+      if (omega) omega[i][m] = w[m];  // the node spheres turn with the cap: contacts see its surface speed
     }
   }
 }

@@ -42,9 +42,9 @@
      tip_cap core: cap node x = x_tip + Q d, v = v_tip + w x (Q d), d the node's offset from the
        tip node at the reference, Q the smallest rotation taking the reference last-segment
        direction t0 to the current t, w = t x dt/dt + t ((t x t0) . dt/dt)/(1 + t0 . t) its
-       angular velocity. The summed force F and moment M about the tip node of the cap nodes
-       (forces and torques on them: pair contacts, fixes defined before this one, pressure,
-       skin elasticity) are moved to the core: F on the tip node, the couple f = (M_perp x t)/l
+       angular velocity (also the nodes' spin). The summed force F and moment M about the tip
+       node of the cap nodes (forces and torques on them: pair contacts, fixes defined before
+       this one, pressure, skin elasticity) are moved to the core: F on the tip node, the couple f = (M_perp x t)/l
        on the tip node and -f on the node before (l the segment length); M's axial part is
        dropped (the core carries no twist). The cap's own inertia is not modelled.
      tip_cap free: the cap translates rigidly, mass = sum of its nodes' masses, velocity Verlet
