@@ -8,6 +8,7 @@ Each prints its own ratios measured side by side in one run:
   bench_seed_set.py       the whole seed set (5 scenes + the vacuum sweep) end to end
   bench_core_contact.py   cost of fix core/contact per bead-step against the rest of the step
   bench_restart.py        cost of restart files against the run
+  bench_bag_packing.py    bag scene set-up at 1e4 and 1e5 beads: packer, data file, LIGGGHTS read_data
   bench_lammps_peer.py    the same ~10,100-particle confined sleeve on jamrod and on LAMMPS (BPM core)
 and finally the analysis of the default 3-D case against its LIGGGHTS run time.
 
@@ -59,6 +60,7 @@ def main(argv=None) -> int:
     run("bench_seed_set.py")
     run("bench_core_contact.py", *(["--steps", "2000", "--repeat", "2"] if args.quick else []))
     run("bench_restart.py", *(["--repeats", "2"] if args.quick else []))
+    run("bench_bag_packing.py", *(["--sizes", "10000"] if args.quick else []))
     run("bench_lammps_peer.py", *(["--repeat", "1", "--isteps", "50"] if args.quick else []))
     analysis_vs_simulation(BENCH / "out" / "analysis")
     return 0

@@ -186,6 +186,11 @@ def test_mesh_roles_holes_and_file():
     assert np.allclose(np.hypot(m.nodes[skin, 1], m.nodes[skin, 2]), R, rtol=1e-12)
     assert np.sum((m.roles == "base") & np.isclose(np.hypot(m.nodes[:, 1], m.nodes[:, 2]), R)) == m.n_theta
     assert set(m.kinds) == {"skin"}
+    ranges = bag_mesh.role_ranges(m, first_tag=11)
+    for role, (lo, hi) in ranges.items():  # each role one contiguous ID range, in the order skin, base, cap
+        assert np.array_equal(np.flatnonzero(m.roles == role), np.arange(lo - 11, hi - 11 + 1))
+    assert ranges["skin"][0] == 11 and ranges["base"][0] == ranges["skin"][1] + 1
+    assert ranges["cap"][0] == ranges["base"][1] + 1 and ranges["cap"][1] == 10 + len(m.nodes)
     hole = m.circumradii().max()
     assert a / math.sqrt(3) <= hole < RB + m.node_radius
     with pytest.raises(bag_mesh.MeshError, match="a bead could pass"):

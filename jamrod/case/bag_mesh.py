@@ -18,6 +18,9 @@ Every edge is shared by exactly two triangles (a closed surface), and every tria
 
 Node roles: the cylinder's end rings and the disc nodes are "base" (x = 0) and "cap" (x = L),
 because the end caps are rigid bodies glued to the skin; the other cylinder nodes are "skin".
+Nodes are numbered by role: the skin's first (ring by ring from the base), then the base's
+(its end ring, then the disc from the rim to the axis), then the cap's, so each role is one
+contiguous range of IDs (``role_ranges``).
 Every triangle is of kind "skin". Internal septa are not built.
 
 Mesh file (read by fix membrane/bag), tags being the nodes' atom IDs in the data file::
@@ -212,9 +215,14 @@ def bag_mesh(length: float, radius: float, spacing: float, node_radius: float | 
             tris += _zip_rings(outer, inner, allpts)
         last = disc_rings[-1]
         tris += [(last[j], last[(j + 1) % len(last)], centre) for j in range(len(last))]
-    nodes = np.concatenate(pts)
-    tri = np.asarray(tris, dtype=np.int64)
-    mesh = BagMesh(nodes=nodes, roles=np.concatenate(roles), triangles=tri,
+    # Nodes grouped by role (skin, base, cap; each in the order built), so each role is one ID range.
+    role = np.concatenate(roles)
+    order = np.concatenate([np.flatnonzero(role == r) for r in ROLES])
+    new_index = np.empty_like(order)
+    new_index[order] = np.arange(len(order))
+    nodes = np.concatenate(pts)[order]
+    tri = new_index[np.asarray(tris, dtype=np.int64)]
+    mesh = BagMesh(nodes=nodes, roles=role[order], triangles=tri,
                    kinds=np.full(len(tri), "skin", dtype=object), length=L, radius=R, spacing=a,
                    node_radius=node_radius, n_theta=n_theta, n_rings=n_rings)
     _orient_outward(mesh)
@@ -240,6 +248,16 @@ def _orient_outward(mesh: BagMesh) -> None:
         raise MeshError("bag_mesh: a degenerate triangle (zero normal) in the skin mesh")
     flip = outward < 0
     mesh.triangles[flip] = mesh.triangles[flip][:, [0, 2, 1]]
+
+
+def role_ranges(mesh: BagMesh, first_tag: int = 1) -> dict[str, tuple[int, int]]:
+    """{role: (first tag, last tag)} of each role's nodes, tags from ``first_tag`` as in write_mesh."""
+    out = {}
+    for r in ROLES:
+        idx = np.flatnonzero(mesh.roles == r)
+        if len(idx):
+            out[r] = (first_tag + int(idx[0]), first_tag + int(idx[-1]))
+    return out
 
 
 def write_mesh(path: Path | str, mesh: BagMesh, first_tag: int = 1, description: str | None = None) -> Path:
