@@ -6,10 +6,11 @@ Scene (SI units, one packing written to both programs' data files):
   5 mm (overlapping neighbours, the jamrod core's bumpy surface), nodes 1 and 2 held
   (the clamp: position and base direction); core modulus 50 kPa, Poisson 0.49, density
   900 kg/m^3 given to the node spheres as rho pi r^2 dx per node (jamrod's defaults);
-* sleeve: N_BEADS = 10,000 beads, radius 2 mm +- 10 % (uniform), 1500 kg/m^3, packed
-  without overlap in the annulus between the core surface and a confining cylinder
-  (axis x, radius fixed by the solid fraction 0.55 over x in [0, L]); end walls x = 0
-  and x = L;
+* sleeve: ~10,000 beads, radius 2 mm +- 10 % (uniform), 1500 kg/m^3, packed without
+  overlap in the annulus between the core surface and a confining cylinder (axis x,
+  radius R holding N_BEADS = 10,000 at solid fraction 0.55 over x in [0, L]) by
+  jamrod.case.bag_packing.pack_annulus (its count follows from the fraction: 9,987) or,
+  without that module, by relax_annulus below (exactly N_BEADS); end walls x = 0 and x = L;
 * contacts: Hertz-Mindlin with friction for bead-bead, bead-core and bead-wall, one
   material for all (E = 25 MPa, Poisson 0.33, restitution 0.5, friction 0.5): LIGGGHTS
   `pair gran model hertz tangential history`, LAMMPS `pair_style granular hertz/material
@@ -17,7 +18,7 @@ Scene (SI units, one packing written to both programs' data files):
   LIGGGHTS' 2 sqrt(5/6) beta sqrt(S_n m*) and whose tangential damping factor
   X = sqrt(S_t/S_n) = sqrt(4 G*/E*) = sqrt(2 (1 - nu)/(2 - nu)) matches LIGGGHTS'
   gamma_t (LAMMPS source gran_sub_mod_damping.cpp; LIGGGHTS normal_model_hertz.h);
-* gravity 9.81 m/s^2 along -y, time step 1e-5 s (0.12 of the beads' Rayleigh step),
+* gravity 9.81 m/s^2 along -y, time step 1e-5 s (0.12 of the mean bead's Rayleigh step),
   neighbour skin 1 mm, `bin`, every 1 delay 0 check yes, core-core pairs excluded,
   newton off, ghost velocities on, no drag.
 
@@ -30,7 +31,13 @@ integrated by fix nve/bpm/sphere; dashpots gnorm = cbond, gslide = cbond,
 groll = 2 cbend/dx^2, gtwist = 2 cbend/dx so that a bending rate w/dx gives the same
 damping couple cbend w/dx).
 
-Both runs: EQUIL steps of settling, then STEPS timed steps; the time is each program's
+A third run, "classic", is LAMMPS with its specialised pair gran/hertz/history (and the
+walls' hertz/history) in place of pair_style granular: the same Hertz and Mindlin stiffnesses,
+but a damping that grows as m* sqrt(d) where LIGGGHTS' grows as sqrt(m*) d^(1/4), matched for
+two mean beads at the settled mean overlap only. It tells how much of the LAMMPS/jamrod
+ratio is pair_style granular's generality (sub-model objects, every term computed per contact).
+
+All runs: EQUIL steps of settling, then STEPS timed steps; the time is each program's
 own "Loop time of T" of the timed run (the time-step loop only, no start-up or read_data).
 Printed: the timing table (1 rank, and 2 ranks unless --ranks 1), the neighbour lists'
 "Ave neighs/atom" and builds, and from the final positions (write_dump): contacts per
@@ -63,7 +70,8 @@ sys.path.insert(0, str(ROOT))
 from jamrod.run import engine  # noqa: E402
 
 PEER_VENV = ROOT / ".venv-peer"
-SIDES = ("jamrod", "lammps")
+QUIET_SHARE = 0.9  # CPU/wall of a run below which other processes took a share of its cores
+SIDES = ("jamrod", "lammps", "classic")  # classic: LAMMPS with pair gran/hertz/history (timing reference)
 
 # ---- geometry (m)
 N_CORE = 100
@@ -84,6 +92,7 @@ GRAVITY = 9.81                                        # m/s^2 along -y
 # ---- run
 DT = 1e-5                       # s
 SKIN = 0.001                    # m
+REFERENCE_OVERLAP = 1.37e-3 * BEAD_RADIUS  # m, the settled sleeve's mean bead-bead overlap (this bench's output)
 SORT = "atom_modify sort 1000 0.0"  # spatial sort every 1000 steps, bins of half the neighbour cutoff, in both
 
 
@@ -232,16 +241,38 @@ def liggghts_deck(scene: dict, equil: int, steps: int) -> str:
         *common_tail(equil, steps)]) + "\n"
 
 
-def lammps_deck(scene: dict, equil: int, steps: int) -> str:
+def classic_hertz_coefficients() -> str:
+    """`hertz/history Kn Kt gamma_n gamma_t mu 1` for LAMMPS' pair gran/hertz/history, whose force is
+    sqrt(R* d) [(Kn d - m* gamma_n v_n) - (Kt s + m* gamma_t v_t)] (LAMMPS pair_gran docs):
+    Kn = 4/3 E*, Kt = 8 G* give LIGGGHTS' Hertz-Mindlin stiffnesses exactly; its damping grows as
+    m* sqrt(d) instead of LIGGGHTS' 2 sqrt(5/6) beta sqrt(2 E* m*) (R* d)^(1/4), so gamma_n matches
+    that only for two mean beads at the overlap REFERENCE_OVERLAP (the settled sleeve's mean)."""
+    e_star = BEAD_E / (2 * (1 - BEAD_NU ** 2))
+    g_star = BEAD_E / (4 * (2 - BEAD_NU) * (1 + BEAD_NU))
+    beta = -math.log(RESTITUTION) / math.sqrt(math.log(RESTITUTION) ** 2 + math.pi ** 2)
+    mass = BEAD_RHO * 4.0 / 3.0 * math.pi * BEAD_RADIUS ** 3 * (1 + SIZE_SPREAD ** 2)
+    m_star, r_star = mass / 2, BEAD_RADIUS / 2
+    gamma_n = 2 * math.sqrt(5 / 6) * beta * math.sqrt(2 * e_star / m_star) * (r_star * REFERENCE_OVERLAP) ** -0.25
+    return (f"hertz/history {4 / 3 * e_star!r} {8 * g_star!r} {gamma_n!r} "
+            f"{gamma_n * tangential_damping_factor()!r} {FRICTION} 1")
+
+
+def lammps_deck(scene: dict, equil: int, steps: int, pair: str = "granular") -> str:
+    """pair "granular": pair_style granular (LIGGGHTS' contact law); "classic": gran/hertz/history."""
     c, R, L = core_coefficients(), scene["outer_radius"], scene["length"]
-    contact = (f"granular hertz/material {BEAD_E} {RESTITUTION} {BEAD_NU} tangential mindlin NULL "
-               f"{tangential_damping_factor()!r} {FRICTION} damping coeff_restitution")
+    if pair == "granular":
+        contact = (f"granular hertz/material {BEAD_E} {RESTITUTION} {BEAD_NU} tangential mindlin NULL "
+                   f"{tangential_damping_factor()!r} {FRICTION} damping coeff_restitution")
+        pair_lines = ["pair_style granular", f"pair_coeff * * {contact.split(' ', 1)[1]}"]
+    else:
+        contact = classic_hertz_coefficients()
+        pair_lines = [f"pair_style gran/{contact}", "pair_coeff * *"]
     never = 1e30  # critical forces / torques: unused with `break no`, required by bond_coeff
     return "\n".join([
         "units si", "atom_style bpm/sphere", "atom_modify map array", "boundary m m m", "newton off",
         "comm_modify vel yes", "special_bonds lj 0 1 1 coul 1 1 1", "read_data data.lammps", SORT,
         f"neighbor {SKIN} bin", "neigh_modify every 1 delay 0 check yes exclude type 1 1", f"timestep {DT}",
-        f"pair_style granular", f"pair_coeff * * {contact.split(' ', 1)[1]}",
+        *pair_lines,
         "bond_style bpm/rotational break no smooth no",
         f"bond_coeff 1 {c['kbond']!r} {c['Ks']!r} {c['Kt']!r} {c['Kb']!r} {never} {never} {never} {never} "
         f"{BOND_DAMPING} {BOND_DAMPING} {c['groll']!r} {c['gtwist']!r}",
@@ -423,12 +454,13 @@ def main(argv=None) -> int:
                 (work / "in.liggghts").write_text(liggghts_deck(scene, args.equil, args.steps))
             else:
                 write_data(scene, work / "data.lammps", lammps_bpm=True)
-                (work / "in.lammps").write_text(lammps_deck(scene, args.equil, args.steps))
+                (work / "in.lammps").write_text(lammps_deck(scene, args.equil, args.steps,
+                                                            "granular" if side == "lammps" else "classic"))
             runs[(side, np_)] = work
     counts = {}
     if args.isteps > 0 and shutil.which("valgrind"):
         # from the packing (no settling: every step under valgrind costs ~50x), 1 rank
-        for side in SIDES:
+        for side in ("jamrod", "lammps"):
             work = tmp / f"{side}_callgrind"
             work.mkdir(exist_ok=True)
             if side == "jamrod":
@@ -455,11 +487,18 @@ def main(argv=None) -> int:
                   f"CPU/wall {info['cpu_share']:.2f}", flush=True)
 
     print(f"\n{'ranks':>5} {'particles':>9} {'steps':>6} {'jamrod loop s':>13} {'LAMMPS loop s':>13} "
-          f"{'LAMMPS/jamrod':>13}  (target >= 1.3)")
+          f"{'LAMMPS/jamrod':>13}  (target >= 1.3) | {'classic loop s':>14} {'classic/jamrod':>14}")
     for np_ in args.ranks:
-        j, m = results[("jamrod", np_)], results[("lammps", np_)]
+        j, m, h = results[("jamrod", np_)], results[("lammps", np_)], results[("classic", np_)]
         print(f"{np_:>5} {n:>9} {args.steps:>6} {j['loop_s']:>13.2f} {m['loop_s']:>13.2f} "
-              f"{m['loop_s'] / j['loop_s']:>13.2f}")
+              f"{m['loop_s'] / j['loop_s']:>13.2f}                  | {h['loop_s']:>14.2f} "
+              f"{h['loop_s'] / j['loop_s']:>14.2f}")
+    print("LAMMPS: pair_style granular, jamrod's contact law; classic: LAMMPS' pair gran/hertz/history "
+          "(the same stiffnesses, damping matched at the mean overlap only)")
+    loaded = [f"{side} on {np_}" for (side, np_), r in results.items() if r["cpu_share"] < QUIET_SHARE]
+    if loaded:
+        print(f"WARNING: the best run of {', '.join(loaded)} rank(s) had CPU/wall < {QUIET_SHARE}: other processes "
+              "shared the cores, so its row measures the machine's load as much as the program (--repeat more)")
     if counts:
         ratio = counts["lammps"] / counts["jamrod"]
         print(f"instructions in the time-step loop (callgrind, 1 rank, {args.isteps} steps from the packing): "
