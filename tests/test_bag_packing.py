@@ -60,11 +60,17 @@ def test_packer_deterministic_per_seed_and_axial_window():
 
 def test_impossible_fractions_raise():
     """0.8 exceeds the densest sphere packing pi/sqrt(18) = 0.7405: refused at once. 0.68 exceeds
-    random close packing (~0.64): the relaxation gives up after max_iter with the overlap reached."""
+    random close packing (~0.64): the relaxation gives up after max_iter with the overlap reached.
+    0.55 in an annulus 1.44 bead diameters wide exceeds what its walls allow (a monolayer, ~0.44)."""
     with pytest.raises(bag_packing.PackingError, match="densest.*lower solid_fraction"):
         bag_packing.pack_annulus(0.1, RI, RO, RB, solid_fraction=0.8)
     with pytest.raises(bag_packing.PackingError, match="largest overlap .* lower solid_fraction"):
         bag_packing.pack_annulus(0.02, RI, RO, RB, size_spread=0.1, solid_fraction=0.68, max_iter=200)
+    # Jammed: the largest overlap stops dropping, so the relaxation ends long before max_iter.
+    with pytest.raises(bag_packing.PackingError, match=r"1\.4\d mean bead diameters wide") as err:
+        bag_packing.pack_annulus(0.15, 0.0055, 0.017, 0.004, size_spread=0.1, solid_fraction=0.55, max_iter=3000)
+    iterations = int(str(err.value).split(" not relaxed after ")[1].split()[0])
+    assert iterations < 3000
     with pytest.raises(bag_packing.PackingError, match="thinner than the largest bead"):
         bag_packing.pack_annulus(0.1, 0.005, 0.008, RB)
 

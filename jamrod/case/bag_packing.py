@@ -22,10 +22,14 @@ Phys. Rev. A 32, 2347):
    moved by more than skin/2 since the last build, so the list always holds every pair that
    can overlap. Memory is O(N) (the pair list), never N x N.
 4. It stops when the largest overlap is below ``tol`` x bead_radius (default 1e-3); after
-   ``max_iter`` iterations without that, PackingError with the overlap reached.
+   ``max_iter`` iterations without that, or STALL_ITER iterations without the largest overlap
+   dropping by 1 %, PackingError with the overlap reached.
 
 Random loose packing of equal spheres is about 0.55 to 0.60 and random close packing about
 0.64 (Scott and Kilgour 1969, J. Phys. D 2, 863); the walls of a thin annulus lower both.
+Measured with this packer (+-10 % radii, annulus length 0.15 m, r_b 4 mm, seeds 1 and 2): the
+largest fraction that relaxes is 0.44 to 0.45 in an annulus 1.44 bead diameters wide, 0.54 to 0.55
+at 2.5, and at least 0.55 from 3 diameters on; 0.6 relaxes at 6 diameters (r_b 2 mm).
 The same arguments give the same packing (bit for bit on one machine).
 """
 from __future__ import annotations
@@ -41,6 +45,9 @@ from .packing import PackingError
 
 # pi / sqrt(18): the densest packing of equal spheres (Kepler's conjecture, proved by Hales 2005).
 KEPLER_FRACTION = math.pi / math.sqrt(18.0)
+# Iterations without a 1 % drop of the largest overlap after which the relaxation gives up
+# (successful packings at 0.55 to 0.6 improve by 1 % every few iterations).
+STALL_ITER = 300
 
 
 def annulus_volume(length: float, inner_radius: float, outer_radius: float) -> float:
@@ -140,6 +147,7 @@ def relax(x: np.ndarray, r: np.ndarray, x0: float, x1: float, ri: float, ro: flo
     pairs = None
     x_built = None
     worst = math.inf
+    best, best_it = math.inf, 0
     for it in range(1, max_iter + 1):
         if pairs is None or np.max(np.sum((x - x_built) ** 2, axis=1)) > (0.5 * skin) ** 2:
             pairs = cKDTree(x).query_pairs(2 * r_max + margin + skin, output_type="ndarray")
@@ -152,6 +160,10 @@ def relax(x: np.ndarray, r: np.ndarray, x0: float, x1: float, ri: float, ro: flo
         worst = float(overlap.max()) if len(overlap) else -math.inf
         if worst < tol:
             return it - 1
+        if worst < 0.99 * best:
+            best, best_it = worst, it
+        elif it - best_it >= STALL_ITER:
+            break  # the largest overlap has not dropped by 1 % in STALL_ITER iterations: jammed
         push = overlap + margin
         hit = push > 0
         ih, jh, dh = i[hit], j[hit], d[hit]
@@ -168,9 +180,11 @@ def relax(x: np.ndarray, r: np.ndarray, x0: float, x1: float, ri: float, ro: flo
         move[big] *= (cap / np.sqrt(m2[big]))[:, None]
         x += move
         _project(x, r, x0, x1, ri, ro)
-    raise PackingError(f"bead packing at solid_fraction {solid_fraction:.4g} not relaxed after {max_iter} "
-                       f"iterations: largest overlap {worst:.3g} m = {worst / float(np.mean(r)):.3g} mean bead "
-                       f"radii (target < {tol:.3g} m); lower solid_fraction")
+    width = (ro - ri) / (2.0 * float(np.mean(r)))
+    raise PackingError(f"bead packing at solid_fraction {solid_fraction:.4g} not relaxed after {it} iterations: "
+                       f"largest overlap {worst:.3g} m = {worst / float(np.mean(r)):.3g} mean bead radii (target "
+                       f"< {tol:.3g} m); the annulus is {width:.3g} mean bead diameters wide (its walls lower the "
+                       f"attainable fraction: about 0.44 at 1.4 diameters, 0.54 at 2.5, 0.55 at 3 with +-10 % radii); lower solid_fraction")
 
 
 def check_packing(centres, radii, length: float, inner_radius: float, outer_radius: float,
