@@ -111,14 +111,15 @@ def _antiprism_stack(mesh):
     n-gons of circumradius R turned by pi/n, plus two flat n-gon ends. Band volume by the
     prismatoid formula h/6 (A_1 + A_2 + 4 A_mid), exact for antiprisms; A_mid is the regular
     2n-gon through the lateral edges' midpoints (circumradius R cos(pi/2n)). Each band is 2n
-    isosceles triangles, base 2 R sin(pi/n), height sqrt(h^2 + R^2 (1 - cos(pi/n))^2)."""
-    n, R, L = mesh.n_theta, mesh.radius, mesh.length
-    h = L / (mesh.n_rings - 1)
+    isosceles triangles, base 2 R sin(pi/n), height sqrt(h^2 + R^2 (1 - cos(pi/n))^2), h the
+    band's own height (the skin's triangles only: septa are left out)."""
+    n, R = mesh.n_theta, mesh.radius
+    h = np.diff(mesh.ring_x)
     a_ngon = 0.5 * n * R ** 2 * math.sin(2 * math.pi / n)
     a_mid = n * (R * math.cos(math.pi / (2 * n))) ** 2 * math.sin(math.pi / n)
-    volume = L / 6.0 * (2 * a_ngon + 4 * a_mid)
-    tri = R * math.sin(math.pi / n) * math.hypot(h, R * (1 - math.cos(math.pi / n)))
-    return volume, (mesh.n_rings - 1) * 2 * n * tri + 2 * a_ngon, a_ngon
+    volume = h.sum() / 6.0 * (2 * a_ngon + 4 * a_mid)
+    tri = R * math.sin(math.pi / n) * np.hypot(h, R * (1 - math.cos(math.pi / n)))
+    return volume, float(np.sum(2 * n * tri)) + 2 * a_ngon, a_ngon
 
 
 @pytest.mark.parametrize("length,radius,spacing", MESHES)
@@ -146,6 +147,53 @@ def test_mesh_closed_oriented_volume_area(length, radius, spacing):
     for x_end in (0.0, length):
         on_end = np.all(p[:, :, 0] == x_end, axis=1)
         assert m.triangle_areas()[on_end].sum() == pytest.approx(a_ngon, rel=1e-12)
+
+
+def test_mesh_with_septa():
+    """Two septa: the skin alone still closes (every skin edge in two skin triangles, opposite
+    ways) with the antiprism stack's volume and area (1e-12); a ring lies on each septum; each
+    septum's inner edges lie in two septum triangles (opposite ways) and its rim edges in one
+    septum and two skin triangles; a septum covers its n-gon exactly once (area to 1e-12, every
+    normal +x); the chamber x < x_1 (skin triangles on that side plus the first septum, whose
+    normal points out of it) encloses the stack's volume for length x_1; septum nodes are "skin"."""
+    L, R, a, septa = 0.12, 0.015, 0.003, [0.04, 0.0755]
+    m = bag_mesh.bag_mesh(L, R, a, septa=septa)
+    skin_t = m.triangles[m.kinds == "skin"]
+    directed = skin_t[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    _, counts = np.unique(np.sort(directed, axis=1), axis=0, return_counts=True)
+    assert np.all(counts == 2) and len(np.unique(directed, axis=0)) == len(directed)
+    p = m.nodes[skin_t]
+    volume = np.sum(np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2]))) / 6.0
+    v_exact, area_exact, a_ngon = _antiprism_stack(m)
+    assert volume == pytest.approx(v_exact, rel=1e-12)
+    assert m.triangle_areas()[m.kinds == "skin"].sum() == pytest.approx(area_exact, rel=1e-12)
+    skin_edges = {tuple(e) for e in np.sort(directed, axis=1).tolist()}
+    for x_s in septa:
+        assert x_s in m.ring_x
+        on = (m.kinds == "septum") & np.all(m.nodes[m.triangles][:, :, 0] == x_s, axis=1)
+        st = m.triangles[on]
+        assert m.triangle_areas()[on].sum() == pytest.approx(a_ngon, rel=1e-12)
+        assert np.all(m.normals()[on][:, 0] > 0)
+        sd = st[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+        keys, counts = np.unique(np.sort(sd, axis=1), axis=0, return_counts=True)
+        assert len(np.unique(sd, axis=0)) == len(sd)
+        rim = keys[counts == 1]
+        assert len(rim) == m.n_theta and all(tuple(e) in skin_edges for e in rim.tolist())
+        assert set(counts) == {1, 2}
+        inner = np.unique(st)
+        assert set(m.roles[inner]) == {"skin"}
+    pt = m.nodes[m.triangles]
+    on_a_septum = np.zeros(len(pt), dtype=bool)
+    for x_s in septa:
+        on_a_septum |= np.all(pt[:, :, 0] == x_s, axis=1)
+    assert np.array_equal(m.kinds == "septum", on_a_septum)  # every septum triangle flat on a septum
+    first = ((m.kinds == "skin") & (pt[:, :, 0].mean(axis=1) < septa[0])) | \
+        ((m.kinds == "septum") & np.all(pt[:, :, 0] == septa[0], axis=1))
+    q = pt[first]
+    chamber = np.sum(np.einsum("ij,ij->i", q[:, 0], np.cross(q[:, 1], q[:, 2]))) / 6.0
+    assert chamber == pytest.approx(v_exact * septa[0] / L, rel=1e-12)
+    with pytest.raises(bag_mesh.MeshError, match="septum at x = 0.119"):
+        bag_mesh.bag_mesh(L, R, a, septa=[0.119])
 
 
 def _winding_numbers(mesh, points):
@@ -262,6 +310,48 @@ def test_data_file_read_by_liggghts(tmp_path, run_deck):
     assert np.allclose(dump[:, 4:7], positions, rtol=0, atol=1e-9 * L)
     _, area, _ = _antiprism_stack(mesh)
     assert dump[-n_m:, 3].sum() == pytest.approx(rho_s * t_s * area, rel=1e-9)
+
+
+BAG_DECK = """units si
+atom_style sphere
+atom_modify map array sort 0 0.0
+neighbor 0.001 bin
+boundary f f f
+communicate single vel yes
+read_data DATA
+group bag type 4
+fix bag bag membrane/bag mesh MESH youngs 1.0e6 thickness 3.0e-4 poisson 0.49 pressure 1000.0 level 1.0 tip_cap free
+variable e equal f_bag
+variable capf equal f_bag[2]
+variable ntri equal f_bag[4]
+thermo_style custom step v_e v_capf v_ntri
+run 0
+print "RESULT ${e} ${capf} ${ntri}"
+"""
+
+
+@pytest.mark.parametrize("septa", [[], [0.03]])
+def test_mesh_and_data_read_by_fix_membrane_bag(tmp_path, run_deck, septa):
+    """fix membrane/bag reads the data and mesh files (closed skin, septum rim on the skin, outward
+    volume > 0, every tag an atom) and reports, at the reference state: zero elastic energy (to
+    1e-20 J, rounding); its elastic triangles = those with a "skin" node plus the septa (exact);
+    and the vacuum's force on the cap along x = -P sum over triangles of (cap nodes in it / 3) x
+    (its A n)_x, the follower pressure's nodal share computed here from the mesh (1e-9)."""
+    L, P = 0.06, 1000.0
+    core = packing.core_positions(13, L)
+    beads, rb = bag_packing.pack_annulus(L, RI, 0.015, RB, size_spread=0.1, solid_fraction=0.45, seed=1)
+    mesh = bag_mesh.bag_mesh(L, 0.0165, 0.003, bead_radius=RB, septa=septa)
+    atoms = data_file.bag_scene_atoms(core, 0.005, 1100.0, beads, rb, 2500.0, mesh, 930.0, 3e-4)
+    data_file.write_data(tmp_path / "data.bag", atoms)
+    bag_mesh.write_mesh(tmp_path / "bag.mesh", mesh, first_tag=len(core) + len(beads) + 1)
+    res = run_deck(BAG_DECK.replace("DATA", str(tmp_path / "data.bag")).replace("MESH", str(tmp_path / "bag.mesh")))
+    line = [ln for ln in res.log.splitlines() if ln.startswith("RESULT")][-1]
+    energy, cap_force, n_elastic = (float(v) for v in line.split()[1:])
+    assert abs(energy) < 1e-20
+    roles = mesh.roles[mesh.triangles]
+    assert n_elastic == np.sum((roles == "skin").any(axis=1) & (mesh.kinds == "skin")) + np.sum(mesh.kinds == "septum")
+    share = (roles == "cap").sum(axis=1) / 3.0
+    assert cap_force == pytest.approx(-P * np.sum(share * 0.5 * mesh.normals()[:, 0]), rel=1e-9)
 
 
 def test_write_data_refuses_atoms_outside_the_box(tmp_path):

@@ -16,12 +16,17 @@ Geometry (SI units, bag axis = +x):
 Every edge is shared by exactly two triangles (a closed surface), and every triangle
 (x1, x2, x3) has its normal (x2 - x1) x (x3 - x1) pointing out of the bag.
 
+Septa (optional): internal flat discs at given x, triangulated as the end discs on a ring of
+the cylinder placed exactly there; their triangles are of kind "septum" (normal +x) and their
+other nodes "skin". The skin's own triangles still close; a septum's rim edges each lie in one
+septum and two skin triangles.
+
 Node roles: the cylinder's end rings and the disc nodes are "base" (x = 0) and "cap" (x = L),
 because the end caps are rigid bodies glued to the skin; the other cylinder nodes are "skin".
 Nodes are numbered by role: the skin's first (ring by ring from the base), then the base's
 (its end ring, then the disc from the rim to the axis), then the cap's, so each role is one
 contiguous range of IDs (``role_ranges``).
-Every triangle is of kind "skin". Internal septa are not built.
+The cylinder's and the end discs' triangles are of kind "skin".
 
 Mesh file (read by fix membrane/bag), tags being the nodes' atom IDs in the data file::
 
@@ -64,6 +69,7 @@ class BagMesh:
     node_radius: float
     n_theta: int
     n_rings: int
+    ring_x: np.ndarray  # x of the cylinder's rings (m)
 
     def normals(self) -> np.ndarray:
         """(x2 - x1) x (x3 - x1) per triangle (M, 3), length twice its area (m^2)."""
@@ -162,23 +168,68 @@ def _zip_rings(outer: np.ndarray, inner: np.ndarray, pts: np.ndarray) -> list[tu
     return tris
 
 
+def _ring_positions(L: float, h: float, septa: list[float]) -> np.ndarray:
+    """Ring x positions: each stretch between the ends and the septa cut into round(length / h)
+    (at least 1) equal bands, so a ring lies exactly on every septum."""
+    cuts = [0.0, *septa, L]
+    xs = [0.0]
+    for lo, hi in zip(cuts[:-1], cuts[1:]):
+        bands = max(1, round((hi - lo) / h))
+        xs += list(np.linspace(lo, hi, bands + 1)[1:])
+    xs[-1] = L
+    return np.asarray(xs)
+
+
+def _disc(rim: np.ndarray, x: float, R: float, a: float, n_r: int, pts: list, count: int):
+    """A flat disc at `x` inside the rim ring (indices `rim`): concentric rings, then the axis node.
+    Returns (its triangles, the node count after its nodes were appended to `pts`)."""
+    rings = [rim]
+    prev = _angles(np.concatenate(pts)[rim])
+    for m in range(1, n_r):
+        rm = R * (n_r - m) / n_r
+        nm = max(3, round(2.0 * math.pi * rm / a))
+        pts.append(_ring(rm, nm, _staggered(prev, nm), x))
+        prev = _angles(pts[-1])
+        rings.append(np.arange(count, count + nm))
+        count += nm
+    pts.append(np.array([[x, 0.0, 0.0]]))
+    centre = count
+    count += 1
+    allpts = np.concatenate(pts)
+    tris = []
+    for outer, inner in zip(rings[:-1], rings[1:]):
+        tris += _zip_rings(outer, inner, allpts)
+    last = rings[-1]
+    tris += [(last[j], last[(j + 1) % len(last)], centre) for j in range(len(last))]
+    return tris, count
+
+
 def bag_mesh(length: float, radius: float, spacing: float, node_radius: float | None = None,
-             bead_radius: float | None = None) -> BagMesh:
+             bead_radius: float | None = None, septa=()) -> BagMesh:
     """The closed skin of a bag of `length` and `radius` (node centres on it), node `spacing` (m).
 
     ``node_radius`` (m, default spacing/2: neighbouring nodes touch). With ``bead_radius`` (m),
     MeshError if a bead could pass between three nodes: the widest hole of a triangle is its
     circumradius (spacing/sqrt(3) when equilateral), and a bead is held if
-    circumradius < bead_radius + node_radius.
+    circumradius < bead_radius + node_radius. ``septa`` (m): x positions of internal flat discs
+    (kind "septum", normal +x, rim on a skin ring, other nodes role "skin"), splitting the bag
+    into chambers; each at least spacing sqrt(3)/2 from the ends and from the others.
     """
     L, R, a = float(length), float(radius), float(spacing)
     if not (L > 0 and R > 0 and a > 0):
         raise MeshError(f"bag_mesh: length {length!r}, radius {radius!r} and spacing {spacing!r} m must be > 0")
     node_radius = 0.5 * a if node_radius is None else float(node_radius)
     h = a * math.sqrt(3.0) / 2.0
+    septa = sorted(float(x) for x in septa)
+    for x_s, gap in zip(septa, np.diff([0.0, *septa, L])):
+        if not gap >= h:
+            raise MeshError(f"bag_mesh: septum at x = {x_s!r} m is closer than spacing sqrt(3)/2 = {h:.4g} m "
+                            f"to an end or another septum (septa {septa}, length {L!r} m)")
+    if septa and not L - septa[-1] >= h:
+        raise MeshError(f"bag_mesh: septum at x = {septa[-1]!r} m is closer than {h:.4g} m to the end x = {L!r} m")
     n_theta = max(3, round(2.0 * math.pi * R / a))
-    n_rings = max(2, round(L / h) + 1)
-    xs = np.linspace(0.0, L, n_rings)
+    xs = _ring_positions(L, h, septa)
+    n_rings = len(xs)
     pts = [_ring(R, n_theta, 0.5 * (k % 2), xs[k]) for k in range(n_rings)]
     roles = [np.full(n_theta, "skin", dtype=object) for _ in range(n_rings)]
     roles[0][:] = "base"
@@ -195,26 +246,15 @@ def bag_mesh(length: float, radius: float, spacing: float, node_radius: float | 
                 tris += [(lo[j], lo[jn], hi[jn]), (lo[j], hi[jn], hi[j])]
     count = n_rings * n_theta
     n_r = max(1, round(R / h))
-    for end, x, role in ((0, 0.0, "base"), (n_rings - 1, L, "cap")):
-        disc_rings = [ring_index[end]]
+    kinds = ["skin"] * len(tris)
+    discs = [(0, "base", "skin"), (n_rings - 1, "cap", "skin")]
+    discs += [(int(np.flatnonzero(xs == x_s)[0]), "skin", "septum") for x_s in septa]
+    for ring, role, kind in discs:
         first = count
-        prev = _angles(pts[end])
-        for m in range(1, n_r):
-            rm = R * (n_r - m) / n_r
-            nm = max(3, round(2.0 * math.pi * rm / a))
-            pts.append(_ring(rm, nm, _staggered(prev, nm), x))
-            prev = _angles(pts[-1])
-            disc_rings.append(np.arange(count, count + nm))
-            count += nm
-        pts.append(np.array([[x, 0.0, 0.0]]))
-        centre = count
-        count += 1
+        more, count = _disc(ring_index[ring], float(xs[ring]), R, a, n_r, pts, count)
         roles.append(np.full(count - first, role, dtype=object))
-        allpts = np.concatenate(pts)
-        for outer, inner in zip(disc_rings[:-1], disc_rings[1:]):
-            tris += _zip_rings(outer, inner, allpts)
-        last = disc_rings[-1]
-        tris += [(last[j], last[(j + 1) % len(last)], centre) for j in range(len(last))]
+        tris += more
+        kinds += [kind] * len(more)
     # Nodes grouped by role (skin, base, cap; each in the order built), so each role is one ID range.
     role = np.concatenate(roles)
     order = np.concatenate([np.flatnonzero(role == r) for r in ROLES])
@@ -222,9 +262,9 @@ def bag_mesh(length: float, radius: float, spacing: float, node_radius: float | 
     new_index[order] = np.arange(len(order))
     nodes = np.concatenate(pts)[order]
     tri = new_index[np.asarray(tris, dtype=np.int64)]
-    mesh = BagMesh(nodes=nodes, roles=role[order], triangles=tri,
-                   kinds=np.full(len(tri), "skin", dtype=object), length=L, radius=R, spacing=a,
-                   node_radius=node_radius, n_theta=n_theta, n_rings=n_rings)
+    mesh = BagMesh(nodes=nodes, roles=role[order], triangles=tri, kinds=np.asarray(kinds, dtype=object),
+                   length=L, radius=R, spacing=a, node_radius=node_radius, n_theta=n_theta, n_rings=n_rings,
+                   ring_x=xs)
     _orient_outward(mesh)
     if bead_radius is not None:
         hole = float(mesh.circumradii().max())
@@ -237,13 +277,14 @@ def bag_mesh(length: float, radius: float, spacing: float, node_radius: float | 
 
 def _orient_outward(mesh: BagMesh) -> None:
     """Turn every triangle so that its normal points out: -x on the base disc, +x on the cap
-    disc, away from the axis on the cylinder (the normal's radial part at the centroid)."""
+    disc, away from the axis on the cylinder (the normal's radial part at the centroid); +x
+    on a septum."""
     p = mesh.nodes[mesh.triangles]
     c = p.mean(axis=1)
     n = mesh.normals()
-    on_base = np.all(np.abs(p[:, :, 0]) == 0.0, axis=1)
-    on_cap = np.all(p[:, :, 0] == mesh.length, axis=1)
-    outward = np.where(on_base, -n[:, 0], np.where(on_cap, n[:, 0], n[:, 1] * c[:, 1] + n[:, 2] * c[:, 2]))
+    flat = np.all(p[:, :, 0] == p[:, :1, 0], axis=1)  # end discs and septa (the cylinder has no flat triangle)
+    on_base = flat & (p[:, 0, 0] == 0.0) & (mesh.kinds == "skin")
+    outward = np.where(on_base, -n[:, 0], np.where(flat, n[:, 0], n[:, 1] * c[:, 1] + n[:, 2] * c[:, 2]))
     if np.any(outward == 0.0):
         raise MeshError("bag_mesh: a degenerate triangle (zero normal) in the skin mesh")
     flip = outward < 0
