@@ -3,8 +3,8 @@
 Spheres are given as centres ``(n, 3)`` (m) and radii ``(n,)`` (m). The surface gap of a pair is
 ``|x_i - x_j| - r_i - r_j`` (negative: an overlap). Neighbour pairs come from a k-d tree
 (scipy.spatial.cKDTree), so memory and time grow as O(N) for a packing of bounded density,
-never with an N x N array. Used by the bead packer (jamrod.case.bag_packing) and by the analysis
-of bead dumps; imports nothing from jamrod.
+never with an N x N array. For the bead packer (jamrod.case.bag_packing) and for analyses of
+bead dumps alike: it imports nothing from jamrod.
 """
 from __future__ import annotations
 
