@@ -10,11 +10,12 @@ contacts), ``f_mem`` (membrane).
 CORE_TYPE = 1     # core nodes (fix chain/kelvinvoigt's chain)
 BEAD_TYPE = 2     # sleeve beads
 GROUND_TYPE = 3   # material of the ground plane (fix wall/gran), no atoms of its own
-MEMBRANE_TYPE = 4  # nodes of the sealed bag's skin and caps (fix membrane/bag); bag scenes only
+MEMBRANE_TYPE = 4  # nodes of the sealed bag's skin (fix membrane/bag); bag scenes only
+CAP_TYPE = 5       # nodes of the bag's two rigid end caps (3-D-printed plastic, their own material); bag scenes only
 
 CORE_GROUP = "core"
 BEAD_GROUP = "beads"
-MEMBRANE_GROUP = "membrane"  # every bag node (skin and caps)
+MEMBRANE_GROUP = "membrane"  # every bag node (skin and caps: types MEMBRANE_TYPE and CAP_TYPE)
 SKIN_GROUP = "skin"          # the bag nodes the deck integrates (the caps' nodes follow the clamp and the tip)
 
 CHAIN_FIX = "core"        # fix chain/kelvinvoigt: scalar elastic energy, [1] stretch, [2] bend

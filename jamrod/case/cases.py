@@ -28,7 +28,7 @@ from ..paths import CASES_DIR
 
 DEFAULTS = "defaults"
 
-from postproc.names import BEAD_TYPE, CORE_TYPE, GROUND_TYPE  # noqa: F401  (re-exported)
+from postproc.names import BEAD_TYPE, CAP_TYPE, CORE_TYPE, GROUND_TYPE, MEMBRANE_TYPE  # noqa: F401  (re-exported)
 
 
 @dataclass(frozen=True)
@@ -155,6 +155,11 @@ SCHEMA: dict[str, Key] = {
                         min=0, min_open=True),
     "skin_friction": Key("float", "-", "Coulomb friction coefficient of a bead on the skin", min=0),
     "skin_restitution": Key("float", "-", "skin coefficient of restitution", min=0, max=1, min_open=True),
+    "cap_youngs_modulus": Key("float", "Pa", "Young's modulus of the bag's rigid end caps (their bead contacts)",
+                              min=0, min_open=True),
+    "cap_poisson_ratio": Key("float", "-", "end caps' Poisson ratio", min=0, max=0.5),
+    "cap_friction": Key("float", "-", "Coulomb friction coefficient of a bead on an end cap", min=0),
+    "cap_restitution": Key("float", "-", "end caps' coefficient of restitution", min=0, max=1, min_open=True),
     "skin_node_spacing": Key("float", "m", "edge length of the skin's triangles; 0 = the bead radius", min=0),
     "bead_size_spread": Key("float", "-", "bead radii uniform in r_b (1 +- this) (bag packing)", min=0, max=0.5),
     "packing_solid_fraction": Key("float", "-", "bag packing: bead volume / annulus volume as packed (before the "
@@ -344,11 +349,11 @@ DERIVED: dict[str, Key] = {
                   "> 0)"),
     "settle_after_time": Key("float", "s", "time the settle checks count from: settle_after, or when 0 the end of the "
                              "loads' ramps (_settle_after_time)"),
-    "material_youngs_modulus": Key("list", "Pa", "Young's modulus per type (core, bead, ground; bag node in a bag scene)"),
-    "material_poisson_ratio": Key("list", "-", "Poisson ratio per type (core, bead, ground; bag node in a bag scene)"),
-    "material_restitution": Key("list", "-", "restitution per type pair (3x3, 4x4 in a bag scene): the softer body's "
+    "material_youngs_modulus": Key("list", "Pa", "Young's modulus per type (core, bead, ground; skin and cap nodes in a bag scene)"),
+    "material_poisson_ratio": Key("list", "-", "Poisson ratio per type (core, bead, ground; skin and cap nodes in a bag scene)"),
+    "material_restitution": Key("list", "-", "restitution per type pair (3x3, 5x5 in a bag scene): the softer body's "
                                 "(_derive_materials)"),
-    "material_friction": Key("list", "-", "Coulomb coefficient per type pair (3x3, 4x4 in a bag scene; hertz decks)"),
+    "material_friction": Key("list", "-", "Coulomb coefficient per type pair (3x3, 5x5 in a bag scene; hertz decks)"),
     "skin_radius": Key("float?", "m", "bag: radius of the skin's node centres (membrane_radius, or the sleeve's outer "
                        "radius + the node radius); None without a bag"),
     "skin_node_radius": Key("float?", "m", "bag: contact radius of a bag node, half the node spacing; None without a bag"),
@@ -564,7 +569,7 @@ def _derive_settle(p: dict, path: Path) -> dict:
 
 
 def _derive_materials(p: dict, path: Path) -> dict:
-    """Per-type material lists and pair matrices (types core, bead, ground, and the bag node in a bag scene)
+    """Per-type material lists and pair matrices (types core, bead, ground; skin and cap nodes in a bag scene)
     and the contact keys' checks.
 
     Restitution of a pair: that of the softer body (lower Young's modulus; the mean of the two when
@@ -589,12 +594,13 @@ def _derive_materials(p: dict, path: Path) -> dict:
     rest = [p["core_restitution"], p["bead_restitution"], p["ground_restitution"]]
     mu_g = p["ground_friction"]
     mu = [[p["friction"], p["core_friction"], mu_g], [p["core_friction"], p["friction"], mu_g], [mu_g, mu_g, mu_g]]
-    if p["vacuum_model"] == "bag":  # the fourth type: the bag's nodes (skin material)
-        youngs.append(p["skin_youngs_modulus"])
-        poisson.append(p["skin_poisson_ratio"])
-        rest.append(p["skin_restitution"])
-        mu = [row + [mu_g] for row in mu] + [[mu_g, p["skin_friction"], mu_g, mu_g]]
-        mu[1][3] = p["skin_friction"]
+    if p["vacuum_model"] == "bag":  # types 4 and 5: the skin's nodes and the end caps' nodes, each its material
+        youngs += [p["skin_youngs_modulus"], p["cap_youngs_modulus"]]
+        poisson += [p["skin_poisson_ratio"], p["cap_poisson_ratio"]]
+        rest += [p["skin_restitution"], p["cap_restitution"]]
+        mu = [row + [mu_g, mu_g] for row in mu] + [[mu_g] * 5, [mu_g] * 5]
+        mu[1][3] = mu[3][1] = p["skin_friction"]
+        mu[1][4] = mu[4][1] = p["cap_friction"]
     n = len(youngs)
     e = [[rest[i] if youngs[i] < youngs[j] else rest[j] if youngs[j] < youngs[i] else 0.5 * (rest[i] + rest[j])
           for j in range(n)] for i in range(n)]
@@ -716,6 +722,8 @@ def resolved_params_json(p: dict) -> dict:
         "n_core": p["n_core"],
         "core_type": CORE_TYPE,
         "bead_type": BEAD_TYPE,
+        "membrane_type": MEMBRANE_TYPE if p["vacuum_model"] == "bag" else None,
+        "cap_type": CAP_TYPE if p["vacuum_model"] == "bag" else None,
         "kbond": p["kbond"],
         "bend_EI": p["bend_EI"],
         "rest_length": p["rest_length"],

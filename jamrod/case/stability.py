@@ -88,6 +88,8 @@ def modes(p: dict) -> list[Mode]:
         out.append(_mode("contact", k, m_eff, c, f"{pair} contact at v = {v:g}: k = {k:.4g} N/m, m* = {m_eff:.4g} kg"))
         if p["contact_tangential"] == "history":
             out.append(_tangential_mode(p, k, m_b, m_n))
+    if p["vacuum_model"] == "bag":
+        out.extend(bag_modes(p))
     if p["sleeve"] and p["vacuum_model"] in ("membrane", "both"):
         m_eff = m_b * m_n / (m_b + m_n)  # the wall spring couples a bead to its segment's nodes
         out.append(_mode("membrane", p["membrane_kwall"], m_eff, p["membrane_cwall"],
@@ -180,9 +182,41 @@ def hertz_contact_force(p: dict) -> float:
     """
     loads = [p["bead_mass"] * math.sqrt(sum(c * c for c in p["gravity"])),
              math.sqrt(sum(c * c for c in p["tip_force"]))]
-    if p["vacuum_model"] in ("membrane", "both"):
+    if p["vacuum_model"] in ("membrane", "both", "bag"):
         loads.append(p["membrane_pressure"] * math.pi * p["bead_radius"] ** 2)
     return p["contact_force_scale"] * max(max(loads), 1e-12)
+
+
+# Largest eigenvalue of the linear constant-strain-triangle stiffness of an equilateral lattice (any edge h):
+# (8 / sqrt(3)) E t / (1 - nu^2), exact for every nu (docs/bag.md, "Time step"); an interior node's mass is
+# rho t (sqrt(3) / 2) h^2, so the skin's fastest mode has omega = (4 / sqrt(3)) c / h, c the plate wave speed.
+SKIN_STIFFNESS_FACTOR = 8.0 / math.sqrt(3.0)
+
+
+def skin_node_mass(p: dict) -> float:
+    """Mass (kg) of an interior bag node: rho t times its hexagonal share (sqrt(3) / 2) h^2 of the skin."""
+    h = 2.0 * p["skin_node_radius"]
+    return p["skin_density"] * p["skin_thickness"] * math.sqrt(3.0) / 2.0 * h * h
+
+
+def bag_modes(p: dict) -> list:
+    """The skin's fastest in-plane mode and the Hertz contact of a bead on a bag node (vacuum_model = "bag")."""
+    m_s = skin_node_mass(p)
+    k_skin = SKIN_STIFFNESS_FACTOR * p["skin_youngs_modulus"] * p["skin_thickness"] / (1.0 - p["skin_poisson_ratio"] ** 2)
+    out = [_mode("skin", k_skin, m_s, 0.0, f"skin in-plane: (8/sqrt 3) E t / (1 - nu^2) = {k_skin:.4g} N/m on a "
+                 f"node of {m_s:.4g} kg")]
+    E, nu, e = p["material_youngs_modulus"], p["material_poisson_ratio"], p["material_restitution"]
+    bead, skin = 1, 3
+    rb, rn = p["bead_radius"], p["skin_node_radius"]
+    area = math.sqrt(3.0) / 2.0 * (2.0 * rn) ** 2
+    force = p["contact_force_scale"] * max(p["membrane_pressure"] * area, 1e-12)  # a node passes its pressure to a bead
+    sn, kt, delta = hertz_stiffness(force, E[bead], nu[bead], E[skin], nu[skin], rb * rn / (rb + rn))
+    m_eff = p["bead_mass"] * m_s / (p["bead_mass"] + m_s)
+    zeta = restitution_damping_ratio(e[bead][skin])
+    out.append(_mode("hertz bead-skin", sn, m_eff, 2.0 * zeta * math.sqrt(sn * m_eff),
+                     f"Hertz bead-skin contact at {force:.3g} N (overlap {delta:.3g} m): Sn = {sn:.4g} N/m, "
+                     f"m* = {m_eff:.4g} kg"))
+    return out
 
 
 def hertz_modes(p: dict) -> list:

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from postproc import jsonio, names
 from postproc.errors import UserError
 
@@ -67,11 +69,14 @@ def render_case(p: dict, resume: dict | None = None) -> str:
     run from its restart file: ``read_restart`` instead of the box and the atoms, the same fixes,
     the log and the dump appended to, ``run steps upto``.
     """
-    try:
-        core, beads = packing.pack_case(p)
-        min_gap = packing.check_no_overlaps(core, p["core_radius"], beads, p["bead_radius"]) if len(beads) else 0.0
-    except packing.PackingError as exc:
-        raise UserError(f"{p['source']}: keys beads_per_node/bead_radius/sleeve_*: {exc}") from None
+    if p["vacuum_model"] == "bag":  # the atoms are in bag.data (write_case), not in the deck
+        core, beads, min_gap = packing.core_positions(p["n_core"], p["core_length"]), np.zeros((0, 3)), 0.0
+    else:
+        try:
+            core, beads = packing.pack_case(p)
+            min_gap = packing.check_no_overlaps(core, p["core_radius"], beads, p["bead_radius"]) if len(beads) else 0.0
+        except packing.PackingError as exc:
+            raise UserError(f"{p['source']}: keys beads_per_node/bead_radius/sleeve_*: {exc}") from None
     env = _environment()
     template = env.get_template(SCENE_TEMPLATE)
     text = template.render(
@@ -108,12 +113,16 @@ def params_json_text(p: dict) -> str:
 
 
 def write_case(p: dict, out_dir: Path | str) -> Path:
-    """Write in.deck and params.json for case dict `p` into out_dir; returns the deck path."""
+    """Write in.deck and params.json (and a bag scene's bag.data and bag.mesh) for case dict `p` into
+    out_dir; returns the deck path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     deck = out / "in.deck"
     deck.write_text(render_case(p))
     (out / "params.json").write_text(params_json_text(p))
+    if p["vacuum_model"] == "bag":
+        from ..case import bag  # late: packing a bag needs scipy
+        bag.write_files(p, out)
     return deck
 
 

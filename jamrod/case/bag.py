@@ -1,0 +1,121 @@
+"""The sealed-bag scene (vacuum_model = "bag"): its derived geometry and the two files its deck reads.
+
+``derive(p, path)`` checks the bag's keys and fills in the derived values (skin radius, node radius,
+counts and atom-ID ranges) of a resolved case dict; ``write_files(p, out_dir)`` packs the sleeve and
+writes ``bag.data`` (core nodes, beads, bag nodes: LIGGGHTS ``read_data``) and ``bag.mesh`` (fix
+membrane/bag's triangles and roles) beside the deck. Atom IDs: core 1..n_core (node 1 at the clamp),
+beads n_core+1..n_core+n_beads, then the bag's nodes, skin first, then the base cap, then the tip cap
+(jamrod/case/bag_mesh.py numbers them by role).
+
+Geometry (docs/bag.md): the skin's node centres lie on radius R = membrane_radius (0: the sleeve's
+outer radius + the node radius r_n = h/2, h = skin_node_spacing or the bead radius), so the beads'
+contact surface, r_n inside them, is the sleeve's outer radius. The beads fill the annulus from the
+core's surface + sleeve_gap to that surface, axially from the base cap's node spheres to the tip
+cap's (x = r_n + gap to L - r_n - gap).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from postproc import names
+from postproc.errors import UserError
+
+from . import bag_mesh, bag_packing, data_file
+from .packing import PackingError, core_positions
+
+
+def node_spacing(p) -> float:
+    """Edge length h of the skin's triangles (m): skin_node_spacing, or the bead radius."""
+    return p["skin_node_spacing"] or p["bead_radius"]
+
+
+def pack_range(p) -> tuple[float, float]:
+    """Axial range (x0, x1) of the packing (m): between the caps' node spheres, a gap from each."""
+    gap = p["sleeve_gap"]
+    rn = 0.5 * node_spacing(p)
+    return rn + gap, p["core_length"] - rn - gap
+
+
+def _mesh(p) -> bag_mesh.BagMesh:
+    return bag_mesh.bag_mesh(p["core_length"], p["skin_radius"], node_spacing(p),
+                             bead_radius=p["bead_radius"] * (1.0 - p["bead_size_spread"]))
+
+
+def _bead_radii(p, length: float) -> np.ndarray:
+    """The radii pack_annulus draws for this case (the same generator, seed and target volume): the bead
+    count without packing."""
+    rng = np.random.default_rng(p["packing_seed"])
+    target = p["packing_solid_fraction"] * bag_packing.annulus_volume(length, p["sleeve_inner_radius"],
+                                                                      p["sleeve_outer_radius"])
+    return bag_packing._draw_radii(rng, p["bead_radius"], p["bead_size_spread"], target)
+
+
+def derive(p: dict, path) -> None:
+    """Checks and derived values of a bag scene, in place (see cases.DERIVED: skin_*, bag_*, n_*)."""
+    need = {"dim": 3, "sleeve": True, "core_surface": "smooth", "contact_law": "hertz"}
+    for key, value in need.items():
+        if p[key] != value:
+            why = {"dim": "the bag is a 3-D body", "sleeve": "the bag holds a bead sleeve",
+                   "core_surface": "beads touch the core's smooth surface (fix core/contact), the bag's nodes do not "
+                                   "touch the core",
+                   "contact_law": "the bag's contacts are Hertz-Mindlin from each body's material"}[key]
+            raise UserError(f"{path}: key '{key}' = {p[key]!r} with vacuum_model = 'bag': needs {value!r} ({why})")
+    if p["vacuum_profile"] != "uniform":
+        raise UserError(f"{path}: key 'vacuum_profile' = {p['vacuum_profile']!r} with vacuum_model = 'bag': one "
+                        f"chamber, one level (use 'uniform')")
+    h = node_spacing(p)
+    rn = 0.5 * h
+    p["skin_node_radius"] = rn
+    outer = p["sleeve_outer_radius"]
+    radius = p["membrane_radius"] or outer + rn
+    if radius < outer + rn - 1e-12:
+        raise UserError(f"{path}: key 'membrane_radius' = {radius:.4g} m puts the skin inside the sleeve: its node "
+                        f"spheres (radius {rn:.4g} m) must clear the sleeve's outer radius {outer:.4g} m, so "
+                        f"membrane_radius >= {outer + rn:.4g} m (or 0 for exactly that)")
+    p["skin_radius"] = radius
+    x0, x1 = pack_range(p)
+    try:
+        radii = _bead_radii(p, x1 - x0)
+        mesh = _mesh(p)
+    except (PackingError, bag_mesh.MeshError) as exc:
+        raise UserError(f"{path}: keys bead_radius/bead_size_spread/packing_solid_fraction/skin_node_spacing: "
+                        f"{exc}") from None
+    p["n_beads"] = len(radii)
+    p["n_membrane_nodes"] = len(mesh.nodes)
+    first = p["n_core"] + p["n_beads"] + 1
+    ranges = bag_mesh.role_ranges(mesh, first_tag=first)
+    p["bag_skin_ids"], p["bag_base_ids"], p["bag_cap_ids"] = (list(ranges[r]) for r in ("skin", "base", "cap"))
+    # Bound of the pressure's work (guard): p_max times the volume the skin encloses.
+    p["membrane_work_bound"] = p["membrane_pressure"] * math.pi * radius ** 2 * p["core_length"]
+
+
+def write_files(p, out_dir: Path | str) -> dict:
+    """Pack the sleeve and write bag.data and bag.mesh into out_dir; returns the packing's figures."""
+    out = Path(out_dir)
+    x0, x1 = pack_range(p)
+    try:
+        centres, radii = bag_packing.pack_annulus(
+            x1 - x0, p["sleeve_inner_radius"], p["sleeve_outer_radius"], p["bead_radius"],
+            size_spread=p["bead_size_spread"], solid_fraction=p["packing_solid_fraction"], seed=p["packing_seed"])
+    except PackingError as exc:
+        raise UserError(f"{p['source']}: keys packing_solid_fraction/bead_size_spread: {exc}") from None
+    centres[:, 0] += x0
+    if len(radii) != p["n_beads"]:
+        raise AssertionError(f"packer gave {len(radii)} beads, the case derived {p['n_beads']}")
+    mesh = _mesh(p)
+    core = core_positions(p["n_core"], p["core_length"])
+    atoms = data_file.bag_scene_atoms(core, p["core_radius"], p["core_density"], centres, radii, p["bead_density"],
+                                      mesh, p["skin_density"], p["skin_thickness"])
+    first = p["n_core"] + p["n_beads"] + 1
+    caps = np.flatnonzero(mesh.roles != "skin")  # the rigid end caps' nodes: the caps' own material
+    atoms.types[first - 1 + caps] = names.CAP_TYPE
+    data_file.write_data(out / names.BAG_DATA_FILE, atoms, n_types=5)
+    bag_mesh.write_mesh(out / names.BAG_MESH_FILE, mesh, first_tag=first,
+                        description=f"{p['case']}: skin R {p['skin_radius']:.6g} m, L {p['core_length']:.6g} m, "
+                                    f"spacing {node_spacing(p):.6g} m")
+    volume = math.pi * (p["sleeve_outer_radius"] ** 2 - p["sleeve_inner_radius"] ** 2) * (x1 - x0)
+    return {"n_beads": int(len(radii)), "solid_fraction_packed": float(np.sum(4.0 / 3.0 * math.pi * radii ** 3) / volume),
+            "n_membrane_nodes": int(len(mesh.nodes)), "n_triangles": int(len(mesh.triangles))}
