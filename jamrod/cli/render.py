@@ -1,4 +1,4 @@
-"""Render a case file into a LIGGGHTS deck (in.deck + params.json).
+"""Render a case file into a LIGGGHTS deck (in.deck + params.json; a bag scene also bag.data + bag.mesh).
 
     jamrod render CASE [--set key=value]... [-o DIR]
     jamrod render --all            re-render every checked-in deck in decks/<case>/
@@ -14,7 +14,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("case", nargs="?", help="case name (cases/NAME.toml), case file or sweep file")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a case key (TOML value syntax), repeatable")
-    parser.add_argument("-o", "--output", metavar="DIR", help="folder to write in.deck and params.json into")
+    parser.add_argument("-o", "--output", metavar="DIR", help="folder to write in.deck and params.json (and a bag's files) into")
     parser.add_argument("--all", action="store_true", help="re-render every case into decks/<case>/")
 
 
@@ -24,6 +24,7 @@ def run(args) -> int:
     from ..case import cases
     from ..deck import render as decks
     from ..run import sweeps
+    from postproc import names
     from postproc.errors import UserError
 
     if args.all:
@@ -49,5 +50,6 @@ def run(args) -> int:
     else:
         out = decks.checked_in_dir(p["case"])
     deck = decks.write_case(p, out)
-    print(f"wrote {deck} and {deck.parent / 'params.json'}")
+    extra = [deck.parent / f for f in (names.BAG_DATA_FILE, names.BAG_MESH_FILE)] if p["vacuum_model"] == "bag" else []
+    print(f"wrote {deck}, {deck.parent / 'params.json'}" + "".join(f", {f}" for f in extra))
     return 0

@@ -296,7 +296,7 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
     deck = decks.write_case(p, run_dir)
     if archived:
         say(f"{p['case']}: previous results kept in {archived}")
-    n_particles = p["n_core"] + p["n_beads"]
+    n_particles = p["n_core"] + p["n_beads"] + p["n_membrane_nodes"]
     info = {"case": p["case"], "status": None, "n_particles": n_particles, "dt": p["dt"],
             "steps": p["steps"], "wall_s": 0.0, "returncode": None, "message": "",
             "np": np, "overrides": p["overrides"], "variables": dict(variables or {}),
