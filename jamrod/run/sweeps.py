@@ -19,7 +19,9 @@ failed, refused or unstable point is recorded and the others go on. Then
   the tangent stiffness of the tip at (near) equilibrium, by finite difference of two runs;
 - bond_energy_total (J): core elastic energy (stretch + bend, fix chain/kelvinvoigt's
   scalar) averaged over the same window (F run);
-- status: ok, or the worst status of the point's runs.
+- status: ok, or the worst status of the point's runs;
+- then, when the runs' summary.json have them (SUMMARY_COLUMNS), the loading protocol's stiffness, yield
+  and hysteresis and a bag's solid fraction, coordination number and cap force (``nan`` where a point has none).
 
 and ``sweep.png`` plots tip_y_mean_last and k_eff against the swept value.
 Given a plain case instead of a sweep file, the sweep is the seed's vacuum sweep
@@ -378,6 +380,33 @@ def _tip_mean(info: dict) -> float:
     return float((info.get("figures") or {}).get("tip_y_mean_last", math.nan))
 
 
+# Summary keys a sweep table carries as extra columns when its runs report them: the loading protocol's
+# stiffness and yield (postproc/loading.py) and a bag's settled packing and cap force (postproc/bag_analysis.py).
+SUMMARY_COLUMNS = ("initial_stiffness_N_per_m", "secant_stiffness_N_per_m", "yield_force_N", "hysteresis_per_cycle_J",
+                   "solid_fraction", "coordination_number", "axial_force_cap_N")
+
+
+def _summary_figures(info: dict) -> dict:
+    """The SUMMARY_COLUMNS a run's summary.json has (numbers only; a list is taken as its first cycle's value)."""
+    import json
+
+    summ = Path(info["run_dir"]) / "summary.json" if info.get("run_dir") else None
+    if info.get("status") != "ok" or summ is None or not summ.is_file():
+        return {}
+    try:
+        data = json.loads(summ.read_text())
+    except (ValueError, OSError):
+        return {}
+    out = {}
+    for key in SUMMARY_COLUMNS:
+        value = data.get(key)
+        if isinstance(value, list) and value:
+            value = value[0]
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            out[key] = float(value)
+    return out
+
+
 def _write_table(sw: dict, points, results: dict, root: Path, plot: bool, say):
     """sweep.csv (and sweep.png) of the points' results; returns (rows, csv path). A plot failure is only said."""
     rows = aggregate(sw, points, results)
@@ -415,17 +444,18 @@ def aggregate(sw: dict, points: list[SweepPoint], results: dict[str, dict]) -> l
                 dy = abs(tip2 - tip)
                 k_eff = dF / dy if dy > 0 else math.inf
         rows.append({"v": base.value, "tip_y_mean_last": tip, "k_eff": k_eff,
-                     "bond_energy_total": energy, "status": status})
+                     "bond_energy_total": energy, "status": status, **_summary_figures(info)})
     return rows
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
     cols = ["v", "tip_y_mean_last", "k_eff", "bond_energy_total", "status"]
+    cols += [c for c in SUMMARY_COLUMNS if any(c in r for r in rows)]
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols)
         w.writeheader()
         for r in rows:
-            w.writerow({c: (f"{r[c]:.10g}" if isinstance(r[c], float) else r[c]) for c in cols})
+            w.writerow({c: (f"{r[c]:.10g}" if isinstance(r[c], float) else r[c]) if c in r else "nan" for c in cols})
 
 
 def plot_sweep(rows: list[dict], path: Path, key: str) -> Path:
