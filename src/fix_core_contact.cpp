@@ -39,6 +39,16 @@
    Power: F . v + tau_b . w - F . v_q + T . w_q = F . v_rel (the spins enter through
    the same weights as the torques), so damping and sliding only dissipate.
 
+   Nearest segments: when a fix vacuum/membrane on the same core comes earlier in the
+   deck, it has just found every one of its beads' nearest segment in this force
+   evaluation (same polyline: both read atom->x in post_force); a bead of its group
+   takes that (k, s, d^2) and is in contact when d < R_C + r, the same answer as the
+   own query (exact minimum, ties to the lower index, same arithmetic). Its per-atom
+   arrays are indexed by local atom index, valid within one force evaluation only: they
+   are used only when stamped with this step, this neighbour build, this nlocal and
+   this atom->x, and the fix order makes the membrane's post_force run first in every
+   evaluation (setup included). Other beads query this fix's own grid.
+
    Parallel design (as fix vacuum/membrane): the few core nodes' positions,
    velocities and spins are summed onto every rank each step (one
    MPI_Allreduce of 10 n doubles); each rank computes its owned beads, adds
@@ -60,11 +70,13 @@
 #include "domain.h"
 #include "error.h"
 #include "fix_property_global.h"
+#include "fix_vacuum_membrane.h"
 #include "force.h"
 #include "group.h"
 #include "memory.h"
 #include "modify.h"
 #include "neigh_list.h"
+#include "neighbor.h"
 #include "pair.h"
 #include "update.h"
 
@@ -104,7 +116,7 @@ inline bool turn_with_normal(double *v, const double *a, const double *b) {
 
 FixCoreContact::FixCoreContact(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), core_group(-1), core_bit(0), radius_c(-1.0), law(LAW_HOOKE), history(true),
-      hist(NULL), setting_up(false), grid_built(false), bead_rmax(0.0), bead_mmin(1e300), ntypes_mat(0), dissipated(0.0), diss_total(0.0), accum_summed(0) {
+      hist(NULL), setting_up(false), grid_built(false), grid_current(false), membrane(NULL), bead_rmax(0.0), bead_mmin(1e300), ntypes_mat(0), dissipated(0.0), diss_total(0.0), accum_summed(0) {
   char msg[512];
   bool have_radius = false;
   for (int iarg = 3; iarg < narg; iarg += 2) {
@@ -203,6 +215,19 @@ void FixCoreContact::init() {
   read_materials();
   check_fix_order();
   check_time_step();
+  find_membrane();
+}
+
+// An earlier fix vacuum/membrane on the same core group: its nearest segments of the step serve
+// this fix's beads that are also its beads (file comment). A later one runs after this fix: none.
+void FixCoreContact::find_membrane() {
+  membrane = NULL;
+  for (int i = 0; i < modify->nfix && modify->fix[i] != this; ++i) {
+    if (strcmp(modify->fix[i]->style, "vacuum/membrane") != 0) continue;
+    FixVacuumMembrane *mem = static_cast<FixVacuumMembrane *>(modify->fix[i]);
+    if (mem->core_group_index() == core_group) membrane = mem;
+  }
+  if (membrane) membrane->request_nearest();
 }
 
 // The core group's atom IDs, gathered and sorted: the chain order of fix chain/kelvinvoigt.
@@ -481,15 +506,30 @@ void FixCoreContact::setup(int vflag) {
 }
 
 // Positions, velocities and spins of every core node on every rank (owners contribute, one sum).
+// Each rank finds its own nodes through the atom map (O(n); it holds the owned copy of an ID),
+// else by a scan of its owned atoms.
 void FixCoreContact::gather_core() {
   const int n = (int)chain.size();
   gather_mine.assign(10 * n, 0.0);
   gather_all.resize(10 * n);
   double **x = atom->x, **v = atom->v, **omega = atom->omega;
-  for (int i = 0; i < atom->nlocal; ++i) {
-    if (!(atom->mask[i] & core_bit)) continue;
-    const int k = (int)(std::lower_bound(chain.begin(), chain.end(), atom->tag[i]) - chain.begin());
-    if (k >= n || chain[k] != atom->tag[i]) continue;  // counted as missing below
+  const int *mask = atom->mask;
+  core_local.assign(n, -1);
+  if (atom->map_style) {
+    for (int k = 0; k < n; ++k) {
+      const int i = atom->map(chain[k]);
+      if (i >= 0 && i < atom->nlocal && (mask[i] & core_bit)) core_local[k] = i;
+    }
+  } else {
+    for (int i = 0; i < atom->nlocal; ++i) {
+      if (!(mask[i] & core_bit)) continue;
+      const int k = (int)(std::lower_bound(chain.begin(), chain.end(), atom->tag[i]) - chain.begin());
+      if (k < n && chain[k] == atom->tag[i]) core_local[k] = i;  // else counted as missing below
+    }
+  }
+  for (int k = 0; k < n; ++k) {
+    const int i = core_local[k];
+    if (i < 0) continue;
     for (int m = 0; m < 3; ++m) {
       gather_mine[3 * k + m] = x[i][m];
       gather_mine[3 * n + 3 * k + m] = v[i][m];
@@ -508,13 +548,20 @@ void FixCoreContact::gather_core() {
   std::copy(gather_all.begin(), gather_all.begin() + 3 * n, core_x.begin());
   std::copy(gather_all.begin() + 3 * n, gather_all.begin() + 6 * n, core_v.begin());
   std::copy(gather_all.begin() + 6 * n, gather_all.begin() + 9 * n, core_w.begin());
-  // Binning the segments costs ~30x refreshing them: bin with a margin and again only once
-  // the polyline has drifted by more than it (segment_grid.h, refresh()).
+  grid_current = false;
+}
+
+// The own grid at this step's core_x, for the beads the membrane's result does not serve.
+// Binning the segments costs ~30x refreshing them: bin with a margin and again only once
+// the polyline has drifted by more than it (segment_grid.h, refresh(); the 1e-9 keeps the
+// bound strict against the cell arithmetic's round-off).
+void FixCoreContact::update_grid() {
   const double reach = radius_c + bead_rmax;
-  if (!grid_built || grid.refresh(&core_x[0]) > GRID_MARGIN * reach) {
-    grid.build(&core_x[0], n, (1.0 + GRID_MARGIN) * reach);
+  if (!grid_built || grid.refresh(&core_x[0]) > (GRID_MARGIN - 1e-9) * reach) {
+    grid.build(&core_x[0], (int)chain.size(), (1.0 + GRID_MARGIN) * reach);
     grid_built = true;
   }
+  grid_current = true;
 }
 
 void FixCoreContact::post_force(int) {
@@ -531,52 +578,82 @@ void FixCoreContact::post_force(int) {
   const bool update_history = !setting_up && !update->setupflag;
   const double dt = update->dt;
   double energy = 0.0, contacts = 0.0, max_ratio = 0.0, fn_sum = 0.0, diss = 0.0;
+  // the membrane's nearest segments of this very evaluation (file comment), or none
+  const FixVacuumMembrane::NearestOfStep *shared = membrane ? membrane->nearest_of_step() : NULL;
+  if (shared && !shared->valid_for(update->ntimestep, neighbor->ncalls, nlocal, atom->x)) shared = NULL;
+  const int shared_bit = shared ? membrane->groupbit : 0;
+  // the step's invariants in locals (the force stores could alias members)
+  const double rc = radius_c;
+  const double *cx = core_x.data(), *cvel = core_v.data(), *cspin = core_w.data(), *cinvm = core_inv_mass.data();
+  const int *ctype = core_type.data();
+  const double *mkn = m_kn.data(), *mkt = m_kt.data(), *mgn = m_gn.data(), *mgt = m_gt.data(), *mmu = m_mu.data();
+  double *rx = react.data();
+  const bool hooke = law == LAW_HOOKE, with_history = history;
+  const int groupbit_ = groupbit;
 
   for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & groupbit)) continue;
+    if (!(mask[i] & groupbit_)) continue;
     double *h = hist[i];
+    const double *xi = x[i], *vi = v[i], *oi = omega[i];
+    double *fi = f[i], *tqi = torque[i];
     const double r = radius[i];
     int k;
     double s;
-    const double reach = radius_c + r;
-    const double d2 = grid.nearest_within(x[i], reach, k, s);  // -1: farther than R_C + r from every segment
-    if (d2 <= 0.0) {
-      for (int m = 0; m < NHIST; ++m) h[m] = 0.0;  // out of contact: the spring is released
-      continue;
-    }
-    const double d = std::sqrt(d2), delta = reach - d;
-    const double *xa = &core_x[3 * k], *xb = &core_x[3 * k + 3];
+    const double reach = rc + r;
+    double d2, d;  // d2 -1: farther than R_C + r from every segment
     double nrm[3];
-    const double inv_d = 1.0 / d;
-    for (int m = 0; m < 3; ++m) nrm[m] = (x[i][m] - (xa[m] + s * (xb[m] - xa[m]))) * inv_d;
+    if (mask[i] & shared_bit) {  // the membrane's d and x - q: the same operations on the same numbers
+      k = shared->k[i];
+      s = shared->t[i];
+      d2 = shared->d2[i] < reach * reach ? shared->d2[i] : -1.0;
+      if (d2 <= 0.0) {
+        for (int m = 0; m < NHIST; ++m) h[m] = 0.0;  // out of contact: the spring is released
+        continue;
+      }
+      d = shared->d[i];
+      const double inv_d = 1.0 / d;
+      for (int m = 0; m < 3; ++m) nrm[m] = shared->dx[3 * i + m] * inv_d;
+    } else {
+      if (!grid_current) update_grid();
+      d2 = grid.nearest_within(xi, reach, k, s);
+      if (d2 <= 0.0) {
+        for (int m = 0; m < NHIST; ++m) h[m] = 0.0;  // out of contact: the spring is released
+        continue;
+      }
+      d = std::sqrt(d2);
+      const double *xa = cx + 3 * k, *xb = xa + 3;
+      const double inv_d = 1.0 / d;
+      for (int m = 0; m < 3; ++m) nrm[m] = (xi[m] - (xa[m] + s * (xb[m] - xa[m]))) * inv_d;
+    }
+    const double delta = reach - d;
     const double wa = 1.0 - s, wb = s;
-    const double cb = r - 0.5 * delta, cc = radius_c - 0.5 * delta;  // lever arms of bead and core
+    const double cb = r - 0.5 * delta, cc = rc - 0.5 * delta;  // lever arms of bead and core
     double vq[3], wq[3], wbn[3], wqn[3], vrel[3];
     for (int m = 0; m < 3; ++m) {
-      vq[m] = wa * core_v[3 * k + m] + wb * core_v[3 * k + 3 + m];
-      wq[m] = wa * core_w[3 * k + m] + wb * core_w[3 * k + 3 + m];
+      vq[m] = wa * cvel[3 * k + m] + wb * cvel[3 * k + 3 + m];
+      wq[m] = wa * cspin[3 * k + m] + wb * cspin[3 * k + 3 + m];
     }
-    cross3(omega[i], nrm, wbn);
+    cross3(oi, nrm, wbn);
     cross3(wq, nrm, wqn);
-    for (int m = 0; m < 3; ++m) vrel[m] = v[i][m] - vq[m] - cb * wbn[m] - cc * wqn[m];
+    for (int m = 0; m < 3; ++m) vrel[m] = vi[m] - vq[m] - cb * wbn[m] - cc * wqn[m];
     const double vn = dot3(vrel, nrm);
     double vt[3];
     for (int m = 0; m < 3; ++m) vt[m] = vrel[m] - vn * nrm[m];
 
-    const int ti = type[i], tj = core_type[s < 0.5 ? k : k + 1];
+    const int ti = type[i], tj = ctype[s < 0.5 ? k : k + 1];
     const int pk = ti * w + tj;
     double kn, kt, gn, gt, un;
-    const double mu = m_mu[pk];
-    if (law == LAW_HOOKE) {
-      kn = m_kn[pk];
-      kt = m_kt[pk];
-      gn = m_gn[pk];
-      gt = m_gt[pk];
+    const double mu = mmu[pk];
+    if (hooke) {
+      kn = mkn[pk];
+      kt = mkt[pk];
+      gn = mgn[pk];
+      gt = mgt[pk];
       un = 0.5 * kn * delta * delta;
     } else {
-      const double r1 = r * radius_c / (r + radius_c);  // 1/R' = 1/r + 1/R_C; R'' = r
+      const double r1 = r * rc / (r + rc);  // 1/R' = 1/r + 1/R_C; R'' = r
       const double sq = std::sqrt(std::sqrt(r1 * r) * delta);  // sqrt(R_e delta)
-      const double inv_mq = wa * wa * core_inv_mass[k] + wb * wb * core_inv_mass[k + 1];
+      const double inv_mq = wa * wa * cinvm[k] + wb * wb * cinvm[k + 1];
       const double meff = 1.0 / (1.0 / rmass[i] + inv_mq);
       kn = 4.0 / 3.0 * m_Y[pk] * sq;
       kt = 8.0 * m_G[pk] * sq;
@@ -589,7 +666,7 @@ void FixCoreContact::post_force(int) {
     const double cap = mu * std::fabs(Fn);
     double Ft[3] = {0.0, 0.0, 0.0};
     double ut = 0.0, dut = 0.0;
-    if (history) {
+    if (with_history) {
       double xi[3] = {h[0], h[1], h[2]};
       if (h[6] == 0.0 || !turn_with_normal(xi, &h[3], nrm)) xi[0] = xi[1] = xi[2] = 0.0;
       const double xin = dot3(xi, nrm);  // round-off only: keep xi in the tangent plane
@@ -627,11 +704,11 @@ void FixCoreContact::post_force(int) {
     // bead: F and -(r - delta/2) n x F_t; core: -F by the lever rule, -(R_C - delta/2) n x F_t by the same weights
     double nxft[3];
     cross3(nrm, Ft, nxft);
-    double *ra = &react[6 * k], *rb = &react[6 * (k + 1)];
+    double *ra = rx + 6 * k, *rb = rx + 6 * (k + 1);
     for (int m = 0; m < 3; ++m) {
       const double F = Fn * nrm[m] + Ft[m];
-      f[i][m] += F;
-      torque[i][m] -= cb * nxft[m];
+      fi[m] += F;
+      tqi[m] -= cb * nxft[m];
       ra[m] -= wa * F;
       rb[m] -= wb * F;
       ra[3 + m] -= wa * cc * nxft[m];
@@ -645,9 +722,9 @@ void FixCoreContact::post_force(int) {
   }
 
   MPI_Allreduce(&react[0], &react_total[0], 6 * n, MPI_DOUBLE, MPI_SUM, world);
-  for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & core_bit)) continue;
-    const int k = (int)(std::lower_bound(chain.begin(), chain.end(), atom->tag[i]) - chain.begin());
+  for (int k = 0; k < n; ++k) {  // this step's owners (gather_core)
+    const int i = core_local[k];
+    if (i < 0) continue;
     for (int m = 0; m < 3; ++m) {
       f[i][m] += react_total[6 * k + m];
       torque[i][m] += react_total[6 * k + 3 + m];

@@ -91,8 +91,11 @@ class FixCoreContact : public Fix {
   std::vector<double> core_x, core_v, core_w;      // per node: position, velocity, spin (gathered)
   std::vector<double> gather_mine, gather_all;     // per-step MPI buffers
   std::vector<double> react, react_total;          // per node: force (3) and torque (3) reactions
+  std::vector<int> core_local;                     // per node: its owned local index on this rank, or -1
   jamrod::SegmentGrid grid;
   bool grid_built;                                 // grid binned (with a margin) since the last setup
+  bool grid_current;                               // grid refreshed to this step's core_x
+  class FixVacuumMembrane *membrane;               // earlier fix vacuum/membrane on the same core, or NULL
   double bead_rmax, bead_mmin;                     // largest bead radius (m), lightest bead (kg)
   std::vector<int> bead_type_present, core_type_present;  // per type: a bead / a core node has it
 
@@ -112,7 +115,9 @@ class FixCoreContact : public Fix {
   void check_fix_order();
   void check_time_step();
   void check_pair_exclusion();
+  void find_membrane();
   void gather_core();
+  void update_grid();
 };
 
 }  // namespace LAMMPS_NS

@@ -19,10 +19,29 @@
    exact with tag static).
 
    Parallel design: the few core nodes' positions and velocities are gathered on
-   every rank each step (one MPI_Allreduce of 7 n doubles); each rank computes
-   the forces of its owned beads, accumulates the reactions per core node, one
-   MPI_Allreduce sums them and each core node's owner adds its share. Forces go
-   to owned atoms only (newton off), and no ghost data is used. */
+   every rank each step (one MPI_Allreduce of 7 n doubles; each rank finds its own
+   nodes through the atom map, O(n)); each rank computes the forces of its owned
+   beads, accumulates the reactions per core node, one MPI_Allreduce sums them and
+   each core node's owner adds its share. Forces go to owned atoms only (newton off),
+   and no ghost data is used.
+
+   Nearest segments: a grid of the core's segments (segment_grid.h) binned with a margin
+   GRID_MARGIN R_m in its reach and binned again only once the polyline has drifted by
+   more; in between it is refreshed (O(n)) and queried within R_m + margin - drift, which
+   keeps every query exact (segment_grid.h, refresh()). The results are published for
+   fix core/contact (nearest_of_step), which runs the same query on the same beads.
+
+   Certificates (as a Verlet list's skin, for the nearest segment): after a grid query a bead
+   keeps the set C of segments within d* + 2 delta of it (d*: its nearest distance, delta =
+   CERT_SKIN R_m). While the bead stays within delta/2 of that position and every core node
+   within delta/4 of a snapshot taken at the start of the epoch (so within delta/2 of where it
+   was at the certification, any time in the epoch), every distance has changed by less than
+   delta (a distance to a segment moves by at most the point's displacement plus its end
+   nodes' largest one). So a segment outside C is still farther than d* + delta and the nearest
+   one still within d* + delta: the minimum over C (ties to the lower index) is the exact
+   nearest segment, with the same arithmetic as the grid's. A bead outside its skin, a migrated
+   one, or one of a new epoch (the core moved delta/4 from the snapshot; every setup) queries
+   the grid again and is certified anew. */
 
 #include "fix_vacuum_membrane.h"
 
@@ -44,6 +63,7 @@
 #include "input.h"
 #include "memory.h"
 #include "modify.h"
+#include "neighbor.h"
 #include "region.h"
 #include "run_status.h"
 #include "timestep_check.h"
@@ -63,6 +83,16 @@ const double DEFAULT_BAND_OVER_R = 0.5;
 const double DEFAULT_FADE_OVER_BAND = 0.25;
 // "No septum on this side" (m).
 const double BIG = 1e300;
+// Drift of the core polyline (fraction of R_m) before its segments are binned again: wider cells
+// (more candidates per query, each skipped by one midpoint distance) against fewer binnings.
+const double GRID_MARGIN = 0.25;
+// Reach kept back from the exact bound (fraction of R_m): round-off of the cell arithmetic.
+const double GRID_GUARD = 1e-9;
+// Certificate skin delta (fraction of R_m): a bead keeps the segments within d* + 2 delta (1 to 3
+// along a rod of segments ~R_m/2 long at 0.28 mm) and is certified again after moving delta/2;
+// the core starts a new epoch after its nodes moved delta/4. (In the scenes < 1 % of the
+// bead-steps query the grid.)
+const double CERT_SKIN = 0.02;
 
 // Pressure weight w(s) and its integral g(s) (see the file comment).
 inline double pressure_weight(double s, double H, double W, double &g) {
@@ -83,7 +113,9 @@ inline double pressure_weight(double s, double H, double W, double &g) {
 FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), core_group(-1), core_bit(0), radius_m(-1.0), p_max(-1.0), kwall(-1.0), cwall(0.0),
       band(0.0), fade(0.0), band_given(false), fade_given(false), zones(lmp, STYLE), zones_assigned(false),
-      zone(NULL), septum_lo(NULL), septum_hi(NULL), chambers_assigned(false), have_prev(false), work(0.0), outputs_summed(0) {
+      zone(NULL), septum_lo(NULL), septum_hi(NULL), chambers_assigned(false), grid_built(false), grid_within(0.0),
+      nearest_requested(false), nearest_published(false), cert(NULL), cert_nmax(0), cert_skin(0.0), epoch(0.0),
+      have_prev(false), work(0.0), outputs_summed(0) {
   char msg[512];
   for (int iarg = 3; iarg < narg;) {
     if (const int used = zones.parse(narg, arg, iarg)) {  // level, region REG level V, tag
@@ -195,6 +227,7 @@ FixVacuumMembrane::~FixVacuumMembrane() {
   memory->destroy(zone);
   memory->destroy(septum_lo);
   memory->destroy(septum_hi);
+  memory->destroy(cert);
 }
 
 int FixVacuumMembrane::setmask() { return POST_FORCE; }
@@ -282,6 +315,8 @@ void FixVacuumMembrane::check_geometry() {
 }
 
 void FixVacuumMembrane::setup(int vflag) {
+  grid_built = false;  // atoms may have been moved between runs
+  epoch_x.clear();     // and every certificate is void
   if (!zones_assigned) {
     zones.assign(zone, groupbit);
     zones_assigned = true;
@@ -294,16 +329,37 @@ void FixVacuumMembrane::setup(int vflag) {
 }
 
 
+// The owned local index of every core node on this rank (-1: owned elsewhere). Through the atom
+// map (O(n); it holds the owned copy of an ID when ghosts share it), else a scan of the owned atoms.
+// Atoms of the group that are not in the chain are not part of the axis.
+void FixVacuumMembrane::locate_core() {
+  const int n = (int)chain.size();
+  core_local.assign(n, -1);
+  const int *mask = atom->mask;
+  if (atom->map_style) {
+    for (int k = 0; k < n; ++k) {
+      const int i = atom->map(chain[k]);
+      if (i >= 0 && i < atom->nlocal && (mask[i] & core_bit)) core_local[k] = i;
+    }
+    return;
+  }
+  for (int i = 0; i < atom->nlocal; ++i) {
+    if (!(mask[i] & core_bit)) continue;
+    const int k = jamrod::chain_index(chain, atom->tag[i]);
+    if (k >= 0) core_local[k] = i;
+  }
+}
+
 // Positions and velocities of every core node on every rank (owners contribute, one sum).
 void FixVacuumMembrane::gather_core() {
   const int n = (int)chain.size();
   std::vector<double> &mine = gather_mine, &all = gather_all;  // reused every step
   mine.assign(7 * n, 0.0);
   all.resize(7 * n);
-  for (int i = 0; i < atom->nlocal; ++i) {
-    if (!(atom->mask[i] & core_bit)) continue;
-    const int k = jamrod::chain_index(chain, atom->tag[i]);
-    if (k < 0) continue;  // a new atom joined the group: not part of the axis
+  locate_core();
+  for (int k = 0; k < n; ++k) {
+    const int i = core_local[k];
+    if (i < 0) continue;
     for (int m = 0; m < 3; ++m) {
       mine[3 * k + m] = atom->x[i][m];
       mine[3 * n + 3 * k + m] = atom->v[i][m];
@@ -320,7 +376,77 @@ void FixVacuumMembrane::gather_core() {
     }
   std::copy(all.begin(), all.begin() + 3 * n, core_x.begin());
   std::copy(all.begin() + 3 * n, all.begin() + 6 * n, core_v.begin());
-  core_grid.build(&core_x[0], n, radius_m);
+  const double margin = GRID_MARGIN * radius_m, guard = GRID_GUARD * radius_m;
+  double drift = grid_built ? core_grid.refresh(&core_x[0]) : 0.0;
+  if (!grid_built || drift > margin - guard) {
+    core_grid.build(&core_x[0], n, radius_m + margin);
+    grid_built = true;
+    drift = 0.0;
+  }
+  grid_within = radius_m + margin - drift - guard;  // >= radius_m; exact: within + drift < reach
+  update_epoch();
+}
+
+// A new epoch (every certificate void) once a core node is delta/4 from the epoch's snapshot.
+void FixVacuumMembrane::update_epoch() {
+  cert_skin = CERT_SKIN * radius_m;
+  const double lim2 = 0.0625 * cert_skin * cert_skin;
+  bool renew = epoch_x.size() != core_x.size();
+  for (size_t j = 0; !renew && j < core_x.size(); j += 3) {
+    const double dx = core_x[j] - epoch_x[j], dy = core_x[j + 1] - epoch_x[j + 1], dz = core_x[j + 2] - epoch_x[j + 2];
+    renew = dx * dx + dy * dy + dz * dz > lim2;
+  }
+  if (!renew) return;
+  epoch_x = core_x;
+  epoch += 1.0;
+}
+
+// Nearest segment of bead i through its certificate when it holds (file comment), else through
+// the grid (certify()).
+inline double FixVacuumMembrane::nearest_certified(int i, int &kbest, double &tbest) {
+  double *c = cert[i];
+  const double *p = atom->x[i];
+  if (c[CERT_EPOCH] == epoch && c[CERT_TAG] == (double)atom->tag[i]) {
+    const double dx = p[0] - c[CERT_P], dy = p[1] - c[CERT_P + 1], dz = p[2] - c[CERT_P + 2];
+    if (dx * dx + dy * dy + dz * dz <= 0.25 * cert_skin * cert_skin) {
+      const int nc = (int)c[CERT_N];
+      double d2best = 0.0;
+      kbest = -1;
+      tbest = 0.0;
+      for (int j = 0; j < nc; ++j) {
+        const int k = (int)c[CERT_K + j];
+        double t;
+        const double d2 = core_grid.distance2(p, k, t);
+        if (kbest < 0 || d2 < d2best || (d2 == d2best && k < kbest)) {  // ties to the lower index
+          d2best = d2;
+          kbest = k;
+          tbest = t;
+        }
+      }
+      return d2best;
+    }
+  }
+  return certify(i, kbest, tbest);
+}
+
+// Nearest segment of bead i through the grid, and its certificate when its nearest segments are
+// few and within the grid's reach (else none: the grid again next step).
+double FixVacuumMembrane::certify(int i, int &kbest, double &tbest) {
+  double *c = cert[i];
+  const double *p = atom->x[i];
+  const double d2 = nearest_on_core(p, kbest, tbest);
+  c[CERT_EPOCH] = -1.0;
+  const double radius = std::sqrt(d2) + 2.0 * cert_skin;
+  int ks[CERT_CAP];
+  const int nc = radius <= grid_within ? core_grid.collect_within(p, radius, ks, CERT_CAP) : -1;
+  if (nc > 0) {
+    c[CERT_EPOCH] = epoch;
+    c[CERT_TAG] = atom->tag[i];
+    for (int m = 0; m < 3; ++m) c[CERT_P + m] = p[m];
+    c[CERT_N] = nc;
+    for (int j = 0; j < nc; ++j) c[CERT_K + j] = ks[j];
+  }
+  return d2;
 }
 
 void FixVacuumMembrane::update_zone_levels() {
@@ -344,10 +470,10 @@ void FixVacuumMembrane::arc_lengths() {
 }
 
 // Nearest point of the polyline to x: segment index, parameter t, squared distance.
-// Through the grid of segments (segment_grid.h, exact within its reach R_m); a bead
-// farther than R_m from the axis (outside the membrane) falls back to the full scan.
+// Through the grid of segments (segment_grid.h, exact within grid_within >= R_m); a bead
+// farther than that from the axis (outside the membrane) falls back to the full scan.
 double FixVacuumMembrane::nearest_on_core(const double *x, int &kbest, double &tbest) const {
-  const double d2 = core_grid.nearest(x, kbest, tbest);
+  const double d2 = core_grid.nearest_within(x, grid_within, kbest, tbest);
   if (d2 >= 0.0) return d2;
   return jamrod::nearest_on_polyline(&core_x[0], (int)chain.size(), x, kbest, tbest);
 }
@@ -390,74 +516,104 @@ void FixVacuumMembrane::post_force(int) {
 
 // Wall, pressure and septum forces on every owned bead; their reactions and each zone's
 // sum of A g(s) go into core_f (3 n node forces, then one value per zone) for the reduction.
+// Bead i (file comment): nearest point q of the core polyline, penetration s = d + r - R_m,
+// pressure weight w(s), radial force F = w p A + max(0, kwall s + cwall ds/dt) inward,
+// reaction F n on the segment's nodes by the lever rule; the septum walls along the axis.
+// (The step's invariants are held in locals: the force stores could alias members.)
 FixVacuumMembrane::BeadTally FixVacuumMembrane::press_beads() {
   std::fill(core_f.begin(), core_f.end(), 0.0);
   BeadTally tally = {0.0, 0.0, 0.0, -1e300, 0.0, 0.0, 0.0, 0.0};
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  for (int i = 0; i < nlocal; ++i)
-    if (mask[i] & groupbit) press_bead(i, tally);
-  return tally;
-}
-
-// Bead i (file comment): nearest point q of the core polyline, penetration s = d + r - R_m,
-// pressure weight w(s), radial force F = w p A + max(0, kwall s + cwall ds/dt) inward,
-// reaction F n on the segment's nodes by the lever rule; the septum walls along the axis.
-void FixVacuumMembrane::press_bead(int i, BeadTally &tally) {
+  const bool publish = nearest_requested;
+  if (publish) {
+    NearestOfStep &ns = nearest_step;
+    ns.k.resize(nlocal);
+    ns.t.resize(nlocal);
+    ns.d2.resize(nlocal);
+    ns.d.resize(nlocal);
+    ns.dx.resize(3 * nlocal);
+    ns.step = update->ntimestep;
+    ns.neigh_builds = neighbor->ncalls;
+    ns.nlocal = nlocal;
+    ns.x = atom->x;
+    nearest_published = true;
+  }
+  int *pub_k = publish ? &nearest_step.k[0] : NULL;
+  double *pub_t = publish ? &nearest_step.t[0] : NULL, *pub_d2 = publish ? &nearest_step.d2[0] : NULL;
+  double *pub_d = publish ? &nearest_step.d[0] : NULL, *pub_dx = publish ? &nearest_step.dx[0] : NULL;
+  level_now.resize(zones.size());
+  for (int zz = 0; zz < zones.size(); ++zz) level_now[zz] = zones.level(zz);
+  const double *level = &level_now[0], *cx = &core_x[0], *cv = &core_v[0], *radius = atom->radius;
   double **x = atom->x, **v = atom->v, **f = atom->f;
-  const int n = (int)chain.size();
-  double *geom = &core_f[3 * n];  // per-zone sum of A g(s), reduced with the reactions
+  double *cf = &core_f[0];
+  double *geom = cf + 3 * chain.size();  // per-zone sum of A g(s), reduced with the reactions
+  const double R_m = radius_m, H = band, W = fade, pmax = p_max, kw = kwall, cw = cwall;
+  const bool has_septa = !septa.empty();
+  const int groupbit_ = groupbit;
 
-  // Geometry: nearest point of the core polyline.
-  int kbest;
-  double tbest;
-  const double d2best = nearest_on_core(x[i], kbest, tbest);
-  const double *a = &core_x[3 * kbest], *b = &core_x[3 * kbest + 3];
-  double q[3], dvec[3];
-  for (int m = 0; m < 3; ++m) {
-    q[m] = a[m] + tbest * (b[m] - a[m]);
-    dvec[m] = x[i][m] - q[m];
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit_)) continue;
+    // Geometry: nearest point of the core polyline.
+    int kbest;
+    double tbest;
+    const double d2best = nearest_certified(i, kbest, tbest);
+    if (publish) {
+      pub_k[i] = kbest;
+      pub_t[i] = tbest;
+      pub_d2[i] = d2best;
+    }
+    const double *a = cx + 3 * kbest, *b = a + 3, *xi = x[i];
+    double *fi = f[i];
+    double dvec[3];
+    for (int m = 0; m < 3; ++m) dvec[m] = xi[m] - (a[m] + tbest * (b[m] - a[m]));
+    const double d = std::sqrt(d2best);
+    const double r = radius[i];
+    const double s = d + r - R_m;
+    if (publish) {
+      pub_d[i] = d;
+      for (int m = 0; m < 3; ++m) pub_dx[3 * i + m] = dvec[m];
+    }
+
+    // Pressure: this zone's level over the bead's projected disc, weighted by w(s).
+    const int z = (int)zone[i];
+    const double p = level[z] * pmax;
+    const double area = M_PI * r * r;
+    double g;
+    const double w = pressure_weight(s, H, W, g);
+    geom[z] += area * g;
+    tally.level_sum += level[z];
+    tally.beads += 1.0;
+    tally.max_penetration = std::max(tally.max_penetration, s / r);
+    tally.outer_radius = std::max(tally.outer_radius, d + r);
+    if (has_septa) tally.septum_force += septum_force(i, kbest, tbest, dvec);
+    if (d <= 0.0) continue;  // on the axis: no direction (never reached with the radius check)
+
+    // Wall: a penalty beyond R_m with its dashpot on the radial closing speed.
+    double F = w * p * area;  // radial, inward on the bead (N)
+    const double nrm[3] = {dvec[0] / d, dvec[1] / d, dvec[2] / d};
+    if (s > 0.0) {
+      double vq[3], dv[3];
+      jamrod::blend3(cv + 3 * kbest, cv + 3 * kbest + 3, tbest, vq);
+      jamrod::sub3(v[i], vq, dv);
+      const double vrel = jamrod::dot3(dv, nrm);
+      F += std::max(0.0, kw * s + cw * vrel);  // a membrane pushes, never pulls
+      tally.wall_energy += 0.5 * kw * s * s;
+    }
+    if (w > 0.0 || s > 0.0) tally.touching += 1.0;
+    if (F == 0.0) continue;
+
+    // Reaction: -F n on the bead, F n on the segment's nodes by the lever rule.
+    tally.confining_force += F;
+    double *fa = cf + 3 * kbest;
+    for (int m = 0; m < 3; ++m) {
+      const double fm = F * nrm[m];
+      fi[m] -= fm;
+      fa[m] += (1.0 - tbest) * fm;
+      fa[3 + m] += tbest * fm;
+    }
   }
-  const double d = std::sqrt(d2best);
-  const double r = atom->radius[i];
-  const double s = d + r - radius_m;
-
-  // Pressure: this zone's level over the bead's projected disc, weighted by w(s).
-  const int z = (int)zone[i];
-  const double p = zones.level(z) * p_max;
-  const double area = M_PI * r * r;
-  double g;
-  const double w = pressure_weight(s, band, fade, g);
-  geom[z] += area * g;
-  tally.level_sum += zones.level(z);
-  tally.beads += 1.0;
-  tally.max_penetration = std::max(tally.max_penetration, s / r);
-  tally.outer_radius = std::max(tally.outer_radius, d + r);
-  if (!septa.empty()) tally.septum_force += septum_force(i, kbest, tbest, dvec);
-  if (d <= 0.0) return;  // on the axis: no direction (never reached with the radius check)
-
-  // Wall: a penalty beyond R_m with its dashpot on the radial closing speed.
-  double F = w * p * area;  // radial, inward on the bead (N)
-  const double nrm[3] = {dvec[0] / d, dvec[1] / d, dvec[2] / d};
-  if (s > 0.0) {
-    double vq[3], dv[3];
-    jamrod::blend3(&core_v[3 * kbest], &core_v[3 * kbest + 3], tbest, vq);
-    jamrod::sub3(v[i], vq, dv);
-    const double vrel = jamrod::dot3(dv, nrm);
-    F += std::max(0.0, kwall * s + cwall * vrel);  // a membrane pushes, never pulls
-    tally.wall_energy += 0.5 * kwall * s * s;
-  }
-  if (w > 0.0 || s > 0.0) tally.touching += 1.0;
-  if (F == 0.0) return;
-
-  // Reaction: -F n on the bead, F n on the segment's nodes by the lever rule.
-  tally.confining_force += F;
-  for (int m = 0; m < 3; ++m) {
-    const double fm = F * nrm[m];
-    f[i][m] -= fm;
-    core_f[3 * kbest + m] += (1.0 - tbest) * fm;
-    core_f[3 * kbest + 3 + m] += tbest * fm;
-  }
+  return tally;
 }
 
 // The reactions summed over ranks (with the zones' A g sums); each core node's owner adds its share.
@@ -466,12 +622,10 @@ void FixVacuumMembrane::apply_core_reactions() {
   total.resize(core_f.size());
   MPI_Allreduce(&core_f[0], &total[0], (int)core_f.size(), MPI_DOUBLE, MPI_SUM, world);
   double **f = atom->f;
-  const int *mask = atom->mask;
-  for (int i = 0; i < atom->nlocal; ++i) {
-    if (!(mask[i] & core_bit)) continue;
-    const int k = jamrod::chain_index(chain, atom->tag[i]);
-    if (k < 0) continue;  // not part of the axis (gather_core)
-    for (int m = 0; m < 3; ++m) f[i][m] += total[3 * k + m];
+  for (int k = 0; k < (int)chain.size(); ++k) {  // this step's owners (gather_core)
+    const int i = core_local[k];
+    if (i >= 0)
+      for (int m = 0; m < 3; ++m) f[i][m] += total[3 * k + m];
   }
 }
 
@@ -568,12 +722,15 @@ double FixVacuumMembrane::compute_vector(int n) {
 }
 
 void FixVacuumMembrane::grow_arrays(int nmax) {
+  memory->grow(cert, nmax, CERT_SIZE, "vacuum/membrane:cert");
+  for (; cert_nmax < nmax; ++cert_nmax) cert[cert_nmax][CERT_EPOCH] = -1.0;  // no certificate
   memory->grow(zone, nmax, "vacuum/membrane:zone");
   memory->grow(septum_lo, nmax, "vacuum/membrane:septum_lo");
   memory->grow(septum_hi, nmax, "vacuum/membrane:septum_hi");
 }
 
 void FixVacuumMembrane::copy_arrays(int i, int j, int) {
+  for (int m = 0; m < CERT_SIZE; ++m) cert[j][m] = cert[i][m];
   zone[j] = zone[i];
   septum_lo[j] = septum_lo[i];
   septum_hi[j] = septum_hi[i];
@@ -587,13 +744,14 @@ int FixVacuumMembrane::pack_exchange(int i, double *buf) {
 }
 
 int FixVacuumMembrane::unpack_exchange(int nlocal, double *buf) {
+  cert[nlocal][CERT_EPOCH] = -1.0;  // certificates stay behind: a migrated bead queries the grid
   zone[nlocal] = buf[0];
   septum_lo[nlocal] = buf[1];
   septum_hi[nlocal] = buf[2];
   return 3;
 }
 
-double FixVacuumMembrane::memory_usage() { return 3.0 * atom->nmax * sizeof(double); }
+double FixVacuumMembrane::memory_usage() { return (3.0 + CERT_SIZE) * atom->nmax * sizeof(double); }
 
 // Restart files: `tag static` zones and the chambers are decided once, at the first setup, from
 // where the beads are then; a resumed run keeps them. The pressure work goes on from its value,
@@ -651,6 +809,7 @@ void FixVacuumMembrane::unpack_restart(int nlocal, int nth) {
   double **extra = atom->extra;
   int m = 0;
   for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
+  cert[nlocal][CERT_EPOCH] = -1.0;
   zone[nlocal] = extra[nlocal][m + 1];
   septum_lo[nlocal] = extra[nlocal][m + 2];
   septum_hi[nlocal] = extra[nlocal][m + 3];

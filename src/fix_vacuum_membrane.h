@@ -96,6 +96,27 @@ class FixVacuumMembrane : public Fix {
   int size_restart(int);
   int maxsize_restart();
 
+  // Each bead's nearest core segment of this fix's latest force evaluation, for fix core/contact
+  // (same query on the same beads and polyline): per local atom index, set for the atoms of this
+  // fix's group. Local indices hold only within one force evaluation (atoms migrate and are
+  // sorted at re-neighbouring), so a reader checks the stamp (valid_for) and runs after this fix
+  // in the same evaluation (fix core/contact checks the fix order at init).
+  struct NearestOfStep {
+    std::vector<int> k;                   // segment (nodes k, k + 1 of the chain)
+    std::vector<double> t, d2, d;         // parameter on it, squared distance (m^2), distance (m)
+    std::vector<double> dx;               // x - q, the bead's offset from its nearest point (3 per atom, m)
+    long long step, neigh_builds;         // update->ntimestep, neighbor->ncalls when published
+    int nlocal;
+    const void *x;                        // atom->x when published
+    bool valid_for(long long step_, long long builds_, int nlocal_, const void *x_) const {
+      return step == step_ && neigh_builds == builds_ && nlocal == nlocal_ && x == x_;
+    }
+  };
+  // Starts publishing (called by a reader at its init); the result, or NULL before the first evaluation.
+  void request_nearest() { nearest_requested = true; }
+  const NearestOfStep *nearest_of_step() const { return nearest_published ? &nearest_step : NULL; }
+  int core_group_index() const { return core_group; }
+
  protected:
   std::string core_name;
   int core_group, core_bit;
@@ -113,11 +134,27 @@ class FixVacuumMembrane : public Fix {
 
   std::vector<int> chain;                    // core atom IDs, ascending
   std::vector<double> core_x, core_v, core_f;
-  jamrod::SegmentGrid core_grid;             // nearest-segment search over core_x, rebuilt with it
+  std::vector<int> core_local;               // per core node: its owned local index on this rank, or -1
+  jamrod::SegmentGrid core_grid;             // nearest-segment search over core_x (binned with a margin)
+  bool grid_built;                           // binned since the last setup
+  double grid_within;                        // this step's exact query reach (m, >= radius_m)
+  bool nearest_requested, nearest_published;
+  NearestOfStep nearest_step;
+
+  // Per-bead certificates of the nearest segment (file comment of the .cpp): the segments within
+  // d* + 2 skin of the bead when certified, valid while the bead stays within skin/2 of where it
+  // was and the core's nodes within skin/4 of the epoch's snapshot. Not sent with migrating atoms.
+  enum { CERT_EPOCH = 0, CERT_TAG, CERT_P, CERT_N = CERT_P + 3, CERT_K, CERT_CAP = 6, CERT_SIZE = CERT_K + CERT_CAP };
+  double **cert;                   // per atom: CERT_SIZE values
+  int cert_nmax;                   // rows of cert initialised
+  double cert_skin;                // skin (m)
+  double epoch;                    // current epoch number (certificates of older ones are void)
+  std::vector<double> epoch_x;     // core node positions at the epoch's start
   std::vector<double> gather_mine, gather_all, core_f_total;  // per-step MPI buffers, kept allocated  // (3 n) gathered / reaction buffers
 
   // pressure work bookkeeping: per zone, sum of A_i g(s_i) and the level used
   std::vector<double> zone_geom_prev, zone_p_prev;
+  std::vector<double> level_now;  // this step's level per zone (press_beads)
   bool have_prev;
   double work;
 
@@ -142,13 +179,16 @@ class FixVacuumMembrane : public Fix {
 
   void build_chain();
   void check_geometry();
+  void locate_core();
   void gather_core();
   void update_zone_levels();
   void arc_lengths();
   double nearest_on_core(const double *x, int &k, double &t) const;
+  double nearest_certified(int i, int &k, double &t);
+  double certify(int i, int &k, double &t);
+  void update_epoch();
   void assign_chambers();
   BeadTally press_beads();
-  void press_bead(int i, BeadTally &tally);
   double septum_force(int i, int k, double t, const double *dvec);
   void apply_core_reactions();
   void account_pressure_work();
