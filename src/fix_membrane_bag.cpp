@@ -23,11 +23,19 @@
    about the tip is (-l t) x (-f) = t x (M_perp x t) = M_perp, its net force 0, so the core
    receives the cap's force and its bending moment exactly.
 
+   Discs on the core (role disc K): the same rigid-body rule with node K as the origin and the
+   centred tangent t = (x_{K+1} - x_{K-1})/l, l = |x_{K+1} - x_{K-1}|: F on K, f = (M_perp x t)/l
+   on K+1 and -f on K-1. Moment about K: (x_{K+1} - x_K) x f + (x_{K-1} - x_K) x (-f)
+   = (x_{K+1} - x_{K-1}) x f = t x (M_perp x t) = M_perp; net force F + f - f = F. At the tip
+   (K+1 absent) the pair sits on K and K-1: the cap's rule. Each body is one origin and frame, so
+   a disc's transfer is exact for any shape of the core.
+
    Parallel design (as fix chain/kelvinvoigt): every rank computes each triangle with an owned
    node (ghost copies give the others) and adds forces to owned nodes only; the triangle
    lists are rebuilt when the neighbour lists are. Energies and statistics are counted by the
-   owner of the first node. The cap sums are one MPI_Allreduce of 12 doubles per step; the tip
-   and the node before it are summed onto every rank (14 doubles) before the cap is placed. */
+   owner of the first node. The rigid bodies' sums are one MPI_Allreduce of 12 doubles per body
+   per step; each body's carrier and its two neighbours are summed onto every rank (21 doubles per
+   body) before the bodies are placed. */
 
 #include "fix_membrane_bag.h"
 
@@ -67,8 +75,8 @@ const char *STYLE = "Fix membrane/bag";
 const double GHOST_STRETCH_MARGIN = 1.5;
 // A septum's chambers are sampled this fraction of sqrt(2 A) off its plane (A its area).
 const double SEPTUM_OFFSET = 0.01;
-const double RESTART_VERSION = 1.0;
-const int RESTART_HEAD = 6;   // version, triangles, cap nodes, tag checksum, free-cap mode, count of doubles
+const double RESTART_VERSION = 2.0;
+const int RESTART_HEAD = 7;   // version, triangles, carried nodes, tag checksum, free-cap mode, count of doubles, bodies
 const int TRI_VALUES = 7;     // Dm^-1 (4), A0, zone (2)
 
 // Deformation of a constant-strain triangle: F = [e1 e2] Dm^-1 (columns F0, F1), Green strain E,
@@ -105,15 +113,16 @@ bool parse_int(const std::string &s, int &v) {
 FixMembraneBag::FixMembraneBag(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), zones(NULL), youngs(-1.0), thick(-1.0), poisson(-1.0), pressure(0.0), lam(0.0),
       mu(0.0), core_group(-1), core_bit(0), cap_mode(CAP_NONE), ncap(0), nskin_tri(0), tag_checksum(0.0),
-      ref_set(false), ref_xmin(0.0), ref_xmax(0.0), ref_len(0.0), cur_len(0.0), tip_tag(-1), prev_tag(-1),
-      cap_mass(0.0), cap_started(false), built_step(-1), energy_local(0.0), stats_sampled(false), out_axial(0.0), out_press(0.0), out_energy(0.0),
+      cap_body(-1), any_core_body(false), ref_set(false), ref_xmin(0.0), ref_xmax(0.0), ref_len(0.0), cur_len(0.0),
+      cap_mass(0.0), cap_started(false), built_step(-1), energy_local(0.0), stats_sampled(false), out_axial(0.0),
+      out_press(0.0), out_disc(0.0), out_energy(0.0),
       out_strain(0.0), out_summed(0), work_committed(0.0), work_local(0.0), power_local(0.0), pend_local(0.0), power_restart(0.0),
       have_power_restart(false) {
   char msg[1024];
   zones = new jamrod::VacuumZones(lmp, STYLE);
   bool have[5] = {false, false, false, false, false};  // mesh youngs thickness poisson pressure
   int tip_choice = -1;                                  // -1 unset, 0 core, 1 free
-  for (int k = 0; k < 3; ++k) t0[k] = tipx[k] = tipv[k] = prevx[k] = prevv[k] = cap_v[k] = cap_force[k] = 0.0;
+  for (int k = 0; k < 3; ++k) cap_v[k] = cap_force[k] = 0.0;
   for (int k = 0; k < 3; ++k) out_stat[k] = 0.0;
   int iarg = 3;
   while (iarg < narg) {
@@ -194,25 +203,37 @@ FixMembraneBag::FixMembraneBag(LAMMPS *lmp, int narg, char **arg)
   mu = youngs / (2.0 * (1.0 + poisson));
 
   read_mesh();
-  if (ncap > 0) {
+  if (cap_body >= 0) {
     if (tip_choice == 1) cap_mode = CAP_FREE;
     else if (core_group >= 0) cap_mode = CAP_CORE;
     else {
+      int n = 0;
+      for (size_t k = 0; k < carried_body.size(); ++k) n += carried_body[k] == cap_body;
       snprintf(msg, sizeof(msg),
                "%s: mesh %s has %d cap nodes but neither 'core CORE_GROUP' (cap on the core's tip) nor "
-               "'tip_cap free' is given", STYLE, mesh_file.c_str(), ncap);
+               "'tip_cap free' is given", STYLE, mesh_file.c_str(), n);
       error->all(FLERR, msg);
     }
+  }
+  for (size_t b = 0; b < bodies.size(); ++b) {
+    bodies[b].on_core = (int)b != cap_body || cap_mode == CAP_CORE;
+    if (bodies[b].key > 0 && core_group < 0) {
+      snprintf(msg, sizeof(msg), "%s: mesh %s:%d: a node of role 'disc %d' needs keyword 'core CORE_GROUP' (the "
+               "disc is carried by core node %d)", STYLE, mesh_file.c_str(), bodies[b].line, bodies[b].key,
+               bodies[b].key);
+      error->all(FLERR, msg);
+    }
+    if (bodies[b].on_core) any_core_body = true;
   }
 
   scalar_flag = 1;
   vector_flag = 1;
-  size_vector = 7;
+  size_vector = 8;
   global_freq = 1;
   extscalar = 1;
   extvector = -1;
-  extlist = new int[7];
-  extlist[0] = extlist[1] = extlist[2] = extlist[3] = 1;
+  extlist = new int[8];
+  extlist[0] = extlist[1] = extlist[2] = extlist[3] = extlist[7] = 1;
   extlist[4] = extlist[5] = extlist[6] = 0;
   restart_global = 1;
   // The free cap is integrated here, but the flag stays 0: LIGGGHTS would count the skin nodes of
@@ -224,7 +245,7 @@ FixMembraneBag::~FixMembraneBag() { delete zones; }
 
 int FixMembraneBag::setmask() {
   int mask = POST_FORCE | END_OF_STEP;
-  if (cap_mode == CAP_CORE) mask |= POST_INTEGRATE;
+  if (any_core_body) mask |= POST_INTEGRATE;
   if (cap_mode == CAP_FREE) mask |= INITIAL_INTEGRATE | FINAL_INTEGRATE;
   return mask;
 }
@@ -244,7 +265,7 @@ void FixMembraneBag::read_mesh() {
   int nnodes = -1, ntris = -1, section = 0;  // 0 header, 1 Nodes, 2 Triangles
   int line_no = 0;
   std::string raw;
-  std::vector<int> tags, roles, lines;
+  std::vector<int> tags, roles, lines, keys_in;
   while (std::getline(in, raw)) {
     ++line_no;
     const size_t hash = raw.find('#');
@@ -277,10 +298,12 @@ void FixMembraneBag::read_mesh() {
       if (w[0] == "nodes") nnodes = n;
       else ntris = n;
     } else if (section == 1) {
-      int tag = 0;
-      if (w.size() != 2 || !parse_int(w[0], tag) || tag < 1 ||
-          (w[1] != "skin" && w[1] != "base" && w[1] != "cap")) {
-        snprintf(what, sizeof(what), "expected 'TAG ROLE' (TAG >= 1, ROLE skin, base or cap), got '%s'", text.c_str());
+      int tag = 0, key = 0;
+      const bool disc = w.size() == 3 && w[1] == "disc";
+      if (!(w.size() == 2 || disc) || !parse_int(w[0], tag) || tag < 1 ||
+          (!disc && w[1] != "skin" && w[1] != "base" && w[1] != "cap") || (disc && (!parse_int(w[2], key) || key < 1))) {
+        snprintf(what, sizeof(what), "expected 'TAG ROLE' (TAG >= 1, ROLE skin, base, cap or disc K with K >= 1 a core "
+                 "atom ID), got '%s'", text.c_str());
         mesh_error(line_no, what);
       }
       if ((int)tags.size() >= nnodes) {
@@ -289,6 +312,7 @@ void FixMembraneBag::read_mesh() {
       }
       tags.push_back(tag);
       roles.push_back(w[1] == "skin" ? SKIN : (w[1] == "base" ? BASE : CAP));
+      keys_in.push_back(disc ? key : (w[1] == "cap" ? -1 : 0));
       lines.push_back(line_no);
     } else {
       Tri tr;
@@ -322,10 +346,12 @@ void FixMembraneBag::read_mesh() {
   node_tag.resize(tags.size());
   node_role.resize(tags.size());
   node_line.resize(tags.size());
+  node_key.resize(tags.size());
   for (size_t k = 0; k < order.size(); ++k) {
     node_tag[k] = tags[order[k]];
     node_role[k] = roles[order[k]];
     node_line[k] = lines[order[k]];
+    node_key[k] = keys_in[order[k]];
     if (k > 0 && node_tag[k] == node_tag[k - 1]) {
       snprintf(what, sizeof(what), "node %d is listed twice (line %d and line %d)", node_tag[k], node_line[k - 1],
                node_line[k]);
@@ -336,9 +362,32 @@ void FixMembraneBag::read_mesh() {
   node_of_tag.assign(maxtag + 1, -1);
   cap_of_tag.assign(maxtag + 1, -1);
   ncap = 0;
+  // rigid bodies: the cap (key -1) first, then one per disc key, ascending
+  std::vector<int> body_keys;
+  for (size_t k = 0; k < node_tag.size(); ++k)
+    if (node_role[k] == CAP) body_keys.push_back(node_key[k]);
+  std::sort(body_keys.begin(), body_keys.end());
+  body_keys.erase(std::unique(body_keys.begin(), body_keys.end()), body_keys.end());
+  bodies.assign(body_keys.size(), Body());
+  for (size_t b = 0; b < bodies.size(); ++b) {
+    Body &bd = bodies[b];
+    bd.key = body_keys[b];
+    bd.line = 0;
+    bd.on_core = false;
+    bd.carrier = bd.before = bd.after = -1;
+    for (int m = 0; m < 3; ++m) bd.t0[m] = 0.0;
+    for (int a = 0; a < 3; ++a)
+      for (int m = 0; m < 3; ++m) bd.x[a][m] = bd.v[a][m] = 0.0;
+    if (bd.key == -1) cap_body = (int)b;
+  }
+  carried_body.clear();
   for (size_t k = 0; k < node_tag.size(); ++k) {
     node_of_tag[node_tag[k]] = (int)k;
-    if (node_role[k] == CAP) cap_of_tag[node_tag[k]] = ncap++;
+    if (node_role[k] != CAP) continue;
+    cap_of_tag[node_tag[k]] = ncap++;
+    const int b = (int)(std::lower_bound(body_keys.begin(), body_keys.end(), node_key[k]) - body_keys.begin());
+    carried_body.push_back(b);
+    if (bodies[b].line == 0 || node_line[k] < bodies[b].line) bodies[b].line = node_line[k];
   }
   // triangles: known tags, three different nodes, no repeats
   std::vector<std::pair<long long, int> > keys;  // sorted tag triple -> triangle
@@ -355,13 +404,12 @@ void FixMembraneBag::read_mesh() {
         snprintf(what, sizeof(what), "triangle node %d is not in the Nodes section", t);
         mesh_error(tr.line, what);
       }
-      if (node_role[node_of_tag[t]] == SKIN) tr.elastic = 1;
+      if (node_role[node_of_tag[t]] == SKIN) tr.elastic = 1;  // either kind: all-rigid triangles store nothing
     }
     if (tr.tag[0] == tr.tag[1] || tr.tag[1] == tr.tag[2] || tr.tag[0] == tr.tag[2]) {
       snprintf(what, sizeof(what), "triangle %d %d %d repeats a node", tr.tag[0], tr.tag[1], tr.tag[2]);
       mesh_error(tr.line, what);
     }
-    if (tr.septum) tr.elastic = 1;  // a septum is skin material between chambers
     nskin_tri += tr.elastic;
     int s[3] = {tr.tag[0], tr.tag[1], tr.tag[2]};
     std::sort(s, s + 3);
@@ -448,29 +496,40 @@ void FixMembraneBag::check_closed() {
   }
 }
 
-// Positions of every mesh node (3 per node) and, with a core, of the tip node and the one
-// before it (appended), summed from their owners. Checks that every node exists, once, in GROUP.
-void FixMembraneBag::gather_reference(std::vector<double> &pos, bool need_tip) {
+// Positions of every mesh node (4 per node: x and an owner count) and, appended, of each core-carried
+// body's carrier, the node before and the node after it, summed from their owners. Checks that every
+// node exists, once, in GROUP.
+void FixMembraneBag::gather_reference(std::vector<double> &pos) {
   char msg[1024];
   const int n = (int)node_tag.size();
-  const int extra = need_tip ? 2 : 0;
+  std::vector<int> extra_tag;
+  for (size_t b = 0; b < bodies.size(); ++b)
+    if (bodies[b].on_core) {
+      extra_tag.push_back(bodies[b].carrier);
+      extra_tag.push_back(bodies[b].before);
+      extra_tag.push_back(bodies[b].after);
+    }
+  const int extra = (int)extra_tag.size();
   std::vector<double> mine(4 * (n + extra), 0.0);
   pos.assign(4 * (n + extra), 0.0);
   int stray = -1, outside = 0, not_in_group = 0;
   for (int i = 0; i < atom->nlocal; ++i) {
     const int t = atom->tag[i];
     const int k = (t >= 0 && t < (int)node_of_tag.size()) ? node_of_tag[t] : -1;
-    int slot = k;
-    if (need_tip && t == tip_tag) slot = n;
-    if (need_tip && t == prev_tag) slot = n + 1;
     if (k < 0 && (atom->mask[i] & groupbit)) {
       stray = t;
       ++outside;
     }
     if (k >= 0 && !(atom->mask[i] & groupbit)) not_in_group = std::max(not_in_group, t);
-    if (slot < 0) continue;
-    for (int m = 0; m < 3; ++m) mine[4 * slot + m] = atom->x[i][m];
-    mine[4 * slot + 3] += 1.0;
+    if (k < 0) continue;
+    for (int m = 0; m < 3; ++m) mine[4 * k + m] = atom->x[i][m];
+    mine[4 * k + 3] += 1.0;
+  }
+  for (int j = 0; j < extra; ++j) {
+    const int i = atom->map(extra_tag[j]);
+    if (i < 0 || i >= atom->nlocal) continue;
+    for (int m = 0; m < 3; ++m) mine[4 * (n + j) + m] = atom->x[i][m];
+    mine[4 * (n + j) + 3] += 1.0;
   }
   int local[3] = {outside, stray, not_in_group}, total[3];
   MPI_Allreduce(&local[0], &total[0], 1, MPI_INT, MPI_SUM, world);
@@ -488,7 +547,7 @@ void FixMembraneBag::gather_reference(std::vector<double> &pos, bool need_tip) {
   MPI_Allreduce(&mine[0], &pos[0], 4 * (n + extra), MPI_DOUBLE, MPI_SUM, world);
   for (int k = 0; k < n + extra; ++k)
     if (pos[4 * k + 3] != 1.0) {
-      const int t = k < n ? node_tag[k] : (k == n ? tip_tag : prev_tag);
+      const int t = k < n ? node_tag[k] : extra_tag[k - n];
       snprintf(msg, sizeof(msg), "%s: %s %d %s", STYLE, k < n ? "mesh node" : "core atom", t,
                pos[4 * k + 3] == 0.0 ? "does not exist (atom IDs as in the data file)" : "is owned twice");
       error->all(FLERR, msg);
@@ -562,17 +621,29 @@ void FixMembraneBag::set_reference(const std::vector<double> &pos) {
              "so (x2 - x1) x (x3 - x1) points out of the bag", STYLE, mesh_file.c_str(), volume);
     error->all(FLERR, msg);
   }
-  if (cap_mode == CAP_CORE) {
-    const int n = (int)node_tag.size();
-    const double *xt = &pos[4 * n], *xp = &pos[4 * (n + 1)];
+  // each core-carried body: t0 from its carrier's neighbours, its nodes' offsets from the carrier
+  const int n = (int)node_tag.size();
+  std::vector<int> slot(bodies.size(), -1);
+  for (size_t b = 0, j = 0; b < bodies.size(); ++b) {
+    if (!bodies[b].on_core) continue;
+    slot[b] = n + 3 * (int)j++;
+    const double *xb = &pos[4 * (slot[b] + 1)], *xa = &pos[4 * (slot[b] + 2)];
     double d[3];
-    sub3(xt, xp, d);
+    sub3(xa, xb, d);
     const double l = std::sqrt(dot3(d, d));
-    for (int m = 0; m < 3; ++m) t0[m] = d[m] / l;
-    cap_offset.assign(3 * ncap, 0.0);
-    for (int k = 0; k < n; ++k)
-      if (node_role[k] == CAP)
-        for (int m = 0; m < 3; ++m) cap_offset[3 * cap_of_tag[node_tag[k]] + m] = pos[4 * k + m] - xt[m];
+    if (!(l > 0.0)) {
+      snprintf(msg, sizeof(msg), "%s: core atoms %d and %d (the frame of the body on core atom %d) coincide", STYLE,
+               bodies[b].before, bodies[b].after, bodies[b].carrier);
+      error->all(FLERR, msg);
+    }
+    for (int m = 0; m < 3; ++m) bodies[b].t0[m] = d[m] / l;
+  }
+  cap_offset.assign(3 * ncap, 0.0);
+  for (int k = 0; k < n; ++k) {
+    if (node_role[k] != CAP) continue;
+    const int c = cap_of_tag[node_tag[k]], b = carried_body[c];
+    if (slot[b] < 0) continue;
+    for (int m = 0; m < 3; ++m) cap_offset[3 * c + m] = pos[4 * k + m] - pos[4 * slot[b] + m];
   }
   ref_set = true;
 }
@@ -584,25 +655,9 @@ void FixMembraneBag::init() {
   if (domain->xperiodic || domain->yperiodic || domain->zperiodic)
     error->all(FLERR, "Fix membrane/bag: needs a non-periodic box (triangles are not unwrapped)");
   zones->init();
-  if (cap_mode == CAP_CORE) {
-    core_group = group->find(core_name.c_str());
-    if (core_group < 0) {
-      snprintf(msg, sizeof(msg), "%s: core group '%s' no longer exists", STYLE, core_name.c_str());
-      error->all(FLERR, msg);
-    }
-    core_bit = group->bitmask[core_group];
-    const std::vector<int> chain =
-        jamrod::gather_chain_ids(world, atom->mask, atom->tag, atom->nlocal, core_bit);
-    if (chain.size() < 2) {
-      snprintf(msg, sizeof(msg), "%s: core group '%s' has %d atoms, the cap's segment needs 2", STYLE,
-               core_name.c_str(), (int)chain.size());
-      error->all(FLERR, msg);
-    }
-    tip_tag = chain.back();
-    prev_tag = chain[chain.size() - 2];
-  }
+  if (any_core_body) resolve_bodies();
   std::vector<double> pos;
-  gather_reference(pos, cap_mode == CAP_CORE);
+  gather_reference(pos);
   if (!ref_set) set_reference(pos);
   cur_len = 0.0;
   for (size_t e = 0; e < tris.size(); ++e)
@@ -612,6 +667,43 @@ void FixMembraneBag::init() {
       cur_len = std::max(cur_len, std::sqrt(dot3(d, d)));
     }
   check_integrators();
+}
+
+// Each core-carried body's carrier and neighbours in the core chain (ascending IDs).
+void FixMembraneBag::resolve_bodies() {
+  char msg[1024];
+  core_group = group->find(core_name.c_str());
+  if (core_group < 0) {
+    snprintf(msg, sizeof(msg), "%s: core group '%s' no longer exists", STYLE, core_name.c_str());
+    error->all(FLERR, msg);
+  }
+  core_bit = group->bitmask[core_group];
+  const std::vector<int> chain = jamrod::gather_chain_ids(world, atom->mask, atom->tag, atom->nlocal, core_bit);
+  const int nc = (int)chain.size();
+  if (nc < 2) {
+    snprintf(msg, sizeof(msg), "%s: core group '%s' has %d atoms, a carried body's frame needs 2", STYLE,
+             core_name.c_str(), nc);
+    error->all(FLERR, msg);
+  }
+  for (size_t b = 0; b < bodies.size(); ++b) {
+    Body &bd = bodies[b];
+    if (!bd.on_core) continue;
+    const int j = bd.key == -1 ? nc - 1 : jamrod::chain_index(chain, bd.key);
+    if (j < 0) {
+      snprintf(msg, sizeof(msg), "%s: mesh %s:%d: disc %d: atom %d is not in the core group '%s' (atoms %d..%d)",
+               STYLE, mesh_file.c_str(), bd.line, bd.key, bd.key, core_name.c_str(), chain.front(), chain.back());
+      error->all(FLERR, msg);
+    }
+    if (j == 0) {
+      snprintf(msg, sizeof(msg), "%s: mesh %s:%d: disc %d: atom %d is the core's first atom; a disc's frame needs "
+               "a node before it (a disc at the clamp is a held `base`)", STYLE, mesh_file.c_str(), bd.line, bd.key,
+               bd.key);
+      error->all(FLERR, msg);
+    }
+    bd.carrier = chain[j];
+    bd.before = chain[j - 1];
+    bd.after = j + 1 < nc ? chain[j + 1] : chain[j];
+  }
 }
 
 // Cap and base nodes are moved (or held) by this fix alone.
@@ -713,51 +805,58 @@ void FixMembraneBag::build_local() {
   built_step = neighbor->lastcall;
 }
 
-// Tip node and the node before it, on every rank.
-void FixMembraneBag::gather_tip() {
+// Each core-carried body's carrier, the node before and the node after it, on every rank.
+void FixMembraneBag::gather_bodies() {
   char msg[512];
-  double mine[14] = {0.0}, all[14];
-  const int it = atom->map(tip_tag), ip = atom->map(prev_tag);
-  if (it >= 0 && it < atom->nlocal) {
-    for (int m = 0; m < 3; ++m) {
-      mine[m] = atom->x[it][m];
-      mine[3 + m] = atom->v[it][m];
+  const int nb = (int)bodies.size(), per = 21;  // 3 atoms x (x, v) + 3 owner counts
+  std::vector<double> mine(per * nb, 0.0), all(per * nb, 0.0);
+  for (int b = 0; b < nb; ++b) {
+    if (!bodies[b].on_core) continue;
+    const int tags[3] = {bodies[b].carrier, bodies[b].before, bodies[b].after};
+    for (int a = 0; a < 3; ++a) {
+      const int i = atom->map(tags[a]);
+      if (i < 0 || i >= atom->nlocal) continue;
+      for (int m = 0; m < 3; ++m) {
+        mine[per * b + 6 * a + m] = atom->x[i][m];
+        mine[per * b + 6 * a + 3 + m] = atom->v[i][m];
+      }
+      mine[per * b + 18 + a] = 1.0;
     }
-    mine[12] = 1.0;
   }
-  if (ip >= 0 && ip < atom->nlocal) {
-    for (int m = 0; m < 3; ++m) {
-      mine[6 + m] = atom->x[ip][m];
-      mine[9 + m] = atom->v[ip][m];
+  if (nb) MPI_Allreduce(&mine[0], &all[0], per * nb, MPI_DOUBLE, MPI_SUM, world);
+  for (int b = 0; b < nb; ++b) {
+    Body &bd = bodies[b];
+    if (!bd.on_core) continue;
+    const int tags[3] = {bd.carrier, bd.before, bd.after};
+    for (int a = 0; a < 3; ++a) {
+      const double c = all[per * b + 18 + a];
+      if (c != 1.0) {
+        snprintf(msg, sizeof(msg), JAMROD_STATUS_FAILED "%s: core atom %d is %s", STYLE, tags[a],
+                 c == 0.0 ? "lost" : "owned twice");
+        error->all(FLERR, msg);
+      }
+      for (int m = 0; m < 3; ++m) {
+        bd.x[a][m] = all[per * b + 6 * a + m];
+        bd.v[a][m] = all[per * b + 6 * a + 3 + m];
+      }
     }
-    mine[13] = 1.0;
-  }
-  MPI_Allreduce(mine, all, 14, MPI_DOUBLE, MPI_SUM, world);
-  if (all[12] != 1.0 || all[13] != 1.0) {
-    snprintf(msg, sizeof(msg), JAMROD_STATUS_FAILED "%s: core atom %d is %s", STYLE,
-             all[12] != 1.0 ? tip_tag : prev_tag, (all[12] == 0.0 || all[13] == 0.0) ? "lost" : "owned twice");
-    error->all(FLERR, msg);
-  }
-  for (int m = 0; m < 3; ++m) {
-    tipx[m] = all[m];
-    tipv[m] = all[3 + m];
-    prevx[m] = all[6 + m];
-    prevv[m] = all[9 + m];
   }
 }
 
-// Q (row major 3x3) taking t0 to the current segment direction t, its angular velocity w, t, l.
-void FixMembraneBag::tip_frame(double *q, double *w, double *t, double &len) {
+// Q (row major 3x3) taking the body's t0 to its current direction t = (x_after - x_before)/l, the
+// angular velocity w of that rotation, t and l.
+void FixMembraneBag::body_frame(const Body &bd, double *q, double *w, double *t, double &len) {
   double d[3], dv[3];
-  sub3(tipx, prevx, d);
-  sub3(tipv, prevv, dv);
+  sub3(bd.x[2], bd.x[1], d);
+  sub3(bd.v[2], bd.v[1], dv);
   len = std::sqrt(dot3(d, d));
   for (int m = 0; m < 3; ++m) t[m] = d[m] / len;
+  const double *t0 = bd.t0;
   const double c = dot3(t0, t);
   if (c <= -1.0 + 1e-12) {
     char msg[256];
-    snprintf(msg, sizeof(msg), JAMROD_STATUS_UNSTABLE "%s: the core's last segment has turned over (t . t0 = %g)",
-             STYLE, c);
+    snprintf(msg, sizeof(msg), JAMROD_STATUS_UNSTABLE "%s: the core's frame at atom %d has turned over (t . t0 = %g)",
+             STYLE, bd.carrier, c);
     error->all(FLERR, msg);
   }
   double k[3];
@@ -782,20 +881,29 @@ void FixMembraneBag::tip_frame(double *q, double *w, double *t, double &len) {
   for (int m = 0; m < 3; ++m) w[m] += wa * t[m];
 }
 
+// Every owned node of a core-carried body at x_K + Q d, v_K + w x (Q d), spinning with w.
 void FixMembraneBag::place_cap() {
-  double q[9], w[3], t[3], len;
-  tip_frame(q, w, t, len);
+  const int nb = (int)bodies.size();
+  std::vector<double> qs(9 * nb), ws(3 * nb);
+  for (int b = 0; b < nb; ++b) {
+    if (!bodies[b].on_core) continue;
+    double t[3], len;
+    body_frame(bodies[b], &qs[9 * b], &ws[3 * b], t, len);
+  }
   double **x = atom->x, **v = atom->v, **omega = atom->omega;
   for (size_t j = 0; j < local_cap.size(); ++j) {
     const int i = local_cap[j];
-    const double *d = &cap_offset[3 * cap_of_tag[atom->tag[i]]];
+    const int c = cap_of_tag[atom->tag[i]], b = carried_body[c];
+    const Body &bd = bodies[b];
+    if (!bd.on_core) continue;
+    const double *d = &cap_offset[3 * c], *q = &qs[9 * b], *w = &ws[3 * b];
     double r[3], wr[3];
     for (int m = 0; m < 3; ++m) r[m] = q[3 * m] * d[0] + q[3 * m + 1] * d[1] + q[3 * m + 2] * d[2];
     cross3(w, r, wr);
     for (int m = 0; m < 3; ++m) {
-      x[i][m] = tipx[m] + r[m];
-      v[i][m] = tipv[m] + wr[m];
-      if (omega) omega[i][m] = w[m];  // the node spheres turn with the cap: contacts see its surface speed
+      x[i][m] = bd.x[0][m] + r[m];
+      v[i][m] = bd.v[0][m] + wr[m];
+      if (omega) omega[i][m] = w[m];  // the node spheres turn with the body: contacts see its surface speed
     }
   }
 }
@@ -808,11 +916,12 @@ void FixMembraneBag::setup(int vflag) {
   MPI_Allreduce(&part, &total, 1, MPI_DOUBLE, MPI_SUM, world);
   work_committed = comm->me == 0 ? total : 0.0;
   work_local = pend_local = 0.0;
-  if (cap_mode == CAP_CORE) gather_tip();
+  if (any_core_body) gather_bodies();
   if (cap_mode == CAP_FREE) {
     double mine[4] = {0.0, 0.0, 0.0, 0.0}, all[4];
     for (size_t j = 0; j < local_cap.size(); ++j) {
       const int i = local_cap[j];
+      if (carried_body[cap_of_tag[atom->tag[i]]] != cap_body) continue;
       const double m = atom->rmass ? atom->rmass[i] : atom->mass[atom->type[i]];
       mine[0] += m;
       for (int k = 0; k < 3; ++k) mine[1 + k] += m * atom->v[i][k];
@@ -824,7 +933,8 @@ void FixMembraneBag::setup(int vflag) {
       cap_started = true;
     }
     for (size_t j = 0; j < local_cap.size(); ++j)
-      for (int k = 0; k < 3; ++k) atom->v[local_cap[j]][k] = cap_v[k];
+      if (carried_body[cap_of_tag[atom->tag[local_cap[j]]]] == cap_body)
+        for (int k = 0; k < 3; ++k) atom->v[local_cap[j]][k] = cap_v[k];
   }
   post_force(vflag);
   double p = power_at_step(), pg = 0.0;
@@ -854,6 +964,7 @@ void FixMembraneBag::initial_integrate(int) {
   double **x = atom->x, **v = atom->v;
   for (size_t j = 0; j < local_cap.size(); ++j) {
     const int i = local_cap[j];
+    if (carried_body[cap_of_tag[atom->tag[i]]] != cap_body) continue;
     for (int k = 0; k < 3; ++k) {
       x[i][k] += dt * cap_v[k];
       v[i][k] = cap_v[k];
@@ -865,11 +976,12 @@ void FixMembraneBag::final_integrate() {
   const double dtf = 0.5 * update->dt * force->ftm2v;
   for (int k = 0; k < 3; ++k) cap_v[k] += dtf * cap_force[k] / cap_mass;
   for (size_t j = 0; j < local_cap.size(); ++j)
-    for (int k = 0; k < 3; ++k) atom->v[local_cap[j]][k] = cap_v[k];
+    if (carried_body[cap_of_tag[atom->tag[local_cap[j]]]] == cap_body)
+      for (int k = 0; k < 3; ++k) atom->v[local_cap[j]][k] = cap_v[k];
 }
 
 void FixMembraneBag::post_integrate() {
-  gather_tip();
+  gather_bodies();
   place_cap();
 }
 
@@ -895,7 +1007,10 @@ void FixMembraneBag::post_force(int) {
   const int nlocal = atom->nlocal;
   fpress.assign(3 * nlocal, 0.0);
   double energy = 0.0;
-  double cap_el[3] = {0.0, 0.0, 0.0};
+  const int nb = (int)bodies.size();
+  // per body: [0..2] total force, [3..5] moment about its carrier (the free cap: about the origin,
+  // unused), [6..8] pressure, [9..11] the skin's elastic force; contact = total - pressure - elastic
+  std::vector<double> mine(12 * nb, 0.0), all(12 * nb, 0.0);
 
   for (size_t j = 0; j < local_tri.size(); ++j) {
     const Tri &tr = tris[local_tri[j]];
@@ -941,8 +1056,9 @@ void FixMembraneBag::post_force(int) {
         f[i][m] += fe[k][m] + fp[m];
         fpress[3 * i + m] += fp[m];
       }
-      if (cap_mode != CAP_NONE && cap_of_tag[tr.tag[k]] >= 0)
-        for (int m = 0; m < 3; ++m) cap_el[m] += fe[k][m];
+      const int c = cap_of_tag[tr.tag[k]];
+      if (c >= 0)
+        for (int m = 0; m < 3; ++m) mine[12 * carried_body[c] + 9 + m] += fe[k][m];
     }
     if (idx[0] < nlocal) energy += W;
   }
@@ -950,45 +1066,58 @@ void FixMembraneBag::post_force(int) {
   for (size_t j = 0; j < local_base.size(); ++j)
     for (int m = 0; m < 3; ++m) f[local_base[j]][m] = 0.0;
 
-  if (cap_mode != CAP_NONE) {
-    // [0..2] total force, [3..5] moment about the tip, [6..8] pressure, [9..11] contact (pair, earlier fixes)
-    double mine[12] = {0.0}, all[12];
+  if (nb) {
     double **torque = atom->torque;
     for (size_t j = 0; j < local_cap.size(); ++j) {
       const int i = local_cap[j];
-      double r[3], rxf[3];
-      sub3(x[i], tipx, r);
+      const int b = carried_body[cap_of_tag[atom->tag[i]]];
+      double *sum = &mine[12 * b];
+      double r[3] = {0.0, 0.0, 0.0}, rxf[3];
+      if (bodies[b].on_core) sub3(x[i], bodies[b].x[0], r);
       cross3(r, f[i], rxf);
       for (int m = 0; m < 3; ++m) {
-        mine[m] += f[i][m];
-        mine[3 + m] += rxf[m] + (torque ? torque[i][m] : 0.0);
-        mine[6 + m] += fpress[3 * i + m];
+        sum[m] += f[i][m];
+        sum[3 + m] += rxf[m] + (torque ? torque[i][m] : 0.0);
+        sum[6 + m] += fpress[3 * i + m];
         f[i][m] = 0.0;
         if (torque) torque[i][m] = 0.0;
       }
     }
-    for (int m = 0; m < 3; ++m) mine[9 + m] = mine[m] - mine[6 + m] - cap_el[m];
-    MPI_Allreduce(mine, all, 12, MPI_DOUBLE, MPI_SUM, world);
+    MPI_Allreduce(&mine[0], &all[0], 12 * nb, MPI_DOUBLE, MPI_SUM, world);
+  }
+  out_disc = 0.0;
+  for (int b = 0; b < nb; ++b) {
+    const Body &bd = bodies[b];
+    const double *sum = &all[12 * b];
     double t[3] = {1.0, 0.0, 0.0};
-    if (cap_mode == CAP_CORE) {
+    if (bd.on_core) {
       double len, q[9], w[3];
-      tip_frame(q, w, t, len);
-      // couple pair f = (M_perp x t)/l on the tip, -f on the node before; M's axial part dropped
-      const double ma = dot3(&all[3], t);
+      body_frame(bd, q, w, t, len);
+      // F on the carrier; the pair f = (M_perp x t)/l on the node after it, -f on the node before; M's
+      // axial part dropped. At the tip the node after is the carrier itself.
+      const double ma = dot3(&sum[3], t);
       double mperp[3], fc[3];
-      for (int m = 0; m < 3; ++m) mperp[m] = all[3 + m] - ma * t[m];
+      for (int m = 0; m < 3; ++m) mperp[m] = sum[3 + m] - ma * t[m];
       cross3(mperp, t, fc);
       for (int m = 0; m < 3; ++m) fc[m] /= len;
-      const int it = atom->map(tip_tag), ip = atom->map(prev_tag);
-      if (it >= 0 && it < nlocal)
-        for (int m = 0; m < 3; ++m) f[it][m] += all[m] + fc[m];
-      if (ip >= 0 && ip < nlocal)
-        for (int m = 0; m < 3; ++m) f[ip][m] -= fc[m];
+      const int ik = atom->map(bd.carrier), ia = atom->map(bd.after), ib = atom->map(bd.before);
+      if (ik >= 0 && ik < nlocal)
+        for (int m = 0; m < 3; ++m) f[ik][m] += sum[m];
+      if (ia >= 0 && ia < nlocal)
+        for (int m = 0; m < 3; ++m) f[ia][m] += fc[m];
+      if (ib >= 0 && ib < nlocal)
+        for (int m = 0; m < 3; ++m) f[ib][m] -= fc[m];
     } else {
-      for (int m = 0; m < 3; ++m) cap_force[m] = all[m];
+      for (int m = 0; m < 3; ++m) cap_force[m] = sum[m];
     }
-    out_axial = -dot3(t, &all[9]);
-    out_press = dot3(t, &all[6]);
+    if (b == cap_body) {
+      double contact[3];
+      for (int m = 0; m < 3; ++m) contact[m] = sum[m] - sum[6 + m] - sum[9 + m];
+      out_axial = -dot3(t, contact);
+      out_press = dot3(t, &sum[6]);
+    } else {
+      out_disc += dot3(t, &sum[6]);
+    }
   }
   energy_local = energy;
   out_summed = 0;
@@ -1049,7 +1178,7 @@ void FixMembraneBag::end_of_step() {
 
 double FixMembraneBag::compute_scalar() { return compute_vector(-1); }
 
-// index -1: elastic energy; 0..6: vector [1]..[7] (fix_membrane_bag.h).
+// index -1: elastic energy; 0..7: vector [1]..[8] (fix_membrane_bag.h).
 double FixMembraneBag::compute_vector(int idx) {
   if (!out_summed) {
     double sums[2] = {energy_local, (comm->me == 0 ? work_committed : 0.0) + work_local - pend_local}, all[2];
@@ -1067,20 +1196,21 @@ double FixMembraneBag::compute_vector(int idx) {
     case 3: return (double)nskin_tri;
     case 4: return out_stat[0];
     case 5: return out_stat[1];
-    default: return out_strain;
+    case 6: return out_strain;
+    default: return out_disc;
   }
 }
 
-// Restart layout (doubles): version, triangles M, cap nodes, tag checksum, cap mode, count;
-// then 7 per triangle (Dm^-1, A0, zones), x-range (2), longest reference edge, t0 (3), cap
-// offsets (3 per cap node), pressure work (J), full-step pressure power (W), free-cap velocity (3),
-// free cap started.
+// Restart layout (doubles): version, triangles M, carried nodes, tag checksum, cap mode, count,
+// bodies B; then 7 per triangle (Dm^-1, A0, zones), x-range (2), longest reference edge, per body
+// its key and t0 (4), offsets (3 per carried node), pressure work (J), full-step pressure power (W),
+// free-cap velocity (3), free cap started.
 void FixMembraneBag::write_restart(FILE *fp) {
   double part[2] = {(comm->me == 0 ? work_committed : 0.0) + work_local - pend_local, power_local}, all[2];
   MPI_Allreduce(part, all, 2, MPI_DOUBLE, MPI_SUM, world);
   if (comm->me != 0) return;
   std::vector<double> list;
-  const int count = RESTART_HEAD + TRI_VALUES * (int)tris.size() + 6 + 3 * ncap + 2 + 4;
+  const int count = RESTART_HEAD + TRI_VALUES * (int)tris.size() + 3 + 4 * (int)bodies.size() + 3 * ncap + 2 + 4;
   list.reserve(count);
   list.push_back(RESTART_VERSION);
   list.push_back((double)tris.size());
@@ -1088,6 +1218,7 @@ void FixMembraneBag::write_restart(FILE *fp) {
   list.push_back(tag_checksum);
   list.push_back((double)cap_mode);
   list.push_back((double)count);
+  list.push_back((double)bodies.size());
   for (size_t e = 0; e < tris.size(); ++e) {
     for (int m = 0; m < 4; ++m) list.push_back(tris[e].dinv[m]);
     list.push_back(tris[e].area0);
@@ -1097,7 +1228,10 @@ void FixMembraneBag::write_restart(FILE *fp) {
   list.push_back(ref_xmin);
   list.push_back(ref_xmax);
   list.push_back(ref_len);
-  for (int m = 0; m < 3; ++m) list.push_back(t0[m]);
+  for (size_t b = 0; b < bodies.size(); ++b) {
+    list.push_back((double)bodies[b].key);
+    for (int m = 0; m < 3; ++m) list.push_back(bodies[b].t0[m]);
+  }
   for (int k = 0; k < 3 * ncap; ++k) list.push_back(k < (int)cap_offset.size() ? cap_offset[k] : 0.0);
   list.push_back(all[0]);
   list.push_back(all[1]);
@@ -1111,17 +1245,18 @@ void FixMembraneBag::write_restart(FILE *fp) {
 void FixMembraneBag::restart(char *buf) {
   char msg[512];
   const double *list = reinterpret_cast<const double *>(buf);
-  const int count = RESTART_HEAD + TRI_VALUES * (int)tris.size() + 6 + 3 * ncap + 2 + 4;
-  if (list[0] != RESTART_VERSION || (int)list[5] != count) {
+  const int count = RESTART_HEAD + TRI_VALUES * (int)tris.size() + 3 + 4 * (int)bodies.size() + 3 * ncap + 2 + 4;
+  if (list[0] != RESTART_VERSION) {
     snprintf(msg, sizeof(msg), "%s: the restart file holds another version of this fix's state", STYLE);
     error->all(FLERR, msg);
   }
   if ((int)list[1] != (int)tris.size() || (int)list[2] != ncap || list[3] != tag_checksum ||
-      (int)list[4] != (int)cap_mode) {
+      (int)list[4] != (int)cap_mode || (int)list[6] != (int)bodies.size() || (int)list[5] != count) {
     snprintf(msg, sizeof(msg),
-             "%s: the restart file's bag (%d triangles, %d cap nodes, cap mode %d) is not mesh %s (%d triangles, "
-             "%d cap nodes, cap mode %d, or its triangles differ)", STYLE, (int)list[1], (int)list[2], (int)list[4], mesh_file.c_str(),
-             (int)tris.size(), ncap, (int)cap_mode);
+             "%s: the restart file's bag (%d triangles, %d carried nodes, %d rigid bodies, cap mode %d) is not mesh "
+             "%s (%d triangles, %d carried nodes, %d rigid bodies, cap mode %d, or its triangles differ)", STYLE,
+             (int)list[1], (int)list[2], (int)list[6], (int)list[4], mesh_file.c_str(), (int)tris.size(), ncap,
+             (int)bodies.size(), (int)cap_mode);
     error->all(FLERR, msg);
   }
   int p = RESTART_HEAD;
@@ -1139,7 +1274,16 @@ void FixMembraneBag::restart(char *buf) {
   ref_xmin = list[p++];
   ref_xmax = list[p++];
   ref_len = list[p++];
-  for (int m = 0; m < 3; ++m) t0[m] = list[p++];
+  for (size_t b = 0; b < bodies.size(); ++b) {
+    if ((int)list[p] != bodies[b].key) {
+      snprintf(msg, sizeof(msg), "%s: the restart file's rigid body %d is carried by %s %d, mesh %s's by %s %d", STYLE,
+               (int)b + 1, list[p] < 0 ? "the tip, key" : "disc", (int)list[p], mesh_file.c_str(),
+               bodies[b].key < 0 ? "the tip, key" : "disc", bodies[b].key);
+      error->all(FLERR, msg);
+    }
+    ++p;
+    for (int m = 0; m < 3; ++m) bodies[b].t0[m] = list[p++];
+  }
   cap_offset.assign(3 * ncap, 0.0);
   for (int k = 0; k < 3 * ncap; ++k) cap_offset[k] = list[p++];
   work_committed = comm->me == 0 ? list[p] : 0.0;

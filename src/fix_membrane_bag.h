@@ -13,7 +13,8 @@
            the default) or every step (`tag dynamic`). A `septum` triangle (an internal disc
            between two chambers) takes f = P (v_out - v_in) A n, v_out / v_in the levels of
            the zones at centroid +/- 0.01 sqrt(2 A) n.
-   core    the core chain's group: the cap rides on its last segment (the two highest atom IDs).
+   core    the core chain's group (its atoms in ascending ID order: node 1 at the clamp): the cap
+           rides on its last segment (the two highest atom IDs), a disc on its node K.
    tip_cap core (default with `core`) | free (a rigid cap translating without rotation,
            integrated by this fix): see "Cap" below. A mesh with cap nodes needs one of them.
 
@@ -21,20 +22,23 @@
      nodes N
      triangles M
      Nodes
-     TAG ROLE            N lines, ROLE skin | base | cap (atom IDs as in the data file)
+     TAG ROLE            N lines, ROLE skin | base | cap | disc K (atom IDs as in the data file;
+                         K the atom ID of a core node, not the first)
      Triangles
      T1 T2 T3 KIND       M lines, KIND skin | septum; (x2 - x1) x (x3 - x1) points out of the bag
    Checked (errors name the file and line): malformed lines, counts, unknown or repeated tags, a
    repeated triangle, roles and kinds; the skin triangles must close: every edge belongs to
    exactly two skin triangles, of opposite orientation ("caps that do not close" names an open
    edge); a septum's edges are shared with another septum triangle or lie on the skin; the
-   enclosed volume must be positive (normals out); every node must be in GROUP.
+   enclosed volume must be positive (normals out); every node must be in GROUP; a disc node
+   needs `core`, and its K must be an atom of the core group other than its first.
 
    Skin: constant-strain triangles, St Venant-Kirchhoff in plane stress. Reference = node
    positions at the first init (kept in restart files): per triangle the 2x2 shape Dm in its own
    plane, A0 = its area. F = [x2-x1, x3-x1] Dm^-1 (3x2), Green strain E = (F^T F - I)/2,
    W = A0 T (lambda/2 (tr E)^2 + mu E:E), lambda = E NU/(1 - NU^2), mu = E/(2 (1 + NU)),
-   nodal forces -dW/dx analytic. Triangles with no skin node are rigid (no energy). No bending.
+   nodal forces -dW/dx analytic. Triangles with no skin node (of either kind) are rigid (no
+   energy). No bending.
 
    Roles. skin: integrated by the deck (fix nve: translation only). base: held; this fix zeroes
    their force (do not integrate them). cap: moved by this fix (do not integrate them; an
@@ -49,6 +53,14 @@
        dropped (the core carries no twist). The cap's own inertia is not modelled.
      tip_cap free: the cap translates rigidly, mass = sum of its nodes' masses, velocity Verlet
        from the summed force.
+   disc K: a rigid disc (e.g. a septum glued to the core) carried by core node K as the cap by the
+     tip (do not integrate them): the frame's direction t is node K's tangent, the centred
+     difference x_{K+1} - x_{K-1} of its neighbours in the chain (for K the tip: the last
+     segment, x_K - x_{K-1}); x = x_K + Q d, v = v_K + w x (Q d), w from t as above. The disc's
+     summed force F and moment M about node K go to the core: F on K, f = (M_perp x t)/l on
+     K+1 and -f on K-1, l = |x_{K+1} - x_{K-1}| (the pair's moment about K is l t x f = M_perp,
+     its net force 0); M's axial part is dropped. `disc K` with K the tip is the cap's transfer
+     (the pair on K and K-1), as a disc of its own. Each K is one rigid body.
    Forces other fixes add to cap or base nodes count only if they are defined before this fix.
 
    Global scalar: elastic energy of the skin (J). Vector (t = the core tip's current direction,
@@ -57,13 +69,16 @@
          beads' push, positive toward the base) (N)
      [2] t . (pressure force on the cap) (N; about -P v pi R^2 for a cap of radius R)
      [3] pressure work so far, trapezoid rule on sum f_p . v at full steps (J)
-     [4] number of elastic triangles (KIND skin with a skin node, or KIND septum)
+     [4] number of elastic triangles (with a skin node, either KIND)
      [5] mean hoop Cauchy stress sigma_theta (Pa) and [6] mean axial sigma_x (Pa) over the skin
          triangles whose centroid lies in the middle third of the reference x-range of the
          nodes: sigma = F S F^T / (J lambda3), S = lambda tr(E) I + 2 mu E, J = A / A0,
          lambda3 = sqrt(1 - 2 NU/(1 - NU) tr E) the thickness stretch of plane stress;
          theta about the x axis (y = z = 0)
      [7] largest |eigenvalue| of the Green strain over the skin triangles (-)
+     [8] sum over the discs (role disc K) of t_K . (pressure force on the disc's nodes) (N; for
+         a septum between chambers at levels v_in (-x side) and v_out: P (v_out - v_in) times the
+         area the disc's nodes carry, a third of each septum triangle per disc node)
    Parallel: triangles are replicated; every rank computes each triangle with an owned node and
    adds forces to its owned nodes only (no reverse communication, energies counted by the owner
    of the first node). Ghosts must reach the longest edge: extend_cut_ghost() asks for it.
@@ -105,7 +120,7 @@ class FixMembraneBag : public Fix {
   void restart(char *);
 
  protected:
-  enum Role { SKIN = 0, BASE = 1, CAP = 2 };
+  enum Role { SKIN = 0, BASE = 1, CAP = 2 };  // CAP: carried by a rigid body (the tip cap or a disc)
   enum CapMode { CAP_NONE, CAP_CORE, CAP_FREE };
   struct Tri {
     int tag[3];
@@ -115,6 +130,16 @@ class FixMembraneBag : public Fix {
     double dinv[4];  // Dm^-1, row major
     double area0;    // m^2
     int zone[2];     // static zone (skin: [0]; septum: out, in)
+  };
+
+  // A rigid body of carried nodes: the tip cap (role cap, key -1) or a disc (role disc K, key K).
+  struct Body {
+    int key;                   // K (atom ID) or -1 for the cap
+    int line;                  // mesh line of its first node
+    bool on_core;              // carried by the core (false: the free cap)
+    int carrier, before, after;  // atom IDs: K, the node before it, the node after it (K at the tip)
+    double t0[3];              // reference direction (x_after - x_before)/|...|
+    double x[3][3], v[3][3];   // current positions and velocities of carrier, before, after
   };
 
   jamrod::VacuumZones *zones;
@@ -127,7 +152,12 @@ class FixMembraneBag : public Fix {
   std::vector<int> node_role;      // per node
   std::vector<int> node_line;      // per node: its line in the mesh file
   std::vector<int> node_of_tag;    // tag -> node index, -1 outside the mesh
-  std::vector<int> cap_of_tag;     // tag -> cap index, -1 for other nodes
+  std::vector<int> node_key;       // per node: K of role disc K, -1 for cap, 0 otherwise
+  std::vector<int> cap_of_tag;     // tag -> carried-node index (cap and disc nodes), -1 for other nodes
+  std::vector<int> carried_body;   // per carried node: its body
+  std::vector<Body> bodies;        // the cap first (if any), then the discs by ascending K
+  int cap_body;                    // index of the cap's body, -1 without cap nodes
+  bool any_core_body;
   std::vector<Tri> tris;
   int ncap, nskin_tri;
   double tag_checksum;
@@ -136,10 +166,7 @@ class FixMembraneBag : public Fix {
   double ref_xmin, ref_xmax;       // reference x-range of the nodes (m)
   double ref_len;                  // longest reference edge (m)
   double cur_len;                  // longest current edge at the last init (m)
-  int tip_tag, prev_tag;
-  double t0[3];                    // reference last-segment direction
-  std::vector<double> cap_offset;  // 3 per cap node, reference offset from the tip node
-  double tipx[3], tipv[3], prevx[3], prevv[3];
+  std::vector<double> cap_offset;  // 3 per carried node, reference offset from its carrier
 
   double cap_mass, cap_v[3], cap_force[3];  // tip_cap free
   bool cap_started;                          // cap_v taken from the atoms (first set-up) or a restart file
@@ -155,7 +182,7 @@ class FixMembraneBag : public Fix {
   // outputs
   double energy_local;             // this rank's elastic energy (J)
   bool stats_sampled;              // [5]-[7] computed for this step's positions
-  double out_axial, out_press;
+  double out_axial, out_press, out_disc;
   double out_energy, out_stat[3], out_strain;
   int out_summed;
   double work_committed;  // global pressure work up to the run's start (rank 0 holds it)
@@ -168,12 +195,13 @@ class FixMembraneBag : public Fix {
   void read_mesh();
   void mesh_error(int line, const char *what);
   void check_closed();
-  void gather_reference(std::vector<double> &pos, bool need_tip);
+  void gather_reference(std::vector<double> &pos);
   void set_reference(const std::vector<double> &pos);
   void check_integrators();
   void build_local();
-  void gather_tip();
-  void tip_frame(double *q, double *w, double *t, double &len);
+  void resolve_bodies();
+  void gather_bodies();
+  void body_frame(const Body &b, double *q, double *w, double *t, double &len);
   void place_cap();
   double power_at_step() const;
   void sample_stresses();

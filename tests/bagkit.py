@@ -1,7 +1,7 @@
 """Small bags for the fix membrane/bag tests: meshes, data files and deck fragments.
 
 A bag is a closed triangulated surface whose nodes are sphere atoms of type 4. The
-generators return a `Bag`: node positions and roles (skin, base, cap), triangles as atom-ID
+generators return a `Bag`: node positions and roles (skin, base, cap, "disc K"), triangles as atom-ID
 triples ordered so that (x2 - x1) x (x3 - x1) points out, and the kind of each triangle.
 `write_bag` writes the LIGGGHTS data file and the mesh file the fix reads (format in
 src/fix_membrane_bag.h). Optional core atoms (type 1) take the IDs 1..n_core, before the
@@ -22,13 +22,15 @@ CORE_TYPE = 1
 @dataclass
 class Bag:
     x: np.ndarray                 # (n, 3) node positions (m)
-    role: list                    # per node: "skin" | "base" | "cap"
+    role: list                    # per node: "skin" | "base" | "cap" | "disc K" (K a core atom ID)
     tri: np.ndarray               # (m, 3) node indices (0-based), outward order
     kind: list = field(default_factory=list)  # per triangle: "skin" | "septum"
     first_tag: int = 1            # atom ID of node 0
 
     def tags(self, role: str) -> np.ndarray:
-        return np.array([self.first_tag + i for i, r in enumerate(self.role) if r == role], dtype=int)
+        """Atom IDs of the nodes of `role` ("disc": every disc node, whatever its K)."""
+        match = (lambda r: r.startswith("disc ")) if role == "disc" else (lambda r: r == role)
+        return np.array([self.first_tag + i for i, r in enumerate(self.role) if match(r)], dtype=int)
 
     def areas(self) -> np.ndarray:
         a, b, c = (self.x[self.tri[:, k]] for k in range(3))
@@ -46,7 +48,8 @@ def _orient_out(x: np.ndarray, tri: np.ndarray, centre) -> np.ndarray:
 
 
 def cylinder(radius: float, length: float, n_theta: int, n_seg: int, x0: float = 0.0,
-             cap: str = "cap", base: str = "base", septum_ring: int | None = None) -> Bag:
+             cap: str = "cap", base: str = "base", septum_ring: int | None = None,
+             septum_disc: int | None = None, septum_inner: float = 0.5) -> Bag:
     """Closed cylinder along +x from x0 to x0 + length, flat end discs.
 
     Rings k = 0..n_seg of n_theta nodes at x0 + k length/n_seg; ring 0 and the base disc's
@@ -54,6 +57,12 @@ def cylinder(radius: float, length: float, n_theta: int, n_seg: int, x0: float =
     cap="skin"), the rings between are `skin`. Each quad is split along the same diagonal;
     each end disc is a fan from its centre. Node order: skin rings, base ring + centre, cap
     ring + centre (so each role's atom IDs are contiguous).
+
+    septum_ring: a flat septum (kind "septum", normals +x) on that ring, a fan from a skin
+    centre node. With septum_disc = K (a core atom ID) the septum is a rigid disc on core node
+    K instead: an inner ring of n_theta nodes at radius septum_inner R (turned by half a step)
+    and the centre, role "disc K", appended after the cap; the strip between the rim (skin)
+    and the inner ring glues the disc to the skin.
     """
     th = 2.0 * math.pi * np.arange(n_theta) / n_theta
     pts, role, ring_index = [], [], {}
@@ -67,7 +76,7 @@ def cylinder(radius: float, length: float, n_theta: int, n_seg: int, x0: float =
     for k in range(1, n_seg):
         add_ring(k, "skin")
     septum_centre = len(pts)
-    if septum_ring is not None:
+    if septum_ring is not None and septum_disc is None:
         pts.append((x0 + septum_ring * length / n_seg, 0.0, 0.0))
         role.append("skin")
     add_ring(0, base)
@@ -78,6 +87,15 @@ def cylinder(radius: float, length: float, n_theta: int, n_seg: int, x0: float =
     tip_centre = len(pts)
     pts.append((x0 + length, 0.0, 0.0))
     role.append(cap)
+    if septum_disc is not None:
+        xs = x0 + septum_ring * length / n_seg
+        inner = len(pts)
+        for t in th + math.pi / n_theta:
+            pts.append((xs, septum_inner * radius * math.cos(t), septum_inner * radius * math.sin(t)))
+            role.append(f"disc {septum_disc}")
+        septum_centre = len(pts)
+        pts.append((xs, 0.0, 0.0))
+        role.append(f"disc {septum_disc}")
     tris = []
     for k in range(n_seg):
         a0, b0 = ring_index[k], ring_index[k + 1]
@@ -93,8 +111,16 @@ def cylinder(radius: float, length: float, n_theta: int, n_seg: int, x0: float =
     tri = _orient_out(x, np.array(tris, dtype=int), (x0 + 0.5 * length, 0.0, 0.0))
     kind = ["skin"] * len(tri)
     if septum_ring is not None:
-        sep = np.array([(septum_centre, ring_index[septum_ring] + j, ring_index[septum_ring] + (j + 1) % n_theta)
-                        for j in range(n_theta)], dtype=int)
+        rim = ring_index[septum_ring]
+        if septum_disc is None:
+            sep = [(septum_centre, rim + j, rim + (j + 1) % n_theta) for j in range(n_theta)]
+        else:  # strip rim -> inner ring (inner j between rim j and j+1), then the fan
+            sep = []
+            for j in range(n_theta):
+                j1 = (j + 1) % n_theta
+                sep += [(rim + j, rim + j1, inner + j), (rim + j1, inner + j1, inner + j),
+                        (septum_centre, inner + j, inner + j1)]
+        sep = np.array(sep, dtype=int)
         sep = _orient_out(x, sep, (x0 + septum_ring * length / n_seg - 1.0, 0.0, 0.0))  # normals +x
         tri = np.vstack([tri, sep])
         kind += ["septum"] * len(sep)
@@ -132,7 +158,7 @@ def write_bag(folder, bag: Bag, density: float, thickness: float, node_diameter:
     """Write NAME.data (4 atom types; core type 1 with IDs 1..n_core, bag type 4) and NAME.mesh.
 
     `core`: (n_core, 3) positions of core atoms or None. Returns the atom IDs of each role
-    ("skin", "base", "cap": (first, last)) and the box.
+    ("skin", "base", "cap", "disc": (first, last)) and the box.
     """
     folder = Path(folder)
     core = np.zeros((0, 3)) if core is None else np.asarray(core, dtype=float)
@@ -154,7 +180,7 @@ def write_bag(folder, bag: Bag, density: float, thickness: float, node_diameter:
     (folder / f"{name}.data").write_text("\n".join(lines) + "\n")
     (folder / f"{name}.mesh").write_text(mesh_text(bag))
     ranges = {}
-    for r in ("skin", "base", "cap"):
+    for r in ("skin", "base", "cap", "disc"):
         t = bag.tags(r)
         if len(t):
             assert np.all(np.diff(t) == 1), f"{r} IDs not contiguous"

@@ -503,3 +503,155 @@ def test_bead_push_on_the_cap(tmp_path, run_deck):
     last = bk.thermo_table(run.log)[-1]
     assert last[1] < 1e-20
     assert last[3] == pytest.approx(fb, rel=1e-6)
+
+
+# ---------------------------------------------------------------- a disc on a core node (septum glued to the core)
+K_DISC = 3                        # core atom at x = 0.015 m: the septum's ring (ring 3 of 8 at L/8 = 0.005 m)
+X_SEPTUM = float(CORE_X[K_DISC - 1])
+
+
+def disc_bag_files(tmp_path):
+    """The core bag with a rigid septum disc on core node K_DISC (bagkit.cylinder, septum_disc)."""
+    core = np.column_stack([CORE_X, np.zeros(len(CORE_X)), np.zeros(len(CORE_X))])
+    bag = bk.cylinder(R, L, N_THETA, 8, septum_ring=3, septum_disc=K_DISC)
+    info = bk.write_bag(tmp_path, bag, RHO, T0, D_NODE, core=core)
+    assert abs(bag.x[bag.tags("disc")[0] - bag.first_tag, 0] - X_SEPTUM) < 1e-15
+    return bag, info
+
+
+def disc_share(bag):
+    """Vector area (m^2) the disc's nodes carry: sum over septum triangles of (disc nodes)/3 A n,
+    A n = (x2 - x1) x (x3 - x1)/2 from the positions (an evaluation independent of the fix)."""
+    is_disc = np.array([r.startswith("disc ") for r in bag.role])
+    sep = np.array([k == "septum" for k in bag.kind])
+    a, b, c = (bag.x[bag.tri[sep, k]] for k in range(3))
+    an = 0.5 * np.cross(b - a, c - a)
+    return (is_disc[bag.tri[sep]].sum(axis=1)[:, None] / 3.0 * an).sum(axis=0)
+
+
+def test_disc_load_moves_to_its_core_node_exactly(tmp_path, run_deck):
+    """run 0 at the reference (no elastic force): the chamber x < x_K (a region) at level 1, the
+    other at 0, so the septum takes P (v_out - v_in) A n = -P A x; point loads on the disc (fix
+    addforce before the bag fix), one of them off the axis so the disc has a moment with axial
+    and normal parts; the tip cap is free (`tip_cap free`: a disc rides the core beside it). The core atoms are not integrated and feel nothing else, so their forces
+    are the transfer alone: node K carries the disc's total force F (its pressure part -P x the
+    area the disc's nodes carry, from the positions with numpy), K-1 and K+1 the couple -f, +f,
+    whose moment about K, (x_{K+1} - x_K) x f + (x_{K-1} - x_K) x (-f), is the moment's normal
+    part (t the centred tangent). Output [8] = t . pressure force. Tolerances: the pressure
+    force 1e-9 relative, the balances 1e-10 (round-off of sums over ~150 triangles)."""
+    bag, info = disc_bag_files(tmp_path)
+    disc = info["ranges"]["disc"]
+    one = disc[0]                   # an inner-ring node, off the axis
+    F_all = np.array([0.0, 0.01, -0.004])
+    F_one = np.array([0.003, 0.0, 0.02])
+    region = f"region vac block -1 {X_SEPTUM!r} -1 1 -1 1 units box\n"
+    text = (core_head(tmp_path, info) + region + f"group one id {one}\n"
+            + f"fix push disc addforce {F_all[0]} {F_all[1]} {F_all[2]}\n"
+            + f"fix poke one addforce {F_one[0]} {F_one[1]} {F_one[2]}\n"
+            + bag_fix(tmp_path, pressure=P_VAC, level="0", extra="region vac level 1 core core tip_cap free")
+            + "thermo_style custom step f_bag[8] f_bag[4]\nthermo_modify format float %.17g norm no\n"
+            + DUMP.format(every=1) + "run 0\n")
+    run = run_deck(text)
+    frame = bk.last_frame(run.path("dump.bag"))["data"]
+    row = bk.thermo_table(run.log)[-1]
+    k = K_DISC - 1
+    f_k, f_b, f_a = frame[k, 7:10], frame[k - 1, 7:10], frame[k + 1, 7:10]
+    x_k, x_b, x_a = frame[k, 1:4], frame[k - 1, 1:4], frame[k + 1, 1:4]
+    share = disc_share(bag)
+    F_press = -P_VAC * share
+    assert abs(F_press[0]) > 0.5 * P_VAC * math.pi * (0.5 * R) ** 2, "the disc carries its inner ring's area"
+    is_disc = np.array([r.startswith("disc ") for r in bag.role])
+    f_disc = np.tile(F_all, (is_disc.sum(), 1))
+    f_disc[list(np.flatnonzero(is_disc)).index(one - bag.first_tag)] += F_one
+    F_total = F_press + f_disc.sum(axis=0)
+    r = bag.x[is_disc] - x_k
+    M = np.cross(r, f_disc).sum(axis=0)  # the pressure's moment about K vanishes by symmetry (checked below)
+    t = (x_a - x_b) / np.linalg.norm(x_a - x_b)
+    M_perp = M - t * (t @ M)
+    scale = np.abs(F_total).max()
+    assert np.abs(f_k - F_total).max() < 1e-9 * scale
+    assert row[1] == pytest.approx(t @ F_press, rel=1e-9)
+    assert np.abs(f_a + f_b).max() < 1e-10 * scale                       # the couple: no net force
+    assert np.abs(np.cross(x_a - x_k, f_a) + np.cross(x_b - x_k, f_b) - M_perp).max() < 1e-10 * np.abs(M).max()
+    assert abs(t @ M) > 1e-3 * np.abs(M).max() and np.abs(M_perp).max() > 1e-3 * np.abs(M).max()
+    assert np.abs(frame[[0, len(CORE_X) - 1], 7:10]).max() == 0.0        # the clamp and the tip get nothing
+    assert np.abs(frame[len(CORE_X):, 7:10][is_disc]).max() == 0.0       # the disc keeps no force
+    assert row[2] == len(bag.tri) - 3 * N_THETA  # rigid (no skin node): the base's, the cap's and the disc's fans
+
+
+def disc_run_deck(tmp_path, info, start, processors="", steps=400):
+    """Inflation (P < 0, level v_ramp; the chamber beyond the septum at half of it) of the disc bag
+    with its cap and the disc on the core (chain/kelvinvoigt, node 1 clamped), damped skin. `start`:
+    read_data (writes restart.200) or a restart file (its last 200 steps)."""
+    body = ("variable half equal 0.5*v_ramp\n"
+            f"region far block {X_SEPTUM!r} 1 -1 1 -1 1 units box\n"
+            + RAMP.format(ramp=0.002)
+            + bag_fix(tmp_path, extra="region far level v_half core core")
+            + f"fix chain core chain/kelvinvoigt kbond 2000 cbond 0.05 rest {float(CORE_X[1])!r}\n"
+            + "fix nve skin nve\nfix dskin skin viscous 0.005\nfix nvec free_core nve\n"
+            + "fix resume all restart/verlet every 200\n")
+    thermo = THERMO.replace("f_bag[7]", "f_bag[7] f_bag[8]")
+    if start == "data":
+        return (core_head(tmp_path, info, processors) + body + "restart 200 restart.*\n"
+                + DUMP.format(every=steps) + thermo.format(every=100) + f"run {steps}\n")
+    head = ("units si\natom_style sphere\natom_modify map array sort 0 0\nboundary f f f\nnewton off\n"
+            f"communicate single vel yes\nread_restart {start}\nneighbor 0.001 bin\n"
+            f"neigh_modify delay 0 exclude type 4 4\ntimestep {DT:.17g}\n")
+    return head + body + DUMP.format(every=400) + thermo.format(every=100) + "run 200\n"
+
+
+def test_disc_one_and_two_ranks_agree(tmp_path, run_deck):
+    """The disc bag inflating for 300 steps (its septum pushed by half the pressure): processors 1 2 1
+    splits along y, so the disc's nodes lie on both ranks, the core on one: positions agree with one
+    rank's to 1e-10 m (only the order of the bodies' sums differs)."""
+    _, info = disc_bag_files(tmp_path)
+    runs = [run_deck(disc_run_deck(tmp_path, info, "data", procs, steps=300), np=np_)
+            for np_, procs in ((1, ""), (2, "processors 1 2 1"))]
+    assert "1 by 2 by 1" in runs[1].log
+    a = bk.last_frame(runs[0].path("dump.bag"))["data"]
+    b = bk.last_frame(runs[1].path("dump.bag"))["data"]
+    assert np.abs(a[:, 1:4] - b[:, 1:4]).max() < 1e-10
+    assert np.abs(a[K_DISC - 1, 4:7]).max() > 1e-4, "the disc's node moves"
+
+
+def test_disc_restart_continues_the_run(tmp_path, run_deck):
+    """The disc bag: 400 steps straight against 200 + write/read restart + 200 (the restart file
+    carries the bodies' keys and reference frames). Positions agree to 1e-12 m, the pressure work
+    to 1e-9 relative (as the cap's restart test). A mesh whose disc rides another core node is
+    refused by the restart (the rigid body's key differs)."""
+    _, info = disc_bag_files(tmp_path)
+    straight = run_deck(disc_run_deck(tmp_path, info, "data"))
+    resumed = run_deck(disc_run_deck(tmp_path, info, str(straight.path("restart.200"))))
+    a = bk.last_frame(straight.path("dump.bag"))["data"]
+    b = bk.last_frame(resumed.path("dump.bag"))["data"]
+    assert np.abs(a[:, 1:4] - b[:, 1:4]).max() < 1e-12
+    assert np.abs(a[K_DISC - 1, 4:7]).max() > 1e-4, "the disc's node moves"
+    wa, wb = bk.thermo_table(straight.log)[-1][5], bk.thermo_table(resumed.log)[-1][5]
+    assert wb == pytest.approx(wa, rel=1e-9)
+    mesh = tmp_path / "bag.mesh"
+    mesh.write_text(mesh.read_text().replace(f" disc {K_DISC}\n", f" disc {K_DISC + 1}\n"))
+    wrong = run_deck(disc_run_deck(tmp_path, info, str(straight.path("restart.200"))), expect_ok=False)
+    assert f"the restart file's rigid body 2 is carried by disc {K_DISC}" in wrong.error
+    assert f"by disc {K_DISC + 1}" in wrong.error
+
+
+def test_disc_errors(tmp_path, run_deck):
+    """A disc whose K is not a core atom, K the core's first atom, and a disc with no `core`
+    keyword are refused, naming the mesh's line and K."""
+    _, info = disc_bag_files(tmp_path)
+    mesh = tmp_path / "bag.mesh"
+    good = mesh.read_text()
+    line = good.splitlines().index(f"{info['ranges']['disc'][0]} disc {K_DISC}") + 1
+    base = core_head(tmp_path, info) + RAMP.format(ramp=0.01)
+    run = run_deck(base + bag_fix(tmp_path, extra="tip_cap free") + "run 0\n", expect_ok=False)
+    assert f"bag.mesh:{line}: a node of role 'disc {K_DISC}' needs keyword 'core CORE_GROUP'" in run.error
+    stray = info["ranges"]["skin"][0]  # a bag node: an atom outside the core group
+    mesh.write_text(good.replace(f" disc {K_DISC}\n", f" disc {stray}\n"))
+    run = run_deck(base + bag_fix(tmp_path, extra="core core") + "run 0\n", expect_ok=False)
+    assert f"bag.mesh:{line}: disc {stray}: atom {stray} is not in the core group 'core'" in run.error
+    mesh.write_text(good.replace(f" disc {K_DISC}\n", " disc 1\n"))
+    run = run_deck(base + bag_fix(tmp_path, extra="core core") + "run 0\n", expect_ok=False)
+    assert f"bag.mesh:{line}: disc 1: atom 1 is the core's first atom" in run.error
+    mesh.write_text(good.replace(f" disc {K_DISC}\n", " disc x\n"))
+    run = run_deck(base + bag_fix(tmp_path, extra="core core") + "run 0\n", expect_ok=False)
+    assert f"bag.mesh:{line}: expected 'TAG ROLE'" in run.error
