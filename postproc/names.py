@@ -35,6 +35,11 @@ SETTLE_FIX = "settle"     # fix settle/stop: [1] settled 0/1, [2] time of settli
 # The files a bag deck reads (written beside it by `jamrod render`, jamrod/case/bag.py)
 BAG_DATA_FILE = "bag.data"   # LIGGGHTS data file: core nodes, beads, bag nodes
 BAG_MESH_FILE = "bag.mesh"   # the bag's triangles and node roles (fix membrane/bag's mesh file)
+SLEEVE_DATA_FILE = "sleeve.data"  # core nodes and a random multi-layer packing of a scene without a bag
+CONTACT_COMPUTE = "contacts"      # compute pair/gran/local of a bag deck, and its dump local
+CONTACT_DUMP_FILE = "dump.contacts"  # its columns, in the order LIGGGHTS writes the keywords pos id force_normal delta
+CONTACT_COLUMNS = ("x1", "y1", "z1", "x2", "y2", "z2", "id1", "id2", "periodic",  # contactPoint (force: on atom id1)
+                   "fx", "fy", "fz", "delta", "cx", "cy", "cz")
 
 # First word of the message a fix prints when it stops a run for a reason the runner reports
 # as a status (``jamrod-status: unstable ...``, ``jamrod-status: refused ...``).

@@ -92,10 +92,21 @@ def derive(p: dict, path) -> None:
     p["membrane_work_bound"] = p["membrane_pressure"] * math.pi * radius ** 2 * p["core_length"]
 
 
-def write_files(p, out_dir: Path | str) -> dict:
-    """Pack the sleeve and write bag.data and bag.mesh into out_dir; returns the packing's figures."""
-    out = Path(out_dir)
-    x0, x1 = pack_range(p)
+def derive_random_sleeve(p: dict, path) -> None:
+    """A scene without a bag whose sleeve is the bag's random multi-layer packing (sleeve_packing = "random"):
+    the bead count, in place. The beads fill the annulus over x = sleeve_gap .. L - sleeve_gap."""
+    if p["dim"] != 3 or not p["sleeve"]:
+        raise UserError(f"{path}: key 'sleeve_packing' = 'random' needs a 3-D scene with a sleeve (dim = 3, sleeve = "
+                        f"true)")
+    try:
+        radii = _bead_radii(p, p["core_length"] - 2.0 * p["sleeve_gap"])
+    except PackingError as exc:
+        raise UserError(f"{path}: keys bead_radius/bead_size_spread/packing_solid_fraction: {exc}") from None
+    p["n_beads"] = len(radii)
+
+
+def _pack(p, x0: float, x1: float) -> tuple[np.ndarray, np.ndarray]:
+    """The case's random packing of the annulus over x0..x1 (centres shifted to x0), UserError if it fails."""
     try:
         centres, radii = bag_packing.pack_annulus(
             x1 - x0, p["sleeve_inner_radius"], p["sleeve_outer_radius"], p["bead_radius"],
@@ -105,6 +116,30 @@ def write_files(p, out_dir: Path | str) -> dict:
     centres[:, 0] += x0
     if len(radii) != p["n_beads"]:
         raise AssertionError(f"packer gave {len(radii)} beads, the case derived {p['n_beads']}")
+    return centres, radii
+
+
+def write_random_sleeve(p, out_dir: Path | str) -> dict:
+    """sleeve.data (core nodes and the random packing) for a scene without a bag; returns the packing's figures."""
+    x0, x1 = p["sleeve_gap"], p["core_length"] - p["sleeve_gap"]
+    centres, radii = _pack(p, x0, x1)
+    core = core_positions(p["n_core"], p["core_length"])
+    dx = p["core_length"] / (p["n_core"] - 1)
+    d_core = 2.0 * p["core_radius"]
+    atoms = data_file.concatenate(
+        data_file.make_atoms(names.CORE_TYPE, d_core, data_file.sphere_density(
+            p["core_density"] * math.pi * p["core_radius"] ** 2 * dx, d_core), core),
+        data_file.make_atoms(names.BEAD_TYPE, 2.0 * radii, p["bead_density"], centres))
+    data_file.write_data(Path(out_dir) / names.SLEEVE_DATA_FILE, atoms, n_types=3)
+    volume = math.pi * (p["sleeve_outer_radius"] ** 2 - p["sleeve_inner_radius"] ** 2) * (x1 - x0)
+    return {"n_beads": int(len(radii)), "solid_fraction_packed": float(np.sum(4.0 / 3.0 * math.pi * radii ** 3) / volume)}
+
+
+def write_files(p, out_dir: Path | str) -> dict:
+    """Pack the sleeve and write bag.data and bag.mesh into out_dir; returns the packing's figures."""
+    out = Path(out_dir)
+    x0, x1 = pack_range(p)
+    centres, radii = _pack(p, x0, x1)
     mesh = _mesh(p)
     core = core_positions(p["n_core"], p["core_length"])
     atoms = data_file.bag_scene_atoms(core, p["core_radius"], p["core_density"], centres, radii, p["bead_density"],

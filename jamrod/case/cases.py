@@ -69,6 +69,10 @@ SCHEMA: dict[str, Key] = {
     "sleeve_gap": Key("float", "m", "clearance between core surface and innermost bead surface", min=0),
     "sleeve_outer_beads": Key("float", "bead radii", "outer radius of the sleeve = r_c + this x r_bead", min=2),
     "packing_seed": Key("int", "-", "seed of the bead packing's random jitter", min=0),
+    "sleeve_packing": Key("str", "-", "rings: beads_per_node beads on a ring around each node (jamrod/case/packing.py, "
+                          "the seed's); random: a random multi-layer packing of the annulus at packing_solid_fraction "
+                          "(jamrod/case/bag_packing.py, read from a data file; 3-D; a bag scene is always random)",
+                          choices=("rings", "random")),
     "packing_jitter": Key("float", "-", "jitter of bead positions around their nominal ring sites (0 = exact rings, 1 = full cell)", min=0, max=1),
     # contacts
     "contact_k_base": Key("float", "N/m", "normal contact stiffness at v = 0 (bead-bead and bead-core)", min=0, min_open=True),
@@ -482,6 +486,8 @@ def _derive(values: dict, path: Path) -> dict:
     rb = p["bead_radius"]
     # A bead has its physical (sphere) mass in 2-D as well as in 3-D.
     p["bead_mass"] = p["bead_density"] * 4.0 / 3.0 * math.pi * rb ** 3
+    if p["vacuum_model"] == "bag":
+        p["sleeve_packing"] = "random"
     if p["sleeve"]:
         p["n_beads"] = p["sleeve_ring_count"] * p["beads_per_node"]
         p["sleeve_inner_radius"] = rc + p["sleeve_gap"]
@@ -496,6 +502,9 @@ def _derive(values: dict, path: Path) -> dict:
         if p["vacuum_model"] != "none":
             raise UserError(f"{path}: key 'vacuum_model' = {p['vacuum_model']!r} needs a sleeve "
                             f"(sleeve = false): set vacuum_model = \"none\"")
+    if p["sleeve_packing"] == "random" and p["vacuum_model"] != "bag":
+        from . import bag  # late: the packer imports numpy and scipy
+        bag.derive_random_sleeve(p, path)
     p["membrane_work_bound"] = 0.0
     p.update(skin_radius=None, skin_node_radius=None, n_membrane_nodes=0, bag_skin_ids=None, bag_base_ids=None,
              bag_cap_ids=None)

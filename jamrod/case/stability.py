@@ -122,12 +122,18 @@ def first_mode_period(p: dict) -> float:
 
     Clamped-free Euler-Bernoulli beam: omega_1 = 1.8751^2 sqrt(EI / (mu L^4)), L the free
     length (n_core - 1.5) dx, mu the line density of the core plus the beads it carries
-    (docs/loading.md). A jammed sleeve stiffens the segment and shortens its period, so
-    this bound is conservative.
+    (docs/loading.md). A bag's skin adds its own bending stiffness, that of a thin tube
+    E_m t pi R^3, and its mass (docs/bag.md). A jammed sleeve stiffens the segment and shortens
+    its period, so this bound is conservative.
     """
     free_length = (p["n_core"] - 1.5) * p["rest_length"]
     mu = p["core_node_mass"] / p["rest_length"] + p["n_beads"] * p["bead_mass"] / p["core_length"]
-    omega = 1.8751 ** 2 * math.sqrt(p["bend_EI"] / (mu * free_length ** 4))
+    ei = p["bend_EI"]
+    if p["vacuum_model"] == "bag":
+        r, t = p["skin_radius"], p["skin_thickness"]
+        ei += p["skin_youngs_modulus"] * t * math.pi * r ** 3
+        mu += p["skin_density"] * t * 2.0 * math.pi * r
+    omega = 1.8751 ** 2 * math.sqrt(ei / (mu * free_length ** 4))
     return 2.0 * math.pi / omega
 
 

@@ -50,6 +50,7 @@ def run(args) -> int:
     else:
         out = decks.checked_in_dir(p["case"])
     deck = decks.write_case(p, out)
-    extra = [deck.parent / f for f in (names.BAG_DATA_FILE, names.BAG_MESH_FILE)] if p["vacuum_model"] == "bag" else []
+    extra = [deck.parent / f for f in (names.BAG_DATA_FILE, names.BAG_MESH_FILE)] if p["vacuum_model"] == "bag" else \
+        [deck.parent / names.SLEEVE_DATA_FILE] if p["sleeve_packing"] == "random" else []
     print(f"wrote {deck}, {deck.parent / 'params.json'}" + "".join(f", {f}" for f in extra))
     return 0

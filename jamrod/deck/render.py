@@ -69,7 +69,7 @@ def render_case(p: dict, resume: dict | None = None) -> str:
     run from its restart file: ``read_restart`` instead of the box and the atoms, the same fixes,
     the log and the dump appended to, ``run steps upto``.
     """
-    if p["vacuum_model"] == "bag":  # the atoms are in bag.data (write_case), not in the deck
+    if p["vacuum_model"] == "bag" or p["sleeve_packing"] == "random":  # the atoms are in a data file (write_case)
         core, beads, min_gap = packing.core_positions(p["n_core"], p["core_length"]), np.zeros((0, 3)), 0.0
     else:
         try:
@@ -113,8 +113,8 @@ def params_json_text(p: dict) -> str:
 
 
 def write_case(p: dict, out_dir: Path | str) -> Path:
-    """Write in.deck and params.json (and a bag scene's bag.data and bag.mesh) for case dict `p` into
-    out_dir; returns the deck path."""
+    """Write in.deck and params.json (and a bag scene's bag.data and bag.mesh, a random sleeve's sleeve.data) for
+    case dict `p` into out_dir; returns the deck path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     deck = out / "in.deck"
@@ -123,6 +123,9 @@ def write_case(p: dict, out_dir: Path | str) -> Path:
     if p["vacuum_model"] == "bag":
         from ..case import bag  # late: packing a bag needs scipy
         bag.write_files(p, out)
+    elif p["sleeve_packing"] == "random":
+        from ..case import bag
+        bag.write_random_sleeve(p, out)
     return deck
 
 

@@ -1,0 +1,119 @@
+"""Stiffness of the sealed bag against vacuum, its convergence, and the radial tube on the same scene.
+
+Runs the probe 3d_bag_probe (60 mm of the device's cross-section, docs/bag.md) through the displacement-
+controlled loading protocol at v = 0, 0.5, 1, repeats the jammed point with the time step halved, twice the
+core nodes, another packing seed and half the loading rate, and runs the radial-tube model 3d_tube_probe on the
+same packing at v = 0 and 1. Each run's summary (postproc/loading.py: initial and secant stiffness, yield, loop
+work, the quasi-static check) and its wall time per step go into docs/bag_probe_results.json; the table is printed.
+
+    .venv/bin/python bench/bag_probe_study.py [-j 2] [--only NAME ...] [--analyse-only] [--keep DIR]
+
+The jammed points load at 7.5 mm/s (a 40 ms phase, about five periods of the jammed segment's first mode, ~8 ms)
+with --force: the case's own rate bound is set by the unjammed segment (58 ms), which a jammed one is far from.
+Each run's `quasi_static` flag (kinetic energy below 1 % of the load's work) says whether that held.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+RESULTS = ROOT / "docs" / "bag_probe_results.json"
+FAST = {"load_rate": 7.5e-3}   # m/s: the jammed points' rate (module docstring)
+
+# name: (case, overrides)
+POINTS = {
+    "bag_v1": ("3d_bag_probe", {"vacuum_level": 1.0, **FAST}),
+    "bag_v1_rate_half": ("3d_bag_probe", {"vacuum_level": 1.0, "load_rate": 3.75e-3}),
+    "bag_v1_dt_half": ("3d_bag_probe", {"vacuum_level": 1.0, "dt": 5.0e-7, **FAST}),
+    "bag_v1_seed2": ("3d_bag_probe", {"vacuum_level": 1.0, "packing_seed": 2, **FAST}),
+    "bag_v1_ncore33": ("3d_bag_probe", {"vacuum_level": 1.0, "n_core": 33, **FAST}),
+    "bag_v0.5": ("3d_bag_probe", {"vacuum_level": 0.5, "load_rate": 3.75e-3}),
+    "bag_v0": ("3d_bag_probe", {"vacuum_level": 0.0}),
+    "tube_v1": ("3d_tube_probe", {"vacuum_level": 1.0, **FAST}),
+    "tube_v0": ("3d_tube_probe", {"vacuum_level": 0.0}),
+}
+KEYS = ("initial_stiffness_N_per_m", "secant_stiffness_N_per_m", "yield_force_N", "peak_force_N",
+        "peak_deflection_m", "residual_deflection_m", "hysteresis_J", "quasi_static", "ke_over_work_max",
+        "solid_fraction", "coordination_number", "axial_force_cap_N")
+
+
+def run_point(name: str, out_root: str) -> dict:
+    from jamrod.run import runner
+
+    case, overrides = POINTS[name]
+    t0 = time.time()
+    info = runner.run_case(case, overrides=overrides, force=True, run_dir=Path(out_root) / name, quiet=True,
+                           plot=False)
+    return {"name": name, "status": info["status"], "wall_s": time.time() - t0, "steps": info["steps"],
+            "n_particles": info["n_particles"], "loop_s": info.get("liggghts_loop_s"), "message": info["message"]}
+
+
+def analyse(name: str, out_root: Path, run: dict) -> dict:
+    summ = out_root / name / "summary.json"
+    row = dict(run, case=POINTS[name][0], overrides=POINTS[name][1])
+    if summ.is_file():
+        data = json.loads(summ.read_text())
+        row.update({k: data.get(k) for k in KEYS})
+    loop = row.get("loop_s")
+    if loop and row.get("steps") and row.get("n_particles"):
+        row["us_per_step"] = 1e6 * loop / row["steps"]
+    return row
+
+
+def table(rows: list[dict]) -> str:
+    ref = next((r for r in rows if r["name"] == "bag_v1"), None)
+    lines = [f"{'run':18s} {'status':9s} {'k0 N/m':>9s} {'vs bag_v1':>9s} {'ksec N/m':>9s} {'yield mN':>9s} "
+             f"{'qs':>3s} {'KE/W':>7s} {'us/step':>8s} {'atoms':>6s}"]
+    for r in rows:
+        k0 = r.get("initial_stiffness_N_per_m")
+        rel = (f"{100 * (k0 / ref['initial_stiffness_N_per_m'] - 1):+8.1f}%" if ref and k0 and
+               ref.get("initial_stiffness_N_per_m") else f"{'':9s}")
+        y = r.get("yield_force_N")
+        lines.append(f"{r['name']:18s} {r['status']:9s} {k0 if k0 else math.nan:9.4g} {rel} "
+                     f"{r.get('secant_stiffness_N_per_m') or math.nan:9.4g} {1e3 * y if y else math.nan:9.3g} "
+                     f"{'y' if r.get('quasi_static') else 'n':>3s} {r.get('ke_over_work_max') or math.nan:7.2g} "
+                     f"{r.get('us_per_step') or math.nan:8.0f} {r.get('n_particles') or 0:6d}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("-j", type=int, default=1, help="runs at once (default 1)")
+    ap.add_argument("--only", nargs="+", choices=sorted(POINTS), help="run only these points")
+    ap.add_argument("--keep", default=str(ROOT / "runs" / "bag_probe_study"), help="run folders (default runs/bag_probe_study)")
+    ap.add_argument("--analyse-only", action="store_true", help="tabulate the run folders already there")
+    args = ap.parse_args(argv)
+    out_root = Path(args.keep)
+    names = args.only or list(POINTS)
+    previous = json.loads(RESULTS.read_text()) if RESULTS.is_file() else {"runs": {}}
+    runs = {}
+    if args.analyse_only:
+        for name in names:
+            info = out_root / name / "run.json"
+            if info.is_file():
+                d = json.loads(info.read_text())
+                runs[name] = {"name": name, "status": d["status"], "wall_s": d["wall_s"], "steps": d["steps"],
+                              "n_particles": d["n_particles"], "loop_s": d.get("liggghts_loop_s"),
+                              "message": d["message"]}
+    else:
+        with ProcessPoolExecutor(max_workers=args.j) as pool:
+            for run in pool.map(run_point, names, [str(out_root)] * len(names)):
+                runs[run["name"]] = run
+                print(f"{run['name']}: {run['status']} in {run['wall_s']:.0f} s", flush=True)
+    rows = [analyse(name, out_root, runs[name]) for name in names if name in runs]
+    merged = dict(previous.get("runs", {}), **{r["name"]: r for r in rows})
+    RESULTS.write_text(json.dumps({"about": __doc__.strip().splitlines()[0], "runs": merged}, indent=1) + "\n")
+    print(table([merged[n] for n in POINTS if n in merged]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
