@@ -214,6 +214,8 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
         summary["notes"].append("the run ended before the load started: no force-deflection curve")
     if summary["status"] != "ok" and not np.isfinite(core.positions[-1]).all():
         summary["notes"].append("non-finite core positions in the last frame (the run blew up)")
+    if _vacuum_model(params) == "bag":
+        summary.update(_bag_figures(run_dir, summary))
 
     if write:
         _write_tables(run_dir, steps, times, tip, energy, contact, kappa, s_int, core.positions, s_nodes)
@@ -223,6 +225,27 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
             summary["files"].append(FORCE_DEFLECTION)
         _write_json(run_dir / SUMMARY_NAME, summary)
     return summary
+
+
+def _vacuum_model(params: dict):
+    """params.json's vacuum model: the resolved case's vacuum_model, else the vacuum block's model."""
+    vacuum = params.get("vacuum")
+    return (params.get("parameters") or {}).get("vacuum_model",
+                                                vacuum.get("model") if isinstance(vacuum, dict) else None)
+
+
+def _bag_figures(run_dir: Path, summary: dict) -> dict:
+    """A bag run's packing, contact and cap figures (postproc.bag_analysis); a note instead when its inputs
+    are missing from a run that did not finish."""
+    from .bag_analysis import analyze_bag
+
+    try:
+        return analyze_bag(run_dir)
+    except UserError as exc:
+        if summary["status"] == "ok":
+            raise
+        summary["notes"].append(f"no bag figures: {exc}")
+        return {}
 
 
 def _force_deflection(thermo, protocol: Protocol):

@@ -1,0 +1,276 @@
+"""Figures of a sealed-bag run (vacuum_model = "bag", docs/bag.md): packing, contacts, cap statics, mean stress.
+
+``analyze_bag(run_dir)`` reads the run folder's params.json, the last frame of ``dump.atoms`` (17 digits, written
+so by the bag deck), the same step's frame of ``dump.contacts`` (the pair's contacts, compute pair/gran/local) and
+that step's thermo row of ``log.liggghts`` (fix membrane/bag's f_bag[1..7], fix core/contact's f_cc[4]), and
+returns the summary's bag figures (definitions in docs/bag.md, "What a bag run reports"). Imports nothing from
+jamrod: a run folder is all it needs.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import names
+from .errors import UserError
+from .packing_stats import pair_gaps
+
+# A bead with fewer contacts than this (of any kind) cannot be in force balance under normal forces that do
+# not all pass through one line: a rattler.
+RATTLER_CONTACTS = 2
+
+
+# ---------------------------------------------------------------------------- inputs
+def case_params(params: dict) -> dict:
+    """params.json's keys with its ``parameters`` block (the resolved case) merged in over them."""
+    merged = {k: v for k, v in params.items() if k != "parameters"}
+    merged.update(params.get("parameters") or {})
+    return merged
+
+
+def read_local_dump(path, step: int | None = None) -> tuple[int, list[str], np.ndarray]:
+    """(step, columns, entries (n, ncol)) of one frame of a ``dump local`` file: ``step``, or the last."""
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"{path}: no such file (a bag deck writes it: templates/blocks/output.j2)")
+    lines = path.read_text().splitlines()
+    frames = []  # (step, columns, first entry line, count)
+    i = 0
+    while i < len(lines):
+        if lines[i].startswith("ITEM: TIMESTEP"):
+            try:
+                st, n = int(lines[i + 1].split()[0]), int(lines[i + 3].split()[0])
+            except (IndexError, ValueError):
+                raise UserError(f"{path}: line {i + 1}: malformed frame header") from None
+            j = i + 4
+            while j < len(lines) and not lines[j].startswith("ITEM: ENTRIES"):
+                j += 1
+            if j >= len(lines):
+                raise UserError(f"{path}: line {i + 1}: frame without 'ITEM: ENTRIES'")
+            frames.append((st, lines[j].split()[2:], j + 1, n))
+            i = j + 1 + n
+        else:
+            i += 1
+    if not frames:
+        raise UserError(f"{path}: no frames")
+    pick = frames[-1] if step is None else next((f for f in frames if f[0] == step), None)
+    if pick is None:
+        raise UserError(f"{path}: no frame at step {step} (steps {frames[0][0]}..{frames[-1][0]})")
+    st, cols, first, n = pick
+    if first + n > len(lines):
+        raise UserError(f"{path}: the frame at step {st} is cut short")
+    data = np.array([ln.split() for ln in lines[first:first + n]], dtype=float).reshape(n, len(cols))
+    return st, cols, data
+
+
+def thermo_row(log_path, step: int) -> dict:
+    """The thermo row of ``step`` as {keyword: value}; UserError naming the log when it has none."""
+    from .log import column, thermo
+
+    table = thermo(log_path)
+    if len(table) == 0 or "Step" not in table.columns:
+        raise UserError(f"{log_path}: no thermo table")
+    rows = np.flatnonzero(table["Step"].to_numpy() == step)
+    if not len(rows):
+        raise UserError(f"{log_path}: no thermo row at step {step} (the dump's last frame)")
+    keys = [names.fix_output(names.BAG_FIX, k) for k in range(1, 8)] + [names.fix_output(names.CORE_CONTACT_FIX, 4)]
+    out = {}
+    for key in keys:
+        c = column(table, key)
+        if c is not None:
+            out[key] = float(c.iloc[rows[-1]])
+    return out
+
+
+# ---------------------------------------------------------------------------- geometry
+def polyline_coords(points, nodes) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Nearest point of the polyline through ``nodes`` to each point: (segment k, fraction s in [0, 1],
+    arc length at that point, distance), the minimum over segments of the clamped projection."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    a, b = nodes[:-1], nodes[1:]
+    ab = b - a
+    ab2 = np.einsum("sk,sk->s", ab, ab)
+    t = np.clip(np.einsum("msk,sk->ms", points[:, None, :] - a[None], ab) / ab2, 0.0, 1.0)
+    d = np.linalg.norm(points[:, None, :] - (a[None] + t[..., None] * ab[None]), axis=-1)
+    k = np.argmin(d, axis=1)
+    rows = np.arange(len(points))
+    s = t[rows, k]
+    arc0 = np.concatenate([[0.0], np.cumsum(np.sqrt(ab2))])
+    return k, s, arc0[k] + s * np.sqrt(ab2)[k], d[rows, k]
+
+
+def sphere_volume_between(c, r, a: float, b: float) -> np.ndarray:
+    """Volume of each sphere (centre coordinate c, radius r) between the planes a <= x <= b (exact slicing):
+    integral of pi (r^2 - (x - c)^2) dx over the overlap of [c - r, c + r] and [a, b]."""
+    lo = np.clip(a - c, -r, r)
+    hi = np.clip(b - c, -r, r)
+    prim = lambda u: math.pi * (r ** 2 * u - u ** 3 / 3.0)
+    return np.maximum(prim(hi) - prim(lo), 0.0)
+
+
+def skin_profile(nodes0, nodes, core, skin_radius: float):
+    """Rings of the bag's cylinder (the nodes at radius skin_radius at the reference frame ``nodes0``, grouped by
+    their reference x): (arc position (n_rings,), mean distance from the core polyline (n_rings,)), current."""
+    rho0 = np.hypot(nodes0[:, 1], nodes0[:, 2])
+    ring = np.abs(rho0 - skin_radius) < 1e-6 * skin_radius
+    keys = np.round(nodes0[ring, 0], 9)
+    _, _, arc, dist = polyline_coords(nodes[ring], core)
+    uniq, inv = np.unique(keys, return_inverse=True)
+    count = np.bincount(inv)
+    return np.bincount(inv, arc) / count, np.bincount(inv, dist) / count
+
+
+# ---------------------------------------------------------------------------- bead-core contacts (Hertz)
+def effective_modulus(y1, nu1, y2, nu2) -> float:
+    """Y* = 1 / ((1 - nu_1^2) / Y_1 + (1 - nu_2^2) / Y_2) (Pa), as LIGGGHTS 3.8 forms it."""
+    return 1.0 / ((1.0 - nu1 ** 2) / y1 + (1.0 - nu2 ** 2) / y2)
+
+
+def core_contacts(x, v, r, m, core_x, core_v, core_mass, r_c, y_star, restitution) -> dict:
+    """Bead-core contacts on the smooth core (docs/core_contact.md, a second implementation of fix
+    core/contact's normal force): per contacting bead its index, overlap delta = r_c + r - d, unit normal n,
+    lever arm r - delta/2 and normal force
+
+        F_n = 4/3 Y* sqrt(R_e) delta^1.5 - g_n v_n,   R_e = sqrt(R' r),  R' = r r_c / (r + r_c),
+        g_n = -2 sqrt(5/6) beta sqrt(2 Y* sqrt(R_e delta) m*),  beta = ln e / sqrt(ln^2 e + pi^2),
+        m* = 1 / (1/m + (1 - s)^2 / m_a + s^2 / m_b),  v_n = (v - v_q) . n (spins have no normal part).
+    """
+    k, s, _, d = polyline_coords(x, core_x)
+    delta = r_c + r - d
+    on = np.flatnonzero(delta > 0.0)
+    k, s, d, delta = k[on], s[on], d[on], delta[on]
+    q = (1.0 - s)[:, None] * core_x[k] + s[:, None] * core_x[k + 1]
+    n = (x[on] - q) / d[:, None]
+    vq = (1.0 - s)[:, None] * core_v[k] + s[:, None] * core_v[k + 1]
+    vn = np.einsum("ij,ij->i", v[on] - vq, n)
+    ri = r[on]
+    r_e = np.sqrt(ri * r_c / (ri + r_c) * ri)
+    sq = np.sqrt(r_e * delta)
+    elastic = 4.0 / 3.0 * y_star * sq * delta
+    meff = 1.0 / (1.0 / m[on] + (1.0 - s) ** 2 / core_mass[k] + s ** 2 / core_mass[k + 1])
+    le = math.log(restitution)
+    beta = le / math.sqrt(le * le + math.pi ** 2)
+    gn = -2.0 * math.sqrt(5.0 / 6.0) * beta * np.sqrt(2.0 * y_star * sq * meff)
+    return {"bead": on, "delta": delta, "normal": n, "arm": ri - 0.5 * delta, "force": elastic - gn * vn,
+            "elastic": elastic}
+
+
+# ---------------------------------------------------------------------------- the analysis
+def analyze_bag(run_dir) -> dict:
+    """The bag figures of a run folder (see the module docstring); UserError naming a missing input."""
+    import json
+
+    from .dump import read_dump
+
+    run_dir = Path(run_dir)
+    params = json.loads((run_dir / "params.json").read_text())
+    p = case_params(params)
+    if p.get("vacuum_model") != "bag":
+        raise UserError(f"{run_dir / 'params.json'}: vacuum_model = {p.get('vacuum_model')!r}, not 'bag'")
+    dump_path = next((run_dir / f for f in ("dump.atoms", "dump.atoms.gz") if (run_dir / f).is_file()), None)
+    if dump_path is None:
+        raise UserError(f"{run_dir}: no dump.atoms")
+    traj = read_dump(dump_path)
+    step = int(traj.steps[-1])
+    ids, types = traj.ids, traj.types.astype(int)
+    X, R = traj.positions[-1], traj["radius"][-1]
+    V = np.stack([traj["vx"][-1], traj["vy"][-1], traj["vz"][-1]], axis=1)
+    X0 = traj.positions[0]
+    core_t, bead_t = int(p.get("core_type", names.CORE_TYPE)), int(p.get("bead_type", names.BEAD_TYPE))
+    skin_t, cap_t = int(p.get("membrane_type", names.MEMBRANE_TYPE)), int(p.get("cap_type", names.CAP_TYPE))
+    core_i, bead_i = np.flatnonzero(types == core_t), np.flatnonzero(types == bead_t)
+    bag_i = np.flatnonzero((types == skin_t) | (types == cap_t))
+    core, beads, rb = X[core_i], X[bead_i], R[bead_i]
+    r_c, r_n, R_skin = float(p["core_radius"]), float(p["skin_node_radius"]), float(p["skin_radius"])
+    out = {"n_beads": int(len(bead_i)), "n_membrane_nodes": int(len(bag_i)), "bag_step": step}
+
+    # solid fraction: middle third of the core's length, between the core and the skin's contact surface
+    arc_len = float(np.sum(np.linalg.norm(np.diff(core, axis=0), axis=1)))
+    a, b = arc_len / 3.0, 2.0 * arc_len / 3.0
+    skin_i = np.flatnonzero(types == skin_t)
+    _, _, s_skin, d_skin = polyline_coords(X[skin_i], core)
+    mid = (s_skin >= a) & (s_skin <= b)
+    outer = float(np.mean(d_skin[mid])) - r_n
+    _, _, s_bead, d_bead = polyline_coords(beads, core)
+    v_in = sphere_volume_between(s_bead, rb, a, b)
+    out["solid_fraction"] = float(np.sum(v_in) / (math.pi * (outer ** 2 - r_c ** 2) * (b - a)))
+    out["solid_fraction_outer_radius_m"] = outer
+
+    # contacts by geometry (17-digit positions): bead-bead, bead-bag node, bead-core
+    pairs, _ = pair_gaps(beads, rb, 0.0)
+    nodes, rn = X[bag_i], R[bag_i]
+    from scipy.spatial import cKDTree
+    near = cKDTree(nodes).query_ball_point(beads, float(rb.max() + rn.max()))
+    bead_bag = np.array([len([j for j in js if np.linalg.norm(beads[k] - nodes[j]) < rb[k] + rn[j]])
+                         for k, js in enumerate(near)], dtype=int)
+    touch_core = d_bead < r_c + rb
+    per_bead = np.bincount(pairs.ravel(), minlength=len(bead_i)) if len(pairs) else np.zeros(len(bead_i), int)
+    total = per_bead + bead_bag + touch_core
+    out["coordination_number"] = float(2.0 * len(pairs) / len(bead_i))
+    out["coordination_number_all"] = float(np.mean(total))
+    out["rattler_fraction"] = float(np.mean(total < RATTLER_CONTACTS))
+    out["beads_on_core"] = int(np.sum(touch_core))
+    out["beads_on_bag"] = int(np.sum(bead_bag > 0))
+
+    # pressure and the tip cap's statics (thermo row of the dump's last step)
+    t_final = step * float(p["dt"])
+    ramp = float(p.get("vacuum_ramp_time") or 0.0)
+    level = float(p["vacuum_level"]) * (min(1.0, t_final / ramp) if ramp > 0 else 1.0)
+    pressure = float(p["membrane_pressure"]) * level
+    row = thermo_row(run_dir / "log.liggghts", step)
+    f_bag = lambda k: row[names.fix_output(names.BAG_FIX, k)]
+    rest = float(p["rest_length"])
+    core_force = float(p["kbond"]) * (rest - float(np.linalg.norm(core[-1] - core[-2])))  # compression of the last bond
+    beads_force = -f_bag(1)
+    skin = f_bag(6) * float(p["skin_thickness"]) * 2.0 * math.pi * R_skin
+    cap_p = -f_bag(2)
+    out.update(pressure_Pa=pressure, axial_force_cap_N=beads_force + core_force, cap_beads_force_N=beads_force,
+               core_compression_force_N=core_force, cap_pressure_force_N=cap_p, skin_axial_force_N=skin,
+               cap_statics_residual=(beads_force + core_force - skin) / cap_p - 1.0,
+               cap_area_force_ratio=(beads_force + core_force) / (pressure * math.pi * R_skin ** 2))
+
+    # Love-Weber mean stress: pair contacts from dump.contacts, core contacts by the Hertz law
+    cstep, cols, data = read_local_dump(run_dir / names.CONTACT_DUMP_FILE, step)
+    col = {c: k for k, c in enumerate(names.CONTACT_COLUMNS)}
+    if data.shape[1] != len(names.CONTACT_COLUMNS):
+        raise UserError(f"{run_dir / names.CONTACT_DUMP_FILE}: {data.shape[1]} columns, expected "
+                        f"{len(names.CONTACT_COLUMNS)} ({' '.join(names.CONTACT_COLUMNS)})")
+    id1, id2 = data[:, col["id1"]].astype(np.int64), data[:, col["id2"]].astype(np.int64)
+    _, first = np.unique(np.stack([np.minimum(id1, id2), np.maximum(id1, id2)], axis=1), axis=0, return_index=True)
+    data, id1, id2 = data[first], id1[first], id2[first]  # a pair across two ranks is listed by both
+    where = {int(t): k for k, t in enumerate(ids)}
+    i1 = np.array([where[t] for t in id1], dtype=np.intp)
+    i2 = np.array([where[t] for t in id2], dtype=np.intp)
+    f = data[:, [col["fx"], col["fy"], col["fz"]]]  # on atom id1
+    cp = data[:, [col["cx"], col["cy"], col["cz"]]]
+    nrm = X[i1] - X[i2]
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    fn = np.einsum("ij,ij->i", f, nrm)  # compressive positive
+    virial = 0.0
+    for side in (i1, i2):
+        is_bead = types[side] == bead_t
+        virial += np.sum(np.linalg.norm(cp[is_bead] - X[side[is_bead]], axis=1) * fn[is_bead])
+    mats = p["material_youngs_modulus"], p["material_poisson_ratio"]
+    y_star = effective_modulus(mats[0][bead_t - 1], mats[1][bead_t - 1], mats[0][core_t - 1], mats[1][core_t - 1])
+    m_bead = float(p["bead_density"]) * 4.0 / 3.0 * math.pi * rb ** 3
+    cc = core_contacts(beads, V[bead_i], rb, m_bead, core, V[core_i], np.full(len(core_i), float(p["core_node_mass"])),
+                       r_c, y_star, float(p["material_restitution"][bead_t - 1][core_t - 1]))
+    virial += float(np.sum(cc["arm"] * cc["force"]))
+    arcs, radii = skin_profile(X0[bag_i], nodes, core, R_skin)
+    base = np.flatnonzero((ids >= p["bag_base_ids"][0]) & (ids <= p["bag_base_ids"][1]))
+    tip = np.flatnonzero((ids >= p["bag_cap_ids"][0]) & (ids <= p["bag_cap_ids"][1]))
+    _, _, s_base, _ = polyline_coords(X[base], core)
+    _, _, s_tip, _ = polyline_coords(X[tip], core)
+    x0, x1 = float(np.mean(s_base)) + r_n, float(np.mean(s_tip)) - r_n  # the caps' inner faces
+    grid = np.linspace(x0, x1, 2001)
+    ro = np.interp(grid, arcs, radii) - r_n
+    volume = float(np.trapezoid(math.pi * (ro ** 2 - r_c ** 2), grid))
+    out.update(core_contact_force_N=float(np.sum(cc["force"])), core_contacts=int(len(cc["bead"])),
+               pair_contacts=int(len(fn)), granular_volume_m3=volume,
+               love_weber_mean_stress_Pa=virial / (3.0 * volume))
+    out["love_weber_over_pressure"] = out["love_weber_mean_stress_Pa"] / pressure if pressure else None
+    fcc = row.get(names.fix_output(names.CORE_CONTACT_FIX, 4))
+    out["core_contact_force_fix_N"] = fcc
+    return out
