@@ -222,7 +222,11 @@ def analyze_bag(run_dir) -> dict:
     row = thermo_row(run_dir / "log.liggghts", step)
     f_bag = lambda k: row[names.fix_output(names.BAG_FIX, k)]
     rest = float(p["rest_length"])
-    core_force = float(p["kbond"]) * (rest - float(np.linalg.norm(core[-1] - core[-2])))  # compression of the last bond
+    # the last bond's compression, k (l0 - l) - c dl/dt (src/rod_kernels.h kelvin_voigt_bond, pushing the tip out)
+    bond = core[-1] - core[-2]
+    length = float(np.linalg.norm(bond))
+    rate = float(np.dot(V[core_i[-1]] - V[core_i[-2]], bond)) / length
+    core_force = float(p["kbond"]) * (rest - length) - float(p.get("bond_damping") or 0.0) * rate
     beads_force = -f_bag(1)
     skin = f_bag(6) * float(p["skin_thickness"]) * 2.0 * math.pi * R_skin
     cap_p = -f_bag(2)
