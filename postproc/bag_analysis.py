@@ -31,37 +31,44 @@ def case_params(params: dict) -> dict:
 
 
 def read_local_dump(path, step: int | None = None) -> tuple[int, list[str], np.ndarray]:
-    """(step, columns, entries (n, ncol)) of one frame of a ``dump local`` file: ``step``, or the last."""
+    """(step, columns, entries (n, ncol)) of one frame of a ``dump local`` file: the last one of ``step``, or the
+    file's last. Frame headers are found by byte search; only the chosen frame's lines are parsed."""
+    import io
+
+    import pandas as pd
+
     path = Path(path)
     if not path.is_file():
         raise UserError(f"{path}: no such file (a bag deck writes it: templates/blocks/output.j2)")
-    lines = path.read_text().splitlines()
-    frames = []  # (step, columns, first entry line, count)
-    i = 0
-    while i < len(lines):
-        if lines[i].startswith("ITEM: TIMESTEP"):
-            try:
-                st, n = int(lines[i + 1].split()[0]), int(lines[i + 3].split()[0])
-            except (IndexError, ValueError):
-                raise UserError(f"{path}: line {i + 1}: malformed frame header") from None
-            j = i + 4
-            while j < len(lines) and not lines[j].startswith("ITEM: ENTRIES"):
-                j += 1
-            if j >= len(lines):
-                raise UserError(f"{path}: line {i + 1}: frame without 'ITEM: ENTRIES'")
-            frames.append((st, lines[j].split()[2:], j + 1, n))
-            i = j + 1 + n
-        else:
-            i += 1
+    buf = path.read_bytes()
+    frames = []  # (step, columns, first byte of the entries, count)
+    pos = buf.find(b"ITEM: TIMESTEP")
+    while pos >= 0:
+        head = buf[pos:buf.find(b"ITEM: ENTRIES", pos) + 4096].split(b"\n")
+        try:
+            st, n = int(head[1].split()[0]), int(head[3].split()[0])
+            k = next(k for k, ln in enumerate(head) if ln.startswith(b"ITEM: ENTRIES"))
+        except (IndexError, ValueError, StopIteration):
+            line = buf.count(b"\n", 0, pos) + 1
+            raise UserError(f"{path}: line {line}: malformed frame header") from None
+        start = pos + sum(len(ln) + 1 for ln in head[:k + 1])
+        frames.append((st, head[k].decode().split()[2:], start, n))
+        pos = buf.find(b"ITEM: TIMESTEP", start)
     if not frames:
         raise UserError(f"{path}: no frames")
-    pick = frames[-1] if step is None else next((f for f in frames if f[0] == step), None)
+    # the last frame of that step: a resumed run appends the steps after its restart file again
+    pick = frames[-1] if step is None else next((f for f in reversed(frames) if f[0] == step), None)
     if pick is None:
         raise UserError(f"{path}: no frame at step {step} (steps {frames[0][0]}..{frames[-1][0]})")
-    st, cols, first, n = pick
-    if first + n > len(lines):
-        raise UserError(f"{path}: the frame at step {st} is cut short")
-    data = np.array([ln.split() for ln in lines[first:first + n]], dtype=float).reshape(n, len(cols))
+    st, cols, start, n = pick
+    if n == 0:
+        return st, cols, np.zeros((0, len(cols)))
+    end = buf.find(b"ITEM:", start)
+    block = buf[start:end if end >= 0 else len(buf)]
+    data = pd.read_csv(io.BytesIO(block), sep=r"\s+", header=None, dtype=np.float64, engine="c").to_numpy()
+    if data.shape != (n, len(cols)):
+        raise UserError(f"{path}: the frame at step {st} has {data.shape[0]} x {data.shape[1]} entries, its header "
+                        f"says {n} x {len(cols)}")
     return st, cols, data
 
 
@@ -89,16 +96,21 @@ def polyline_coords(points, nodes) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
     """Nearest point of the polyline through ``nodes`` to each point: (segment k, fraction s in [0, 1],
     arc length at that point, distance), the minimum over segments of the clamped projection."""
     points = np.asarray(points, dtype=float).reshape(-1, 3)
+    nodes = np.asarray(nodes, dtype=float)
     a, b = nodes[:-1], nodes[1:]
     ab = b - a
     ab2 = np.einsum("sk,sk->s", ab, ab)
-    t = np.clip(np.einsum("msk,sk->ms", points[:, None, :] - a[None], ab) / ab2, 0.0, 1.0)
-    d = np.linalg.norm(points[:, None, :] - (a[None] + t[..., None] * ab[None]), axis=-1)
-    k = np.argmin(d, axis=1)
-    rows = np.arange(len(points))
-    s = t[rows, k]
+    k, s, d = np.zeros(len(points), dtype=np.intp), np.zeros(len(points)), np.zeros(len(points))
+    step = max(1, int(2e6 // max(1, len(a))))  # points per chunk: (chunk, segments, 3) arrays of ~50 MB
+    for lo in range(0, len(points), step):
+        pts = points[lo:lo + step]
+        t = np.clip(np.einsum("msk,sk->ms", pts[:, None, :] - a[None], ab) / ab2, 0.0, 1.0)
+        dist = np.linalg.norm(pts[:, None, :] - (a[None] + t[..., None] * ab[None]), axis=-1)
+        kk = np.argmin(dist, axis=1)
+        rows = np.arange(len(pts))
+        k[lo:lo + step], s[lo:lo + step], d[lo:lo + step] = kk, t[rows, kk], dist[rows, kk]
     arc0 = np.concatenate([[0.0], np.cumsum(np.sqrt(ab2))])
-    return k, s, arc0[k] + s * np.sqrt(ab2)[k], d[rows, k]
+    return k, s, arc0[k] + s * np.sqrt(ab2)[k], d
 
 
 def sphere_volume_between(c, r, a: float, b: float) -> np.ndarray:
@@ -202,9 +214,9 @@ def analyze_bag(run_dir) -> dict:
     pairs, _ = pair_gaps(beads, rb, 0.0)
     nodes, rn = X[bag_i], R[bag_i]
     from scipy.spatial import cKDTree
-    near = cKDTree(nodes).query_ball_point(beads, float(rb.max() + rn.max()))
-    bead_bag = np.array([len([j for j in js if np.linalg.norm(beads[k] - nodes[j]) < rb[k] + rn[j]])
-                         for k, js in enumerate(near)], dtype=int)
+    near = cKDTree(beads).sparse_distance_matrix(cKDTree(nodes), float(rb.max() + rn.max()), output_type="ndarray")
+    touching = near["v"] < rb[near["i"]] + rn[near["j"]]
+    bead_bag = np.bincount(near["i"][touching], minlength=len(bead_i))
     touch_core = d_bead < r_c + rb
     per_bead = np.bincount(pairs.ravel(), minlength=len(bead_i)) if len(pairs) else np.zeros(len(bead_i), int)
     total = per_bead + bead_bag + touch_core
@@ -244,9 +256,10 @@ def analyze_bag(run_dir) -> dict:
     id1, id2 = data[:, col["id1"]].astype(np.int64), data[:, col["id2"]].astype(np.int64)
     _, first = np.unique(np.stack([np.minimum(id1, id2), np.maximum(id1, id2)], axis=1), axis=0, return_index=True)
     data, id1, id2 = data[first], id1[first], id2[first]  # a pair across two ranks is listed by both
-    where = {int(t): k for k, t in enumerate(ids)}
-    i1 = np.array([where[t] for t in id1], dtype=np.intp)
-    i2 = np.array([where[t] for t in id2], dtype=np.intp)
+    i1, i2 = np.searchsorted(ids, id1), np.searchsorted(ids, id2)  # the dump's ids are sorted
+    bad = (np.minimum(i1, i2) < 0) | (np.maximum(i1, i2) >= len(ids))
+    if bad.any() or not (np.array_equal(ids[i1], id1) and np.array_equal(ids[i2], id2)):
+        raise UserError(f"{run_dir / names.CONTACT_DUMP_FILE}: step {step} names atom IDs the dump's last frame lacks")
     f = data[:, [col["fx"], col["fy"], col["fz"]]]  # on atom id1
     cp = data[:, [col["cx"], col["cy"], col["cz"]]]
     nrm = X[i1] - X[i2]
