@@ -12,6 +12,11 @@ outer radius + the node radius r_n = h/2, h = skin_node_spacing or the bead radi
 contact surface, r_n inside them, is the sleeve's outer radius. The beads fill the annulus from the
 core's surface + sleeve_gap to that surface, axially from the base cap's node spheres to the tip
 cap's (x = r_n + gap to L - r_n - gap).
+
+Chambers (vacuum_profile = "half"): a septum, a rigid disc glued to the core node K nearest
+vacuum_boundary_fraction L (fix membrane/bag's role ``disc K``), splits the bag at x_K, which
+becomes the proximal/distal boundary (vacuum_boundary_x); each chamber is packed on its own, a
+gap r_n + sleeve_gap from the septum's node spheres on either side (``chambers``).
 """
 from __future__ import annotations
 
@@ -39,15 +44,39 @@ def pack_range(p) -> tuple[float, float]:
     return rn + gap, p["core_length"] - rn - gap
 
 
+def septum(p) -> tuple[int, float] | None:
+    """Half profile: (K, x_K), the core node nearest vacuum_boundary_fraction L (its atom ID; node i at
+    (i - 1) L/(n_core - 1)) that carries the septum, and its x (m); None with one chamber."""
+    if p["vacuum_profile"] != "half":
+        return None
+    n = p["n_core"]
+    k = int(round(p["vacuum_boundary_fraction"] * (n - 1)))
+    return k + 1, k * p["core_length"] / (n - 1)
+
+
+def chambers(p) -> list[tuple[float, float, int]]:
+    """(x0, x1, seed) of each chamber's packing (m): from the base cap's node spheres to the tip cap's
+    (pack_range), split at the septum with a gap r_n + sleeve_gap on each side. The distal chamber
+    draws with seed packing_seed + 1, so its beads are not the proximal chamber's draw repeated."""
+    x0, x1 = pack_range(p)
+    s = septum(p)
+    if s is None:
+        return [(x0, x1, p["packing_seed"])]
+    gap = 0.5 * node_spacing(p) + p["sleeve_gap"]
+    return [(x0, s[1] - gap, p["packing_seed"]), (s[1] + gap, x1, p["packing_seed"] + 1)]
+
+
 def _mesh(p) -> bag_mesh.BagMesh:
+    s = septum(p)
     return bag_mesh.bag_mesh(p["core_length"], p["skin_radius"], node_spacing(p),
-                             bead_radius=p["bead_radius"] * (1.0 - p["bead_size_spread"]))
+                             bead_radius=p["bead_radius"] * (1.0 - p["bead_size_spread"]),
+                             septa=() if s is None else (s[1],), septum_carriers=None if s is None else (s[0],))
 
 
-def _bead_radii(p, length: float) -> np.ndarray:
+def _bead_radii(p, length: float, seed: int | None = None) -> np.ndarray:
     """The radii pack_annulus draws for this case (the same generator, seed and target volume): the bead
     count without packing."""
-    rng = np.random.default_rng(p["packing_seed"])
+    rng = np.random.default_rng(p["packing_seed"] if seed is None else seed)
     target = p["packing_solid_fraction"] * bag_packing.annulus_volume(length, p["sleeve_inner_radius"],
                                                                       p["sleeve_outer_radius"])
     return bag_packing._draw_radii(rng, p["bead_radius"], p["bead_size_spread"], target)
@@ -63,9 +92,6 @@ def derive(p: dict, path) -> None:
                                    "touch the core",
                    "contact_law": "the bag's contacts are Hertz-Mindlin from each body's material"}[key]
             raise UserError(f"{path}: key '{key}' = {p[key]!r} with vacuum_model = 'bag': needs {value!r} ({why})")
-    if p["vacuum_profile"] != "uniform":
-        raise UserError(f"{path}: key 'vacuum_profile' = {p['vacuum_profile']!r} with vacuum_model = 'bag': one "
-                        f"chamber, one level (use 'uniform')")
     h = node_spacing(p)
     rn = 0.5 * h
     p["skin_node_radius"] = rn
@@ -76,13 +102,23 @@ def derive(p: dict, path) -> None:
                         f"spheres (radius {rn:.4g} m) must clear the sleeve's outer radius {outer:.4g} m, so "
                         f"membrane_radius >= {outer + rn:.4g} m (or 0 for exactly that)")
     p["skin_radius"] = radius
-    x0, x1 = pack_range(p)
+    s = septum(p)
     try:
-        radii = _bead_radii(p, x1 - x0)
         mesh = _mesh(p)
+        if s is not None:
+            p["vacuum_boundary_x"] = s[1]  # the boundary moves onto the septum's core node
+            r_max = p["bead_radius"] * (1.0 + p["bead_size_spread"])
+            for (x0, x1, _), name in zip(chambers(p), ("proximal", "distal")):
+                if x1 - x0 < 2.0 * r_max:
+                    raise bag_mesh.MeshError(f"the {name} chamber packs {x0:.4g}..{x1:.4g} m, shorter than the "
+                                             f"largest bead diameter {2.0 * r_max:.4g} m")
+        radii = np.concatenate([_bead_radii(p, x1 - x0, seed) for x0, x1, seed in chambers(p)])
     except (PackingError, bag_mesh.MeshError) as exc:
-        raise UserError(f"{path}: keys bead_radius/bead_size_spread/packing_solid_fraction/skin_node_spacing: "
-                        f"{exc}") from None
+        keys = "bead_radius/bead_size_spread/packing_solid_fraction/skin_node_spacing"
+        if s is not None:
+            keys = (f"vacuum_boundary_fraction/n_core/core_length/{keys} (the septum on core node {s[0]} at x = "
+                    f"{s[1]:.4g} m)")
+        raise UserError(f"{path}: keys {keys}: {exc}") from None
     p["n_beads"] = len(radii)
     p["n_membrane_nodes"] = len(mesh.nodes)
     first = p["n_core"] + p["n_beads"] + 1
@@ -105,17 +141,20 @@ def derive_random_sleeve(p: dict, path) -> None:
     p["n_beads"] = len(radii)
 
 
-def _pack(p, x0: float, x1: float) -> tuple[np.ndarray, np.ndarray]:
-    """The case's random packing of the annulus over x0..x1 (centres shifted to x0), UserError if it fails."""
+def _pack(p, x0: float, x1: float, seed: int | None = None, count: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The case's random packing of the annulus over x0..x1 (centres shifted to x0), UserError if it fails.
+    seed: packing_seed unless given; count: the bead count the case derived for it (n_beads unless given)."""
+    seed = p["packing_seed"] if seed is None else seed
+    count = p["n_beads"] if count is None else count
     try:
         centres, radii = bag_packing.pack_annulus(
             x1 - x0, p["sleeve_inner_radius"], p["sleeve_outer_radius"], p["bead_radius"],
-            size_spread=p["bead_size_spread"], solid_fraction=p["packing_solid_fraction"], seed=p["packing_seed"])
+            size_spread=p["bead_size_spread"], solid_fraction=p["packing_solid_fraction"], seed=seed)
     except PackingError as exc:
         raise UserError(f"{p['source']}: keys packing_solid_fraction/bead_size_spread: {exc}") from None
     centres[:, 0] += x0
-    if len(radii) != p["n_beads"]:
-        raise AssertionError(f"packer gave {len(radii)} beads, the case derived {p['n_beads']}")
+    if len(radii) != count:
+        raise AssertionError(f"packer gave {len(radii)} beads, the case derived {count}")
     return centres, radii
 
 
@@ -138,8 +177,9 @@ def write_random_sleeve(p, out_dir: Path | str) -> dict:
 def write_files(p, out_dir: Path | str) -> dict:
     """Pack the sleeve and write bag.data and bag.mesh into out_dir; returns the packing's figures."""
     out = Path(out_dir)
-    x0, x1 = pack_range(p)
-    centres, radii = _pack(p, x0, x1)
+    parts = [_pack(p, x0, x1, seed, len(_bead_radii(p, x1 - x0, seed))) for x0, x1, seed in chambers(p)]
+    centres, radii = np.concatenate([c for c, _ in parts]), np.concatenate([r for _, r in parts])
+    length = sum(x1 - x0 for x0, x1, _ in chambers(p))
     mesh = _mesh(p)
     core = core_positions(p["n_core"], p["core_length"])
     atoms = data_file.bag_scene_atoms(core, p["core_radius"], p["core_density"], centres, radii, p["bead_density"],
@@ -151,6 +191,6 @@ def write_files(p, out_dir: Path | str) -> dict:
     bag_mesh.write_mesh(out / names.BAG_MESH_FILE, mesh, first_tag=first,
                         description=f"{p['case']}: skin R {p['skin_radius']:.6g} m, L {p['core_length']:.6g} m, "
                                     f"spacing {node_spacing(p):.6g} m")
-    volume = math.pi * (p["sleeve_outer_radius"] ** 2 - p["sleeve_inner_radius"] ** 2) * (x1 - x0)
+    volume = math.pi * (p["sleeve_outer_radius"] ** 2 - p["sleeve_inner_radius"] ** 2) * length
     return {"n_beads": int(len(radii)), "solid_fraction_packed": float(np.sum(4.0 / 3.0 * math.pi * radii ** 3) / volume),
             "n_membrane_nodes": int(len(mesh.nodes)), "n_triangles": int(len(mesh.triangles))}

@@ -18,14 +18,16 @@ Every edge is shared by exactly two triangles (a closed surface), and every tria
 
 Septa (optional): internal flat discs at given x, triangulated as the end discs on a ring of
 the cylinder placed exactly there; their triangles are of kind "septum" (normal +x) and their
-other nodes "skin". The skin's own triangles still close; a septum's rim edges each lie in one
-septum and two skin triangles.
+other nodes "skin" (a floppy disc), or, with a carrier (a core atom ID K per septum), "disc": a
+rigid disc glued to core node K (fix membrane/bag's role ``disc K``), its rim ring still skin.
+The skin's own triangles still close; a septum's rim edges each lie in one septum and two skin
+triangles.
 
 Node roles: the cylinder's end rings and the disc nodes are "base" (x = 0) and "cap" (x = L),
 because the end caps are rigid bodies glued to the skin; the other cylinder nodes are "skin".
 Nodes are numbered by role: the skin's first (ring by ring from the base), then the base's
-(its end ring, then the disc from the rim to the axis), then the cap's, so each role is one
-contiguous range of IDs (``role_ranges``).
+(its end ring, then the disc from the rim to the axis), then the cap's, then the septa's rigid
+discs (by x), so each role is one contiguous range of IDs (``role_ranges``).
 The cylinder's and the end discs' triangles are of kind "skin".
 
 Mesh file (read by fix membrane/bag), tags being the nodes' atom IDs in the data file::
@@ -34,7 +36,7 @@ Mesh file (read by fix membrane/bag), tags being the nodes' atom IDs in the data
     nodes N
     triangles M
     Nodes
-    TAG ROLE
+    TAG ROLE          (ROLE skin, base, cap or "disc K")
     ...
     Triangles
     T1 T2 T3 KIND
@@ -48,7 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROLES = ("skin", "base", "cap")
+ROLES = ("skin", "base", "cap", "disc")
 
 
 class MeshError(ValueError):
@@ -70,6 +72,12 @@ class BagMesh:
     n_theta: int
     n_rings: int
     ring_x: np.ndarray  # x of the cylinder's rings (m)
+    carriers: np.ndarray | None = None  # (N,) core atom ID carrying each "disc" node, 0 for the others
+
+    def role_labels(self) -> list[str]:
+        """Each node's role as the mesh file writes it ("disc K" for a disc node)."""
+        car = np.zeros(len(self.nodes), dtype=int) if self.carriers is None else self.carriers
+        return [f"disc {k}" if r == "disc" else str(r) for r, k in zip(self.roles.tolist(), car.tolist())]
 
     def normals(self) -> np.ndarray:
         """(x2 - x1) x (x3 - x1) per triangle (M, 3), length twice its area (m^2)."""
@@ -205,7 +213,7 @@ def _disc(rim: np.ndarray, x: float, R: float, a: float, n_r: int, pts: list, co
 
 
 def bag_mesh(length: float, radius: float, spacing: float, node_radius: float | None = None,
-             bead_radius: float | None = None, septa=()) -> BagMesh:
+             bead_radius: float | None = None, septa=(), septum_carriers=None) -> BagMesh:
     """The closed skin of a bag of `length` and `radius` (node centres on it), node `spacing` (m).
 
     ``node_radius`` (m, default spacing/2: neighbouring nodes touch). With ``bead_radius`` (m),
@@ -214,12 +222,17 @@ def bag_mesh(length: float, radius: float, spacing: float, node_radius: float | 
     circumradius < bead_radius + node_radius. ``septa`` (m): x positions of internal flat discs
     (kind "septum", normal +x, rim on a skin ring, other nodes role "skin"), splitting the bag
     into chambers; each at least spacing sqrt(3)/2 from the ends and from the others.
+    ``septum_carriers``: a core atom ID per septum (in the order of ``septa``): that septum's
+    non-rim nodes are role "disc", carried by the core node (``carriers``).
     """
     L, R, a = float(length), float(radius), float(spacing)
     if not (L > 0 and R > 0 and a > 0):
         raise MeshError(f"bag_mesh: length {length!r}, radius {radius!r} and spacing {spacing!r} m must be > 0")
     node_radius = 0.5 * a if node_radius is None else float(node_radius)
     h = a * math.sqrt(3.0) / 2.0
+    if septum_carriers is not None and len(septum_carriers) != len(septa):
+        raise MeshError(f"bag_mesh: {len(septum_carriers)} septum carriers for {len(septa)} septa")
+    carrier_of = dict(zip((float(x) for x in septa), septum_carriers or ()))
     septa = sorted(float(x) for x in septa)
     for x_s, gap in zip(septa, np.diff([0.0, *septa, L])):
         if not gap >= h:
@@ -248,14 +261,17 @@ def bag_mesh(length: float, radius: float, spacing: float, node_radius: float | 
     n_r = max(1, round(R / h))
     kinds = ["skin"] * len(tris)
     discs = [(0, "base", "skin"), (n_rings - 1, "cap", "skin")]
-    discs += [(int(np.flatnonzero(xs == x_s)[0]), "skin", "septum") for x_s in septa]
+    discs += [(int(np.flatnonzero(xs == x_s)[0]), "disc" if x_s in carrier_of else "skin", "septum")
+              for x_s in septa]
+    carriers = [np.zeros(count, dtype=int)]
     for ring, role, kind in discs:
         first = count
         more, count = _disc(ring_index[ring], float(xs[ring]), R, a, n_r, pts, count)
         roles.append(np.full(count - first, role, dtype=object))
+        carriers.append(np.full(count - first, carrier_of.get(float(xs[ring]), 0) if kind == "septum" else 0))
         tris += more
         kinds += [kind] * len(more)
-    # Nodes grouped by role (skin, base, cap; each in the order built), so each role is one ID range.
+    # Nodes grouped by role (skin, base, cap, disc; each in the order built), so each role is one ID range.
     role = np.concatenate(roles)
     order = np.concatenate([np.flatnonzero(role == r) for r in ROLES])
     new_index = np.empty_like(order)
@@ -264,7 +280,7 @@ def bag_mesh(length: float, radius: float, spacing: float, node_radius: float | 
     tri = new_index[np.asarray(tris, dtype=np.int64)]
     mesh = BagMesh(nodes=nodes, roles=role[order], triangles=tri, kinds=np.asarray(kinds, dtype=object),
                    length=L, radius=R, spacing=a, node_radius=node_radius, n_theta=n_theta, n_rings=n_rings,
-                   ring_x=xs)
+                   ring_x=xs, carriers=np.concatenate(carriers)[order])
     _orient_outward(mesh)
     if bead_radius is not None:
         hole = float(mesh.circumradii().max())
@@ -312,7 +328,7 @@ def write_mesh(path: Path | str, mesh: BagMesh, first_tag: int = 1, description:
     tags = first_tag + np.arange(len(mesh.nodes))
     lines = [f"# jamrod membrane mesh: {description}", f"nodes {len(mesh.nodes)}",
              f"triangles {len(mesh.triangles)}", "Nodes"]
-    lines += [f"{t} {r}" for t, r in zip(tags.tolist(), mesh.roles.tolist())]
+    lines += [f"{t} {r}" for t, r in zip(tags.tolist(), mesh.role_labels())]
     lines.append("Triangles")
     tt = (mesh.triangles + first_tag).tolist()
     lines += [f"{a} {b} {c} {k}" for (a, b, c), k in zip(tt, mesh.kinds.tolist())]
@@ -321,7 +337,8 @@ def write_mesh(path: Path | str, mesh: BagMesh, first_tag: int = 1, description:
 
 
 def read_mesh(path: Path | str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(tags (N,), roles (N,), triangles as tags (M, 3), kinds (M,)) of a mesh file; MeshError naming the line."""
+    """(tags (N,), roles (N,), triangles as tags (M, 3), kinds (M,)) of a mesh file; MeshError naming the line.
+    A disc node's role is "disc K" as written."""
     path = Path(path)
     lines = path.read_text().splitlines()
 
@@ -342,13 +359,13 @@ def read_mesh(path: Path | str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
     node_rows = [ln.split() for ln in lines[4:4 + n]]
     tri_rows = [ln.split() for ln in lines[5 + n:5 + n + m]]
     for k, row in enumerate(node_rows):
-        if len(row) != 2:
-            fail(4 + k, "expected 'TAG ROLE'")
+        if not (len(row) == 2 or (len(row) == 3 and row[1] == "disc" and row[2].isdigit())):
+            fail(4 + k, "expected 'TAG ROLE' or 'TAG disc K'")
     for k, row in enumerate(tri_rows):
         if len(row) != 4:
             fail(5 + n + k, "expected 'T1 T2 T3 KIND'")
     tags = np.array([int(r[0]) for r in node_rows])
-    roles = np.array([r[1] for r in node_rows], dtype=object)
+    roles = np.array([" ".join(r[1:]) for r in node_rows], dtype=object)
     tri = np.array([[int(v) for v in r[:3]] for r in tri_rows]).reshape(-1, 3)
     kinds = np.array([r[3] for r in tri_rows], dtype=object)
     return tags, roles, tri, kinds

@@ -524,7 +524,7 @@ def _derive(values: dict, path: Path) -> dict:
     else:
         levels = [p["vacuum_level_proximal"], p["vacuum_level_distal"]]
     p["vacuum_level_max"] = max(levels)
-    p["vacuum_boundary_x"] = p["vacuum_boundary_fraction"] * L
+    p.setdefault("vacuum_boundary_x", p["vacuum_boundary_fraction"] * L)  # a bag's septum: bag.derive snaps it to a node
     if p["load_max"] > 0:  # the protocol sets the run's length: the cycles, then the hold at zero load
         if "duration" in p["overrides"]:
             raise UserError(f"--set duration: with a loading protocol (load_max > 0) the run lasts tip_force_start + "
