@@ -170,6 +170,28 @@ def core_contacts(x, v, r, m, core_x, core_v, core_mass, r_c, y_star, restitutio
 
 
 # ---------------------------------------------------------------------------- the analysis
+class _Frame:
+    """The last dump frame of a bag run, split into bodies (indices into the frame's atoms)."""
+
+    def __init__(self, traj, p: dict):
+        self.step = int(traj.steps[-1])
+        self.ids, self.types = traj.ids, traj.types.astype(int)
+        self.x, self.r = traj.positions[-1], traj["radius"][-1]
+        self.v = np.stack([traj["vx"][-1], traj["vy"][-1], traj["vz"][-1]], axis=1)
+        self.x0 = traj.positions[0]
+        self.core_t, self.bead_t = int(p.get("core_type", names.CORE_TYPE)), int(p.get("bead_type", names.BEAD_TYPE))
+        self.skin_t = int(p.get("membrane_type", names.MEMBRANE_TYPE))
+        cap_t = int(p.get("cap_type", names.CAP_TYPE))
+        self.core_i = np.flatnonzero(self.types == self.core_t)
+        self.bead_i = np.flatnonzero(self.types == self.bead_t)
+        self.skin_i = np.flatnonzero(self.types == self.skin_t)
+        self.bag_i = np.flatnonzero((self.types == self.skin_t) | (self.types == cap_t))
+        self.core, self.beads, self.rb = self.x[self.core_i], self.x[self.bead_i], self.r[self.bead_i]
+
+    def id_range(self, first_last) -> np.ndarray:
+        return np.flatnonzero((self.ids >= first_last[0]) & (self.ids <= first_last[1]))
+
+
 def analyze_bag(run_dir) -> dict:
     """The bag figures of a run folder (see the module docstring); UserError naming a missing input."""
     import json
@@ -177,117 +199,114 @@ def analyze_bag(run_dir) -> dict:
     from .dump import read_dump
 
     run_dir = Path(run_dir)
-    params = json.loads((run_dir / "params.json").read_text())
-    p = case_params(params)
+    p = case_params(json.loads((run_dir / "params.json").read_text()))
     if p.get("vacuum_model") != "bag":
         raise UserError(f"{run_dir / 'params.json'}: vacuum_model = {p.get('vacuum_model')!r}, not 'bag'")
     dump_path = next((run_dir / f for f in ("dump.atoms", "dump.atoms.gz") if (run_dir / f).is_file()), None)
     if dump_path is None:
         raise UserError(f"{run_dir}: no dump.atoms")
-    traj = read_dump(dump_path)
-    step = int(traj.steps[-1])
-    ids, types = traj.ids, traj.types.astype(int)
-    X, R = traj.positions[-1], traj["radius"][-1]
-    V = np.stack([traj["vx"][-1], traj["vy"][-1], traj["vz"][-1]], axis=1)
-    X0 = traj.positions[0]
-    core_t, bead_t = int(p.get("core_type", names.CORE_TYPE)), int(p.get("bead_type", names.BEAD_TYPE))
-    skin_t, cap_t = int(p.get("membrane_type", names.MEMBRANE_TYPE)), int(p.get("cap_type", names.CAP_TYPE))
-    core_i, bead_i = np.flatnonzero(types == core_t), np.flatnonzero(types == bead_t)
-    bag_i = np.flatnonzero((types == skin_t) | (types == cap_t))
-    core, beads, rb = X[core_i], X[bead_i], R[bead_i]
-    r_c, r_n, R_skin = float(p["core_radius"]), float(p["skin_node_radius"]), float(p["skin_radius"])
-    out = {"n_beads": int(len(bead_i)), "n_membrane_nodes": int(len(bag_i)), "bag_step": step}
+    fr = _Frame(read_dump(dump_path), p)
+    row = thermo_row(run_dir / "log.liggghts", fr.step)
+    out = {"n_beads": int(len(fr.bead_i)), "n_membrane_nodes": int(len(fr.bag_i)), "bag_step": fr.step}
+    out.update(_packing_figures(fr, p))
+    out.update(_cap_figures(fr, p, row))
+    out.update(_stress_figures(fr, p, row, run_dir / names.CONTACT_DUMP_FILE, out["pressure_Pa"]))
+    return out
 
-    # solid fraction: middle third of the core's length, between the core and the skin's contact surface
-    arc_len = float(np.sum(np.linalg.norm(np.diff(core, axis=0), axis=1)))
-    a, b = arc_len / 3.0, 2.0 * arc_len / 3.0
-    skin_i = np.flatnonzero(types == skin_t)
-    _, _, s_skin, d_skin = polyline_coords(X[skin_i], core)
-    mid = (s_skin >= a) & (s_skin <= b)
-    outer = float(np.mean(d_skin[mid])) - r_n
-    _, _, s_bead, d_bead = polyline_coords(beads, core)
-    v_in = sphere_volume_between(s_bead, rb, a, b)
-    out["solid_fraction"] = float(np.sum(v_in) / (math.pi * (outer ** 2 - r_c ** 2) * (b - a)))
-    out["solid_fraction_outer_radius_m"] = outer
 
-    # contacts by geometry (17-digit positions): bead-bead, bead-bag node, bead-core
-    pairs, _ = pair_gaps(beads, rb, 0.0)
-    nodes, rn = X[bag_i], R[bag_i]
+def _packing_figures(fr: _Frame, p: dict) -> dict:
+    """Solid fraction of the middle third (exact slicing by its end planes) and the contact counts."""
     from scipy.spatial import cKDTree
-    near = cKDTree(beads).sparse_distance_matrix(cKDTree(nodes), float(rb.max() + rn.max()), output_type="ndarray")
-    touching = near["v"] < rb[near["i"]] + rn[near["j"]]
-    bead_bag = np.bincount(near["i"][touching], minlength=len(bead_i))
-    touch_core = d_bead < r_c + rb
-    per_bead = np.bincount(pairs.ravel(), minlength=len(bead_i)) if len(pairs) else np.zeros(len(bead_i), int)
-    total = per_bead + bead_bag + touch_core
-    out["coordination_number"] = float(2.0 * len(pairs) / len(bead_i))
-    out["coordination_number_all"] = float(np.mean(total))
-    out["rattler_fraction"] = float(np.mean(total < RATTLER_CONTACTS))
-    out["beads_on_core"] = int(np.sum(touch_core))
-    out["beads_on_bag"] = int(np.sum(bead_bag > 0))
 
-    # pressure and the tip cap's statics (thermo row of the dump's last step)
-    t_final = step * float(p["dt"])
+    r_c, r_n = float(p["core_radius"]), float(p["skin_node_radius"])
+    arc_len = float(np.sum(np.linalg.norm(np.diff(fr.core, axis=0), axis=1)))
+    a, b = arc_len / 3.0, 2.0 * arc_len / 3.0
+    _, _, s_skin, d_skin = polyline_coords(fr.x[fr.skin_i], fr.core)
+    outer = float(np.mean(d_skin[(s_skin >= a) & (s_skin <= b)])) - r_n
+    _, _, s_bead, d_bead = polyline_coords(fr.beads, fr.core)
+    solid = np.sum(sphere_volume_between(s_bead, fr.rb, a, b)) / (math.pi * (outer ** 2 - r_c ** 2) * (b - a))
+
+    # contacts by geometry (17-digit positions, tolerance 0): bead-bead, bead-bag node, bead-core
+    n_beads = len(fr.bead_i)
+    pairs, _ = pair_gaps(fr.beads, fr.rb, 0.0)
+    nodes, rn = fr.x[fr.bag_i], fr.r[fr.bag_i]
+    near = cKDTree(fr.beads).sparse_distance_matrix(cKDTree(nodes), float(fr.rb.max() + rn.max()),
+                                                    output_type="ndarray")
+    touching = near["v"] < fr.rb[near["i"]] + rn[near["j"]]
+    bead_bag = np.bincount(near["i"][touching], minlength=n_beads)
+    touch_core = d_bead < r_c + fr.rb
+    total = np.bincount(pairs.ravel(), minlength=n_beads) + bead_bag + touch_core
+    return {"solid_fraction": float(solid), "solid_fraction_outer_radius_m": outer,
+            "coordination_number": float(2.0 * len(pairs) / n_beads),
+            "coordination_number_all": float(np.mean(total)),
+            "rattler_fraction": float(np.mean(total < RATTLER_CONTACTS)),
+            "beads_on_core": int(np.sum(touch_core)), "beads_on_bag": int(np.sum(bead_bag > 0))}
+
+
+def _cap_figures(fr: _Frame, p: dict, row: dict) -> dict:
+    """The pressure and the tip cap's statics: beads (-f_bag[1]) + core - skin tension vs pressure (-f_bag[2])."""
+    t_final = fr.step * float(p["dt"])
     ramp = float(p.get("vacuum_ramp_time") or 0.0)
     level = float(p["vacuum_level"]) * (min(1.0, t_final / ramp) if ramp > 0 else 1.0)
     pressure = float(p["membrane_pressure"]) * level
-    row = thermo_row(run_dir / "log.liggghts", step)
     f_bag = lambda k: row[names.fix_output(names.BAG_FIX, k)]
-    rest = float(p["rest_length"])
     # the last bond's compression, k (l0 - l) - c dl/dt (src/rod_kernels.h kelvin_voigt_bond, pushing the tip out)
-    bond = core[-1] - core[-2]
+    bond = fr.core[-1] - fr.core[-2]
     length = float(np.linalg.norm(bond))
-    rate = float(np.dot(V[core_i[-1]] - V[core_i[-2]], bond)) / length
-    core_force = float(p["kbond"]) * (rest - length) - float(p.get("bond_damping") or 0.0) * rate
+    rate = float(np.dot(fr.v[fr.core_i[-1]] - fr.v[fr.core_i[-2]], bond)) / length
+    core_force = float(p["kbond"]) * (float(p["rest_length"]) - length) - float(p.get("bond_damping") or 0.0) * rate
     beads_force = -f_bag(1)
-    skin = f_bag(6) * float(p["skin_thickness"]) * 2.0 * math.pi * R_skin
+    radius = float(p["skin_radius"])
+    skin = f_bag(6) * float(p["skin_thickness"]) * 2.0 * math.pi * radius
     cap_p = -f_bag(2)
-    out.update(pressure_Pa=pressure, axial_force_cap_N=beads_force + core_force, cap_beads_force_N=beads_force,
-               core_compression_force_N=core_force, cap_pressure_force_N=cap_p, skin_axial_force_N=skin,
-               cap_statics_residual=(beads_force + core_force - skin) / cap_p - 1.0,
-               cap_area_force_ratio=(beads_force + core_force) / (pressure * math.pi * R_skin ** 2))
+    return {"pressure_Pa": pressure, "axial_force_cap_N": beads_force + core_force, "cap_beads_force_N": beads_force,
+            "core_compression_force_N": core_force, "cap_pressure_force_N": cap_p, "skin_axial_force_N": skin,
+            "cap_statics_residual": (beads_force + core_force - skin) / cap_p - 1.0,
+            "cap_area_force_ratio": (beads_force + core_force) / (pressure * math.pi * radius ** 2)}
 
-    # Love-Weber mean stress: pair contacts from dump.contacts, core contacts by the Hertz law
-    cstep, cols, data = read_local_dump(run_dir / names.CONTACT_DUMP_FILE, step)
+
+def _stress_figures(fr: _Frame, p: dict, row: dict, contacts_path: Path, pressure: float) -> dict:
+    """Love-Weber mean stress: the pair's contacts from dump.contacts, the core's by the Hertz law; the
+    granular volume between the core, the skin's contact surface and the caps' inner faces."""
+    _, _, data = read_local_dump(contacts_path, fr.step)
     col = {c: k for k, c in enumerate(names.CONTACT_COLUMNS)}
     if data.shape[1] != len(names.CONTACT_COLUMNS):
-        raise UserError(f"{run_dir / names.CONTACT_DUMP_FILE}: {data.shape[1]} columns, expected "
-                        f"{len(names.CONTACT_COLUMNS)} ({' '.join(names.CONTACT_COLUMNS)})")
+        raise UserError(f"{contacts_path}: {data.shape[1]} columns, expected {len(names.CONTACT_COLUMNS)} "
+                        f"({' '.join(names.CONTACT_COLUMNS)})")
     id1, id2 = data[:, col["id1"]].astype(np.int64), data[:, col["id2"]].astype(np.int64)
     _, first = np.unique(np.stack([np.minimum(id1, id2), np.maximum(id1, id2)], axis=1), axis=0, return_index=True)
     data, id1, id2 = data[first], id1[first], id2[first]  # a pair across two ranks is listed by both
+    ids = fr.ids
     i1, i2 = np.searchsorted(ids, id1), np.searchsorted(ids, id2)  # the dump's ids are sorted
-    bad = (np.minimum(i1, i2) < 0) | (np.maximum(i1, i2) >= len(ids))
+    bad = np.maximum(i1, i2) >= len(ids)
     if bad.any() or not (np.array_equal(ids[i1], id1) and np.array_equal(ids[i2], id2)):
-        raise UserError(f"{run_dir / names.CONTACT_DUMP_FILE}: step {step} names atom IDs the dump's last frame lacks")
+        raise UserError(f"{contacts_path}: step {fr.step} names atom IDs the dump's last frame lacks")
     f = data[:, [col["fx"], col["fy"], col["fz"]]]  # on atom id1
     cp = data[:, [col["cx"], col["cy"], col["cz"]]]
-    nrm = X[i1] - X[i2]
+    nrm = fr.x[i1] - fr.x[i2]
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
     fn = np.einsum("ij,ij->i", f, nrm)  # compressive positive
     virial = 0.0
     for side in (i1, i2):
-        is_bead = types[side] == bead_t
-        virial += np.sum(np.linalg.norm(cp[is_bead] - X[side[is_bead]], axis=1) * fn[is_bead])
-    mats = p["material_youngs_modulus"], p["material_poisson_ratio"]
-    y_star = effective_modulus(mats[0][bead_t - 1], mats[1][bead_t - 1], mats[0][core_t - 1], mats[1][core_t - 1])
-    m_bead = float(p["bead_density"]) * 4.0 / 3.0 * math.pi * rb ** 3
-    cc = core_contacts(beads, V[bead_i], rb, m_bead, core, V[core_i], np.full(len(core_i), float(p["core_node_mass"])),
-                       r_c, y_star, float(p["material_restitution"][bead_t - 1][core_t - 1]))
+        is_bead = fr.types[side] == fr.bead_t
+        virial += float(np.sum(np.linalg.norm(cp[is_bead] - fr.x[side[is_bead]], axis=1) * fn[is_bead]))
+    bt, ct = fr.bead_t - 1, fr.core_t - 1
+    young, poisson = p["material_youngs_modulus"], p["material_poisson_ratio"]
+    y_star = effective_modulus(young[bt], poisson[bt], young[ct], poisson[ct])
+    r_c, r_n = float(p["core_radius"]), float(p["skin_node_radius"])
+    cc = core_contacts(fr.beads, fr.v[fr.bead_i], fr.rb, float(p["bead_density"]) * 4.0 / 3.0 * math.pi * fr.rb ** 3,
+                       fr.core, fr.v[fr.core_i], np.full(len(fr.core_i), float(p["core_node_mass"])), r_c, y_star,
+                       float(p["material_restitution"][bt][ct]))
     virial += float(np.sum(cc["arm"] * cc["force"]))
-    arcs, radii = skin_profile(X0[bag_i], nodes, core, R_skin)
-    base = np.flatnonzero((ids >= p["bag_base_ids"][0]) & (ids <= p["bag_base_ids"][1]))
-    tip = np.flatnonzero((ids >= p["bag_cap_ids"][0]) & (ids <= p["bag_cap_ids"][1]))
-    _, _, s_base, _ = polyline_coords(X[base], core)
-    _, _, s_tip, _ = polyline_coords(X[tip], core)
-    x0, x1 = float(np.mean(s_base)) + r_n, float(np.mean(s_tip)) - r_n  # the caps' inner faces
-    grid = np.linspace(x0, x1, 2001)
+
+    arcs, radii = skin_profile(fr.x0[fr.bag_i], fr.x[fr.bag_i], fr.core, float(p["skin_radius"]))
+    _, _, s_base, _ = polyline_coords(fr.x[fr.id_range(p["bag_base_ids"])], fr.core)
+    _, _, s_tip, _ = polyline_coords(fr.x[fr.id_range(p["bag_cap_ids"])], fr.core)
+    grid = np.linspace(float(np.mean(s_base)) + r_n, float(np.mean(s_tip)) - r_n, 2001)  # the caps' inner faces
     ro = np.interp(grid, arcs, radii) - r_n
     volume = float(np.trapezoid(math.pi * (ro ** 2 - r_c ** 2), grid))
-    out.update(core_contact_force_N=float(np.sum(cc["force"])), core_contacts=int(len(cc["bead"])),
-               pair_contacts=int(len(fn)), granular_volume_m3=volume,
-               love_weber_mean_stress_Pa=virial / (3.0 * volume))
-    out["love_weber_over_pressure"] = out["love_weber_mean_stress_Pa"] / pressure if pressure else None
-    fcc = row.get(names.fix_output(names.CORE_CONTACT_FIX, 4))
-    out["core_contact_force_fix_N"] = fcc
-    return out
+    sigma = virial / (3.0 * volume)
+    return {"core_contact_force_N": float(np.sum(cc["force"])), "core_contacts": int(len(cc["bead"])),
+            "core_contact_force_fix_N": row.get(names.fix_output(names.CORE_CONTACT_FIX, 4)),
+            "pair_contacts": int(len(fn)), "granular_volume_m3": volume, "love_weber_mean_stress_Pa": sigma,
+            "love_weber_over_pressure": sigma / pressure if pressure else None}
