@@ -181,7 +181,7 @@ class _Frame:
         self.x0 = traj.positions[0]
         self.core_t, self.bead_t = int(p.get("core_type", names.CORE_TYPE)), int(p.get("bead_type", names.BEAD_TYPE))
         self.skin_t = int(p.get("membrane_type", names.MEMBRANE_TYPE))
-        cap_t = int(p.get("cap_type", names.CAP_TYPE))
+        self.cap_t = cap_t = int(p.get("cap_type", names.CAP_TYPE))
         self.core_i = np.flatnonzero(self.types == self.core_t)
         self.bead_i = np.flatnonzero(self.types == self.bead_t)
         self.skin_i = np.flatnonzero(self.types == self.skin_t)
@@ -287,9 +287,13 @@ def _stress_figures(fr: _Frame, p: dict, row: dict, contacts_path: Path, pressur
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
     fn = np.einsum("ij,ij->i", f, nrm)  # compressive positive
     virial = 0.0
-    for side in (i1, i2):
+    boundary = {"skin": 0.0, "caps": 0.0}  # sum x_c . f_n over the beads' contacts with the bag (f_n on the bead)
+    for side, other, sign in ((i1, i2, 1.0), (i2, i1, -1.0)):
         is_bead = fr.types[side] == fr.bead_t
         virial += float(np.sum(np.linalg.norm(cp[is_bead] - fr.x[side[is_bead]], axis=1) * fn[is_bead]))
+        for key, t in (("skin", fr.skin_t), ("caps", fr.cap_t)):
+            m = is_bead & (fr.types[other] == t)
+            boundary[key] += float(np.sum(np.einsum("ij,ij->i", cp[m], sign * fn[m, None] * nrm[m])))
     bt, ct = fr.bead_t - 1, fr.core_t - 1
     young, poisson = p["material_youngs_modulus"], p["material_poisson_ratio"]
     y_star = effective_modulus(young[bt], poisson[bt], young[ct], poisson[ct])
@@ -298,6 +302,8 @@ def _stress_figures(fr: _Frame, p: dict, row: dict, contacts_path: Path, pressur
                        fr.core, fr.v[fr.core_i], np.full(len(fr.core_i), float(p["core_node_mass"])), r_c, y_star,
                        float(p["material_restitution"][bt][ct]))
     virial += float(np.sum(cc["arm"] * cc["force"]))
+    x_cc = fr.beads[cc["bead"]] - cc["arm"][:, None] * cc["normal"]
+    boundary["core"] = float(np.sum(np.einsum("ij,ij->i", x_cc, cc["normal"]) * cc["force"]))
 
     arcs, radii = skin_profile(fr.x0[fr.bag_i], fr.x[fr.bag_i], fr.core, float(p["skin_radius"]))
     _, _, s_base, _ = polyline_coords(fr.x[fr.id_range(p["bag_base_ids"])], fr.core)
@@ -306,7 +312,12 @@ def _stress_figures(fr: _Frame, p: dict, row: dict, contacts_path: Path, pressur
     ro = np.interp(grid, arcs, radii) - r_n
     volume = float(np.trapezoid(math.pi * (ro ** 2 - r_c ** 2), grid))
     sigma = virial / (3.0 * volume)
+    # Its split by boundary (compressive positive, about the deck's origin: the clamp, on the axis): the normal
+    # forces of skin, caps and core, and what the friction on the boundary and the beads' inertia add
+    # (sigma - those three: sum_b sum_c (x_c - x_b) . f_c = sum_boundary x_c . f_c - sum_b x_b . F_b).
+    parts = {key: -value / (3.0 * volume) for key, value in boundary.items()}
+    parts["friction_and_inertia"] = sigma - sum(parts.values())
     return {"core_contact_force_N": float(np.sum(cc["force"])), "core_contacts": int(len(cc["bead"])),
             "core_contact_force_fix_N": row.get(names.fix_output(names.CORE_CONTACT_FIX, 4)),
             "pair_contacts": int(len(fn)), "granular_volume_m3": volume, "love_weber_mean_stress_Pa": sigma,
-            "love_weber_over_pressure": sigma / pressure if pressure else None}
+            "love_weber_over_pressure": sigma / pressure if pressure else None, "love_weber_parts_Pa": parts}

@@ -91,9 +91,11 @@ def test_love_weber_mean_stress(bag_run):
     skin's pressure p on the node-centre cylinder (mean radius R_n, length L_g between the caps' inner faces)
     acting at the contact radius R_n - r_n, the beads' push on the tip cap -f_bag[1] over L_g, the core's normal
     force f_cc[4] at r_c. It leaves out the friction the skin (mu 0.8), the caps and the core put on the packing
-    (their x . f_t) and spreads the skin's contacts onto one radius: the 8 % band. sigma_mean / p is reported, not
-    asserted: it is not 1, because the core is shielded (its pressure f_cc[4] / (2 pi r_c L_g) is well below p)
-    and the skin presses on the node-centre surface while V ends at the contact surface r_n inside it."""
+    (their x . f_t) and puts the skin's whole pressure onto the packing at one radius, where the skin's own tension
+    carries part of it near the caps: the 8 % band. sigma_mean / p is reported, not asserted: it is not 1. A
+    hydrostatic p would give skin 2 R_o^2 / (3 (R_o^2 - r_c^2)), caps 1/3, core -2 r_c^2 / (3 (R_o^2 - r_c^2)); the
+    caps press the packing with the pressure on their whole area pi R^2 over the packing's smaller section, the
+    core carrying a tenth of it, and the shielded core pushes back with well under p (summary love_weber_parts_Pa)."""
     s, p, traj = bag_run["summary"], bag_run["p"], bag_run["traj"]
     X, ids, types = traj.positions[-1], traj.ids, traj.types
     core = X[types == p["core_type"]]
@@ -109,7 +111,8 @@ def test_love_weber_mean_stress(bag_run):
     sigma = s["love_weber_mean_stress_Pa"]
     print(f"\nLove-Weber mean stress {sigma:.1f} Pa = {sigma / s['pressure_Pa']:.4f} p; boundary estimate "
           f"{estimate:.1f} Pa (ratio {sigma / estimate:.4f}); core pressure "
-          f"{s['core_contact_force_N'] / (2 * math.pi * r_c * length) / s['pressure_Pa']:.3f} p")
+          f"{s['core_contact_force_N'] / (2 * math.pi * r_c * length) / s['pressure_Pa']:.3f} p; parts / p "
+          + ", ".join(f"{k} {v / s['pressure_Pa']:+.4f}" for k, v in s["love_weber_parts_Pa"].items()))
     assert sigma == pytest.approx(estimate, rel=0.08)
 
 
