@@ -247,7 +247,9 @@ def _cap_figures(fr: _Frame, p: dict, row: dict) -> dict:
     """The pressure and the tip cap's statics: beads (-f_bag[1]) + core - skin tension vs pressure (-f_bag[2])."""
     t_final = fr.step * float(p["dt"])
     ramp = float(p.get("vacuum_ramp_time") or 0.0)
-    level = float(p["vacuum_level"]) * (min(1.0, t_final / ramp) if ramp > 0 else 1.0)
+    # the tip cap's chamber: the one level of a uniform bag, the distal chamber's of a two-chamber one
+    level = float(p["vacuum_level_distal"] if p.get("vacuum_profile") == "half" else p["vacuum_level"])
+    level *= min(1.0, t_final / ramp) if ramp > 0 else 1.0
     pressure = float(p["membrane_pressure"]) * level
     f_bag = lambda k: row[names.fix_output(names.BAG_FIX, k)]
     # the last bond's compression, k (l0 - l) - c dl/dt (src/rod_kernels.h kelvin_voigt_bond, pushing the tip out)
