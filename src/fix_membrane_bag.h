@@ -61,7 +61,7 @@
      K+1 and -f on K-1, l = |x_{K+1} - x_{K-1}| (the pair's moment about K is l t x f = M_perp,
      its net force 0); M's axial part is dropped. `disc K` with K the tip is the cap's transfer
      (the pair on K and K-1), as a disc of its own. Each K is one rigid body.
-   Forces other fixes add to cap or base nodes count only if they are defined before this fix.
+   Forces other fixes add to cap, disc or base nodes count only if they are defined before this fix.
 
    Global scalar: elastic energy of the skin (J). Vector (t = the core tip's current direction,
    +x with tip_cap free; forces summed over the cap nodes):
