@@ -4,10 +4,13 @@ The membrane probe scene (3d_membrane_jammed: 21 core nodes, 144 beads) and the 
 stretched to 1,668 core nodes (about 10,000 beads), each with the core contact added the way a
 scene adds it (bead-core pairs excluded from the pair, the fix before the chain fix) and without
 it (same exclusion, no fix: the beads barely move over the timed steps from their packing, so the
-rest of the step is the same work). Prints the fix's cost per bead-step and its ratio to the rest
-of the step (target <= 0.3), for `law hooke/stiffness` (the scene's own kn, kt, gamman_abs,
+rest of the step is about the same work). Prints the fix's cost per bead-step and its ratio to the
+rest of the step (target <= 0.3), for `law hooke/stiffness` (the scene's own kn, kt, gamman_abs,
 gammat_abs, coefficientFriction) and `law hertz` (Young's moduli of a 5 MPa core and 2.5 GPa
-beads). Wall clock: best of REPEAT runs (a shared 2-core machine jitters by ~10 %).
+beads). For hooke/stiffness also from the fix twice with half the bead-core kn, kt, gamman_abs and
+gammat_abs (same physics: the force and the capped spring are linear in them, the cap mu |Fn|
+halves with Fn), so the rest of the step is exactly the same work. Wall clock: best of REPEAT
+runs (a shared 2-core machine jitters by ~10 %).
 Usage: .venv/bin/python bench/bench_core_contact.py [--steps N] [--repeat R]
 """
 from __future__ import annotations
@@ -57,6 +60,28 @@ def scene(n_core: int, steps: int, warm: int, contact: str | None) -> tuple[str,
     return text, p["n_beads"]
 
 
+MATERIAL_LINE = re.compile(r"^fix (\S+) all property/global (kn|kt|gamman_abs|gammat_abs) peratomtypepair 3 (.*)$",
+                           re.M)
+CC_LINE = re.compile(r"^fix cc beads core/contact (.*)$", re.M)
+
+
+def two_half_core_contacts(text: str) -> str:
+    """Same physics, twice the core contact's work: bead-core (types 1-2, 2-1) kn, kt, gamman_abs,
+    gammat_abs halved and a second fix core/contact (the pair excludes bead-core pairs)."""
+    def halve(m: re.Match) -> str:
+        values = m.group(3).split("#")[0].split()
+        name = f"cc_half_{m.group(2)}"
+        line = f"variable {name} equal {values[1]}/2\n"
+        values[1] = values[3] = f"${{{name}}}"
+        return line + f"fix {m.group(1)} all property/global {m.group(2)} peratomtypepair 3 " + " ".join(values)
+
+    text, n = MATERIAL_LINE.subn(halve, text)
+    assert n == 4, f"expected the 4 hooke/stiffness material lines, found {n}"
+    text, n = CC_LINE.subn(lambda m: m.group(0) + "\nfix cc2 beads core/contact " + m.group(1), text)
+    assert n == 1, "no 'fix cc' line in the deck"
+    return text
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=4000)
@@ -76,6 +101,12 @@ def main(argv=None) -> int:
             print(f"  {n_core:5d} nodes, {n_beads:6d} beads, {law:15s}: {t_with:.3f} s with, {t_none:.3f} s "
                   f"without over {steps} steps -> {1e9 * cost:6.1f} ns per bead-step, "
                   f"ratio {(t_with - t_none) / t_none:.3f} (target <= 0.3); {touching:.0f} beads on the core")
+            if law == "hooke/stiffness":
+                t_two = loop_time(two_half_core_contacts(deck), tmp / f"n{n_core}_hooke2", args.repeat)
+                extra = t_two - t_with
+                print(f"  {'':5s}        {'':6s}        {'(same physics)':15s}: {t_two:.3f} s with the fix twice at half "
+                      f"stiffness -> {1e9 * extra / steps / n_beads:6.1f} ns per bead-step, ratio "
+                      f"{extra / (t_with - extra):.3f} (target <= 0.3)")
     print(f"(work files in {tmp})")
     return 0
 

@@ -10,8 +10,10 @@ Prints ratios measured side by side in one run (best of REPEAT timings each):
 * vacuum/contact: the same scene with the fix against plain pair gran, for
   the seed-size sleeve (126 beads) and a 10,002-bead sleeve (1,667 core
   nodes, 6 beads each) -> step-cost ratio (target <= 1.15).
-* vacuum/membrane: its cost per bead-step at 21 and 1,668 core nodes (the nearest-segment
-  grid keeps it independent of the core's length; a full scan would grow 80x).
+* vacuum/membrane: its cost per bead-step at 21 and 1,668 core nodes and its ratio to the rest
+  of the step (target <= 0.3), from the scene with the fix and with it twice at half pressure,
+  kwall and cwall (same physics, so the rest of the step is the same work); the scene without
+  it is timed too (its beads are not pressed: fewer contacts, a cheaper pair).
 
 Two measures, side by side: LIGGGHTS' own "Loop time" (best of REPEAT runs;
 wall clock on a shared 2-core machine jitters by ~10%), and, when valgrind is
@@ -126,6 +128,28 @@ def without_membrane(text: str) -> str:
     return re.sub(r"^fix mem .*$", "", text, flags=re.M)
 
 
+MEMBRANE_LINE = re.compile(r"^fix mem (\S+) vacuum/membrane (.*)$", re.M)
+
+
+def two_half_membranes(text: str) -> str:
+    """Same physics, twice the membrane work: two fixes, each with half the pressure, kwall and
+    cwall (the radial force w p A + max(0, kwall s + cwall v) is linear in the three)."""
+    halves = ("variable mem_p_h equal ${membrane_pressure}/2\nvariable mem_k_h equal ${membrane_kwall}/2\n"
+              "variable mem_c_h equal ${membrane_cwall}/2\n")
+
+    def halve(m: re.Match) -> str:
+        args = m.group(2)
+        for key, var in (("pressure", "mem_p_h"), ("kwall", "mem_k_h"), ("cwall", "mem_c_h")):
+            args, n = re.subn(rf"\b{key} \S+", f"{key} ${{{var}}}", args)
+            assert n == 1, f"membrane line without '{key}': {m.group(0)}"
+        return (halves + f"fix mem {m.group(1)} vacuum/membrane {args}\n"
+                + f"fix mem2 {m.group(1)} vacuum/membrane {args}")
+
+    out, n = MEMBRANE_LINE.subn(halve, text)
+    assert n == 1, "no 'fix mem' line in the deck"
+    return out
+
+
 def membrane_scene(n_core: int) -> dict:
     """3d_membrane_jammed stretched to n_core nodes at the same spacing and ring density."""
     return {"n_core": n_core, "core_length": (n_core - 1) * 0.0075, "sleeve_rings": round(23 * (n_core - 1) / 20) + 1}
@@ -186,14 +210,18 @@ def main(argv=None) -> int:
             i_plain = loop_instructions(plain_deck, tmp / f"vac{tag}_plain", isteps)
             print(f"  {label:>12}: ratio {i_fix / i_plain:.3f} in instructions ({isteps} steps, callgrind)")
     print("vacuum/membrane (3d_membrane_jammed at 21 nodes / 144 beads and stretched to 1,668 nodes), fix cost per"
-          " bead-step: with the fix minus without it:")
+          " bead-step: the fix twice at half strength (same physics) minus once:")
     for n_core, steps in ((21, args.steps), (1668, max(200, args.steps // 20))):
         deck = scene(membrane_scene(n_core), steps, case="3d_membrane_jammed")
         t_fix = loop_time(deck, tmp / f"mem{n_core}_fix", args.repeat)
+        t_two = loop_time(two_half_membranes(deck), tmp / f"mem{n_core}_two", args.repeat)
         t_none = loop_time(without_membrane(deck), tmp / f"mem{n_core}_none", args.repeat)
         n_beads = cases.load_case("3d_membrane_jammed", membrane_scene(n_core))["n_beads"]
-        print(f"  {n_core:5d} nodes, {n_beads:6d} beads: {t_fix:.3f} s with, {t_none:.3f} s without over {steps} steps"
-              f" -> {1e9 * (t_fix - t_none) / steps / n_beads:6.1f} ns per bead-step, step x {t_fix / t_none:.3f}")
+        cost = t_two - t_fix
+        print(f"  {n_core:5d} nodes, {n_beads:6d} beads: {t_fix:.3f} s with, {t_two:.3f} s twice at half strength, "
+              f"{t_none:.3f} s without over {steps} steps -> {1e9 * cost / steps / n_beads:6.1f} ns per bead-step, "
+              f"ratio to the rest of the step {cost / (t_fix - cost):.3f} (target <= 0.3); "
+              f"step x {t_fix / t_none:.3f} of the scene without (fewer contacts there)")
     print(f"(work files in {tmp})")
     return 0
 

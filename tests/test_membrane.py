@@ -213,6 +213,55 @@ def test_coiled_core_nearest_segment_matches_a_full_scan(run_deck):
     assert np.abs(f[types == 1] - fc_ref).max() < 1e-9 * scale
 
 
+@pytest.mark.parametrize("nprocs", [1, 2])
+def test_moving_core_and_beads_nearest_segment_matches_a_full_scan_every_frame(run_deck, nprocs):
+    # The fix keeps, per bead, the segments that can still be nearest while the bead and the core
+    # stay within a skin of where they were (docs/membrane.md "Cost"), and re-queries its grid
+    # otherwise. Here a coiled core (a 120-node helix, turns within 2 R_m of each other) turns
+    # about its axis by 0.12 rad (its nodes move up to 4.8 mm: dozens of the core's skins) while
+    # the beads slide by 3 mm (about 20 of theirs) in another direction, both prescribed by fix
+    # move; on 2 ranks beads also migrate. Every 40th step's forces are compared with the force
+    # law written out with a full scan of every segment at that frame's positions (numpy).
+    # Tolerance 1e-9 relative: same formulas, round-off only.
+    rng = np.random.default_rng(11)
+    u = np.linspace(0.0, 2 * 2 * np.pi, 120)
+    core = np.stack([0.04 * np.cos(u), 0.04 * np.sin(u), 0.06 * u / (2 * np.pi)], axis=1)
+    k = rng.integers(0, len(core) - 1, size=200)
+    t = rng.random(200)[:, None]
+    e = core[k + 1] - core[k]
+    direction = rng.normal(size=(200, 3))
+    direction -= (direction * e).sum(1, keepdims=True) * e / (e**2).sum(1, keepdims=True)
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    beads = core[k] + t * e + rng.uniform(RC + RB, RM + 0.004, size=(200, 1)) * direction
+    steps, dt = 400, 1e-5
+    period = 2 * np.pi / 0.12 * steps * dt  # s: 0.12 rad over the run
+    head = header(box=(-0.1, 0.1, -0.1, 0.1, -0.05, 0.2), ntypes=2, sort=False,
+                  processors="processors 2 1 1" if nprocs == 2 else "")
+    body = (atoms(1, core) + atoms(2, beads)
+            + f"set type 1 diameter {2 * RC} density 1000\nset type 2 diameter {2 * RB} density {RHO_B}\n"
+            + "group core type 1\ngroup beads type 2\n" + membrane_line(p=300.0, kwall=2000.0)
+            + f"timestep {dt}\n"
+            + f"fix turn core move rotate 0 0 0 0 0 1 {period:.17g}\n"
+            + f"fix slide beads move linear 0.5 -0.25 0.5\n"  # m/s: 3 mm over the run
+            + "dump f all custom 40 dump.f id type x y z fx fy fz\n"
+            + 'dump_modify f sort id format "%d %d' + " %.17g" * 6 + '"\n'
+            + thermo("f_mem", every=40) + f"run {steps}\n")
+    run = run_deck(head + body, np=nprocs)
+    traj = read_dump(run.path("dump.f"))
+    types = np.asarray(traj.types)
+    frames = len(traj["x"])
+    assert frames == steps // 40 + 1
+    moved = np.linalg.norm(np.stack([traj[c][-1] - traj[c][0] for c in ("x", "y", "z")], axis=-1), axis=1)
+    assert moved[types == 1].max() > 4e-3 and moved[types == 2].min() > 2.9e-3  # the motion happened
+    for frame in range(1, frames):
+        pos = np.stack([traj[c][frame] for c in ("x", "y", "z")], axis=-1)
+        f = np.stack([traj[c][frame] for c in ("fx", "fy", "fz")], axis=-1)
+        fb_ref, fc_ref = reference_forces(pos[types == 1], pos[types == 2], p=300.0, kwall=2000.0)
+        scale = np.abs(fb_ref).max()
+        assert np.abs(f[types == 2] - fb_ref).max() < 1e-9 * scale, frame
+        assert np.abs(f[types == 1] - fc_ref).max() < 1e-9 * scale, frame
+
+
 def test_energy_accounting_closes(run_deck):
     # Undamped, frictionless, no gravity: the only external work is the pressure's, so
     # W_p(t) = delta(KE + E_rot + E_chain + E_contact + E_wall). The level ramps 0 -> 1 over
