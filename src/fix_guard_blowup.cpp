@@ -17,6 +17,7 @@
 
 #include <mpi.h>
 
+#include <algorithm>
 #include <climits>
 #include <cmath>
 #include <cstdio>
@@ -43,6 +44,24 @@ struct DoubleInt {
   double value;
   int rank;
 };
+
+// One check's local figures, reduced over ranks by a single MPI_Allreduce (one
+// synchronisation per check instead of three): [0] kinetic energy, summed;
+// [1] smallest atom ID with a non-finite component (INT_MAX if none), min;
+// [2] largest overlap ratio and [3] its rank, max with the lower rank on ties (MPI_MAXLOC's rule).
+const int NSUMS = 4;
+void reduce_sums(void *in, void *inout, int *len, MPI_Datatype *) {
+  const double *a = static_cast<const double *>(in);
+  double *b = static_cast<double *>(inout);
+  for (int r = 0; r < *len; ++r, a += NSUMS, b += NSUMS) {
+    b[0] += a[0];
+    b[1] = std::min(a[1], b[1]);
+    if (a[2] > b[2] || (a[2] == b[2] && a[3] < b[3])) {
+      b[2] = a[2];
+      b[3] = a[3];
+    }
+  }
+}
 }  // namespace
 
 FixGuardBlowup::FixGuardBlowup(LAMMPS *lmp, int narg, char **arg)
@@ -79,6 +98,14 @@ FixGuardBlowup::FixGuardBlowup(LAMMPS *lmp, int narg, char **arg)
   global_freq = every;
   extvector = 0;
   last[0] = last[1] = last[2] = 0.0;
+  MPI_Type_contiguous(NSUMS, MPI_DOUBLE, &sums_type);
+  MPI_Type_commit(&sums_type);
+  MPI_Op_create(reduce_sums, 1, &sums_op);
+}
+
+FixGuardBlowup::~FixGuardBlowup() {
+  MPI_Op_free(&sums_op);
+  MPI_Type_free(&sums_type);
 }
 
 int FixGuardBlowup::setmask() { return END_OF_STEP; }
@@ -120,7 +147,7 @@ void FixGuardBlowup::check() {
   const double *rmass = atom->rmass, *radius = atom->radius;
   const bigint step = update->ntimestep;
 
-  // 1. Non-finite state: the smallest atom ID with a bad component, on all ranks.
+  // 1. Non-finite state: the smallest atom ID with a bad component.
   int bad_local = INT_MAX, bad_what = 0;
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
@@ -128,18 +155,6 @@ void FixGuardBlowup::check() {
       const int what = !std::isfinite(x[i][m]) ? 1 + m : !std::isfinite(v[i][m]) ? 4 + m : 0;
       if (what && tag[i] < bad_local) { bad_local = tag[i]; bad_what = what; }
     }
-  }
-  int bad = INT_MAX;
-  MPI_Allreduce(&bad_local, &bad, 1, MPI_INT, MPI_MIN, world);
-  if (bad != INT_MAX) {
-    int what = bad_local == bad ? bad_what : 0, what_all = 0;
-    MPI_Allreduce(&what, &what_all, 1, MPI_INT, MPI_MAX, world);
-    const char *names[7] = {"", "x", "y", "z", "vx", "vy", "vz"};
-    snprintf(msg, sizeof(msg),
-             "%s: run blew up at step " BIGINT_FORMAT ": atom ID %d has a non-finite %s (%s); "
-             "lower the time step (dumps written so far are kept)",
-             STYLE, step, bad, what_all <= 3 ? "position" : "velocity", names[what_all]);
-    stop(msg);
   }
 
   // 2. Kinetic energy of the group and the atom carrying the most of it.
@@ -152,23 +167,11 @@ void FixGuardBlowup::check() {
     ke_local += e;
     if (e > top_local.value) { top_local.value = e; top_tag = tag[i]; }
   }
-  double ke = 0.0;
-  MPI_Allreduce(&ke_local, &ke, 1, MPI_DOUBLE, MPI_SUM, world);
-  last[0] = ke;
-  if (ke_max > 0.0 && !(ke <= ke_max)) {
-    MPI_Allreduce(&top_local, &top, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
-    MPI_Bcast(&top_tag, 1, MPI_INT, top.rank, world);
-    snprintf(msg, sizeof(msg),
-             "%s: run blew up at step " BIGINT_FORMAT ": kinetic energy of group '%s' %g J exceeds ke_max %g J "
-             "(fastest: atom ID %d with %g J); lower the time step (dumps written so far are kept)",
-             STYLE, step, group->names[igroup], ke, ke_max, top_tag, top.value);
-    stop(msg);
-  }
 
   // 3. Largest overlap over the smaller radius, over pairs involving the group.
+  double worst_local = 0.0;
+  int pair_tags[2] = {0, 0};
   if (use_list && list) {
-    DoubleInt worst_local = {0.0, comm->me}, worst = {0.0, 0};
-    int pair_tags[2] = {0, 0};
     for (int ii = 0; ii < list->inum; ++ii) {
       const int i = list->ilist[ii];
       const int *jlist = list->firstneigh[i];
@@ -181,21 +184,50 @@ void FixGuardBlowup::check() {
         const double rsq = jamrod::dot3(d, d);
         if (rsq >= radsum * radsum) continue;
         const double ratio = (radsum - std::sqrt(rsq)) / std::min(radius[i], radius[j]);
-        if (ratio > worst_local.value) {
-          worst_local.value = ratio;
+        if (ratio > worst_local) {
+          worst_local = ratio;
           pair_tags[0] = std::min(tag[i], tag[j]);
           pair_tags[1] = std::max(tag[i], tag[j]);
         }
       }
     }
-    MPI_Allreduce(&worst_local, &worst, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
-    last[1] = worst.value;
-    if (!(worst.value <= overlap_max)) {
-      MPI_Bcast(pair_tags, 2, MPI_INT, worst.rank, world);
+  }
+
+  double mine[NSUMS] = {ke_local, (double)bad_local, worst_local, (double)comm->me}, all[NSUMS];
+  MPI_Allreduce(mine, all, 1, sums_type, sums_op, world);
+  const int bad = (int)all[1];
+  if (bad != INT_MAX) {
+    int what = bad_local == bad ? bad_what : 0, what_all = 0;
+    MPI_Allreduce(&what, &what_all, 1, MPI_INT, MPI_MAX, world);
+    const char *names[7] = {"", "x", "y", "z", "vx", "vy", "vz"};
+    snprintf(msg, sizeof(msg),
+             "%s: run blew up at step " BIGINT_FORMAT ": atom ID %d has a non-finite %s (%s); "
+             "lower the time step (dumps written so far are kept)",
+             STYLE, step, bad, what_all <= 3 ? "position" : "velocity", names[what_all]);
+    stop(msg);
+  }
+
+  const double ke = all[0];
+  last[0] = ke;
+  if (ke_max > 0.0 && !(ke <= ke_max)) {
+    MPI_Allreduce(&top_local, &top, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
+    MPI_Bcast(&top_tag, 1, MPI_INT, top.rank, world);
+    snprintf(msg, sizeof(msg),
+             "%s: run blew up at step " BIGINT_FORMAT ": kinetic energy of group '%s' %g J exceeds ke_max %g J "
+             "(fastest: atom ID %d with %g J); lower the time step (dumps written so far are kept)",
+             STYLE, step, group->names[igroup], ke, ke_max, top_tag, top.value);
+    stop(msg);
+  }
+
+  if (use_list && list) {
+    const double worst = all[2];
+    last[1] = worst;
+    if (!(worst <= overlap_max)) {
+      MPI_Bcast(pair_tags, 2, MPI_INT, (int)all[3], world);
       snprintf(msg, sizeof(msg),
                "%s: run blew up at step " BIGINT_FORMAT ": overlap of atom IDs %d and %d is %g of the smaller "
                "radius, above overlap_max %g; lower the time step (dumps written so far are kept)",
-               STYLE, step, pair_tags[0], pair_tags[1], worst.value, overlap_max);
+               STYLE, step, pair_tags[0], pair_tags[1], worst, overlap_max);
       stop(msg);
     }
   }

@@ -25,6 +25,8 @@ FixStyle(guard/blowup,FixGuardBlowup)
 #ifndef LMP_FIX_GUARD_BLOWUP_H
 #define LMP_FIX_GUARD_BLOWUP_H
 
+#include <mpi.h>
+
 #include "fix.h"
 
 namespace LAMMPS_NS {
@@ -32,6 +34,7 @@ namespace LAMMPS_NS {
 class FixGuardBlowup : public Fix {
  public:
   FixGuardBlowup(class LAMMPS *, int, char **);
+  ~FixGuardBlowup();
   int setmask();
   void init();
   void init_list(int, class NeighList *);
@@ -45,6 +48,8 @@ class FixGuardBlowup : public Fix {
   class NeighList *list;
   bool use_list;
   double last[3];
+  MPI_Datatype sums_type;  // the four figures of one check, reduced as one record
+  MPI_Op sums_op;
 
   void check();
   void stop(const char *msg);

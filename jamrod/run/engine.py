@@ -64,6 +64,9 @@ def run_liggghts(deck: Path | str, cwd: Path | str, np: int = 1, variables: dict
     # Open MPI's ob1 point-to-point layer (shared memory / TCP) instead of probing UCX/OFI first:
     # start-up 0.35 -> 0.20 s per run on one node (docs/tradeoff.md); an OMPI_MCA_pml of your own wins.
     env.setdefault("OMPI_MCA_pml", "ob1")
+    # A rank waiting at a synchronisation yields its core: on a machine shared with other jobs a
+    # spinning rank otherwise holds the core its partner needs (docs/runs.md, "Two ranks").
+    env.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
     if stdout is not None:
         return subprocess.run(cmd, cwd=cwd, env=env, stdout=stdout, stderr=subprocess.STDOUT,
                               text=True, timeout=timeout)
@@ -81,6 +84,7 @@ def start_liggghts(deck: Path | str, cwd: Path | str, output: Path | str, np: in
     env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_ALLOW_RUN_AS_ROOT="1",
                OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     env.setdefault("OMPI_MCA_pml", "ob1")
+    env.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
     with open(output, "w") as out:
         return subprocess.Popen(cmd, cwd=cwd, env=env, stdout=out, stderr=subprocess.STDOUT, text=True,
                                 preexec_fn=_die_with_parent)
