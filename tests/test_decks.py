@@ -14,7 +14,8 @@ from jamrod.cli import main as cli_main
 
 SCENES = ["2d_unjammed", "2d_jammed", "3d_unjammed", "3d_jammed", "3d_half_jammed", "core_only"]
 MEMBRANE_SCENES = ["3d_membrane_unjammed", "3d_membrane_jammed", "3d_membrane_half_jammed", "3d_membrane_load_cycle",
-                   "3d_membrane_smooth_unjammed", "3d_membrane_smooth_jammed"]
+                   "3d_membrane_smooth_unjammed", "3d_membrane_smooth_jammed", "3d_membrane_smooth_unjammed_fast",
+                   "3d_membrane_smooth_jammed_fast"]
 PARAMS_KEYS = {"case", "dim", "n_core", "core_type", "bead_type", "kbond", "bend_EI", "rest_length",
                "core_length", "core_radius", "bead_radius", "dt", "steps", "dump_every", "tip_force", "vacuum",
                "ground_y"}
