@@ -538,7 +538,8 @@ def _derive(values: dict, path: Path) -> dict:
     p["dump_every"] = max(1, round(p["dump_interval"] / p["dt"]))
     p["thermo_every"] = max(1, steps // p["thermo_count"])
     if p["vacuum_model"] == "bag":  # a thermo row at every dump frame: the bag's analysis pairs the two (bag_analysis.py)
-        p["thermo_every"] = p["dump_every"] // math.ceil(p["dump_every"] / p["thermo_every"])
+        p["thermo_every"] = max(d for d in range(1, min(p["thermo_every"], p["dump_every"]) + 1)
+                                if p["dump_every"] % d == 0)
     p["restart_every"] = max(1, round(p["restart_interval"] / p["dt"])) if p["restart_interval"] > 0 else 0
     p["clamped_ids"] = [1, 2] if p["bend"] else [1]
     p["tip_id"] = n
