@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import resource
 import shutil
 import sys
 from pathlib import Path
@@ -32,6 +33,7 @@ sys.path.insert(0, str(REPO))
 
 from jamrod.case import cases, stability  # noqa: E402
 from jamrod.run import runner  # noqa: E402
+from postproc.analysis import analyze_run  # noqa: E402
 
 OUT = REPO / "bench" / "out" / "fast_preset"
 RESULTS = REPO / "docs" / "fast_preset_results.json"
@@ -100,6 +102,7 @@ def settings(scene: str) -> list[dict]:
         twin = {"tip_force": [a + b for a, b in zip(p["tip_force"], p["tip_force_delta"])]}
         rows.append({"tag": "preset_fast_dF", "case": fast, "overrides": twin, "note": "its k_eff twin, F + dF"})
         rows.append({"tag": "ref_dF", "overrides": twin, "note": "the reference's k_eff twin, F + dF"})
+        rows.append({"tag": "ref_long_dF", "overrides": dict(twin, duration=20.0), "note": "ref_long's k_eff twin"})
         # per-step overheads the preset keeps: restart files every 0.1 s, the blow-up guard every step
         rows.append({"tag": "preset_fast_norestart", "case": fast, "overrides": {"restart_interval": 0.0},
                      "note": "the preset without restart files"})
@@ -140,10 +143,15 @@ def run_one(scene: str, s: dict) -> dict:
     if run_dir.exists():
         shutil.rmtree(run_dir)
     load = Path("/proc/loadavg").read_text().split()[0] if Path("/proc/loadavg").exists() else None
+    # CPU time of the child processes (mpirun, LIGGGHTS, the analysis' none: run_case analyses in this
+    # process): less sensitive than wall time to other jobs sharing the cores (no waiting counted)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     info = runner.run_case(p, run_dir=run_dir, quiet=True, plot=False, timeout=3600)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     return {"tag": s["tag"], "scene": scene, "case": p["case"], "overrides": s["overrides"], "note": s["note"], "status": info["status"],
             "message": info["message"], "dt": p["dt"], "dt_fraction": p["dt"] / stability.assess(p).dt_crit,
-            "steps_planned": p["steps"], "wall_s": info["wall_s"], "loop_s": info.get("liggghts_loop_s"),
+            "steps_planned": p["steps"], "wall_s": info["wall_s"], "loop_s": info.get("liggghts_loop_s"), "cpu_s": cpu,
             "load_avg_1min": float(load) if load else None, "tip_force_start": p["tip_force_start"],
             "settle": p["settle"], "run_dir": str(run_dir.relative_to(REPO))}
 
@@ -156,6 +164,8 @@ def analyse(rows: list[dict]) -> list[dict]:
             continue
         d = REPO / r["run_dir"]
         r.update(figures(d, r["tip_force_start"]))
+        # the pipeline's own figure (postproc.analysis: a stopped run's passing checks, else the last quarter)
+        r["tip_y_mean_last"] = analyze_run(d, write=True)["tip_y_mean_last"]
         r["steps_done"] = _steps_done(d)
         r["defl"] = r["defl_final"] if r["settle"] else r["defl_mean_last"]
     if ref and ref["status"] == "ok":
@@ -164,15 +174,20 @@ def analyse(rows: list[dict]) -> list[dict]:
             if r.get("defl") is not None:
                 r["err"] = abs(r["defl"] - d_ref) / d_ref
                 r["err_final"] = abs(r["defl_final"] - d_ref) / d_ref
+                r["err_tip_y"] = abs(r["tip_y_mean_last"] / ref["tip_y_mean_last"] - 1.0)
                 if r.get("loop_s") and ref.get("loop_s"):
                     r["speedup_loop"] = ref["loop_s"] / r["loop_s"]
                     r["speedup_wall"] = ref["wall_s"] / r["wall_s"]
-    for a, b in (("ref", "ref_dF"), ("preset_fast", "preset_fast_dF")):
-        if by.get(a, {}).get("defl") is not None and by.get(b, {}).get("defl") is not None:
+    # k_eff as the sweeps compute it (jamrod/run/sweeps.py): |dF| / |tip_y_mean_last(F + dF) - tip_y_mean_last(F)|
+    for a, b in (("ref", "ref_dF"), ("ref_long", "ref_long_dF"), ("preset_fast", "preset_fast_dF")):
+        if by.get(a, {}).get("tip_y_mean_last") is not None and by.get(b, {}).get("tip_y_mean_last") is not None:
             df = abs(float(np.linalg.norm(by[b]["overrides"]["tip_force"])) - _force(by[a]))
-            by[a]["k_eff"] = df / abs(by[b]["defl"] - by[a]["defl"])
-    if by.get("preset_fast", {}).get("k_eff") and by.get("ref", {}).get("k_eff"):
-        by["preset_fast"]["k_eff_err"] = abs(by["preset_fast"]["k_eff"] / by["ref"]["k_eff"] - 1.0)
+            by[a]["k_eff"] = df / abs(by[b]["tip_y_mean_last"] - by[a]["tip_y_mean_last"])
+    for a in ("preset_fast", "ref_long"):
+        if by.get(a, {}).get("k_eff") and by.get("ref", {}).get("k_eff"):
+            by[a]["k_eff_err"] = abs(by[a]["k_eff"] / by["ref"]["k_eff"] - 1.0)
+    if by.get("preset_fast", {}).get("k_eff") and by.get("ref_long", {}).get("k_eff"):
+        by["preset_fast"]["k_eff_err_from_rest"] = abs(by["preset_fast"]["k_eff"] / by["ref_long"]["k_eff"] - 1.0)
     return rows
 
 
@@ -192,16 +207,17 @@ def _steps_done(run_dir: Path) -> int | None:
 
 
 def table(rows: list[dict]) -> str:
-    head = ("| setting | dt / dt_crit | steps | loop (s) | speed-up (loop) | deflection (mm) | error | load |\n"
-            "| --- | --- | --- | --- | --- | --- | --- | --- |")
+    head = ("| setting | dt / dt_crit | steps | loop (s) | speed-up (loop) | deflection (mm) | error | tip_y_mean_last (mm) | error | load |\n"
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     lines = [head]
     for r in sorted(rows, key=lambda r: -(r.get("loop_s") or 0)):
         if r.get("defl") is None:
-            lines.append(f"| `{r['tag']}` | {r['dt_fraction']:.2f} | - | - | - | {r['status']}: {r['message'][:60]} | - | - |")
+            lines.append(f"| `{r['tag']}` | {r['dt_fraction']:.2f} | - | - | - | {r['status']}: {r['message'][:60]} | - | - | - | - |")
             continue
         lines.append(f"| `{r['tag']}` | {r['dt_fraction']:.2f} | {r['steps_done']} | {r['loop_s']:.2f} | "
                      f"{r.get('speedup_loop', float('nan')):.1f}x | {1e3 * r['defl']:.3f} | "
-                     f"{100 * r.get('err', float('nan')):.2f} % | {r['load_avg_1min']} |")
+                     f"{100 * r.get('err', float('nan')):.2f} % | {1e3 * r['tip_y_mean_last']:.3f} | "
+                     f"{100 * r.get('err_tip_y', float('nan')):.2f} % | {r['load_avg_1min']} |")
     return "\n".join(lines)
 
 

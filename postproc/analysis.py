@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -112,6 +113,28 @@ def last_quarter_mask(steps: np.ndarray) -> np.ndarray:
     return steps >= steps[0] + 0.75 * (steps[-1] - steps[0])
 
 
+_SETTLED = re.compile(re.escape(names.STATUS_PREFIX) + r" settled at step (\d+) time \S+ \(criteria .*?; (\d+) passing checks "
+                      r"every (\d+) steps.*action stop\)")
+
+
+def settled_window(log_path: Path) -> tuple[int, int] | None:
+    """First and last step of the passing checks of a run that fix settle/stop ended (action stop), else None.
+
+    Read from the fix's log line "jamrod-status: settled at step N ... W passing checks every E steps ...
+    action stop" (docs/runs.md, "Stopping when settled"): the checks at N - (W - 1) E .. N all found the
+    scene at rest, so those frames, not the run's last quarter, are its settled state.
+    """
+    if not Path(log_path).is_file():
+        return None
+    m = None
+    for m in _SETTLED.finditer(Path(log_path).read_text(errors="replace")):
+        pass
+    if m is None:
+        return None
+    step, window, every = (int(g) for g in m.groups())
+    return step - (window - 1) * every, step
+
+
 def _finite(x):
     """JSON-safe scalar: None for NaN/inf."""
     if x is None:
@@ -198,7 +221,7 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
         summary["n_particles"] = traj.n_atoms
     summary.update(n_frames=traj.n_frames, t_final=_finite(times[-1]), n_core=core.n_atoms, n_beads=beads.n_atoms)
     tip = core.tip()
-    summary.update(_tip_figures(tip, steps))
+    summary.update(_tip_figures(tip, steps, settled_window(run_dir / LOG_NAME)))
     energy = _core_energies(core, params, rest, summary)
     thermo = _thermo_figures(run_dir / LOG_NAME, summary)
     contact = _on_steps(thermo, names.fix_output(names.CONTACT_FIX), steps)
@@ -327,9 +350,16 @@ def _rest_lengths(core, params: dict) -> np.ndarray:
     return core.rest_lengths() if n_core >= 2 else np.zeros(0)
 
 
-def _tip_figures(tip: np.ndarray, steps: np.ndarray) -> dict:
-    """Tip position first, last, lowest and over the last quarter of the run (m)."""
+def _tip_figures(tip: np.ndarray, steps: np.ndarray, settled: tuple[int, int] | None = None) -> dict:
+    """Tip position first, last, lowest and over the last quarter of the run (m).
+
+    A run stopped by fix settle/stop (``settled``: its passing checks' first and last step) averages the
+    frames of its passing checks instead: its last quarter can still hold the approach to rest.
+    """
     last = last_quarter_mask(steps)
+    if settled is not None:
+        window = (steps >= settled[0]) & (steps <= settled[1])
+        last = window if window.any() else steps == steps[-1]
     return {
         "tip_initial": _vec(tip[0]),
         "tip_final": _vec(tip[-1]),

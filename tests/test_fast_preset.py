@@ -109,5 +109,28 @@ def test_fast_membrane_probe_matches_the_dynamic_run(tmp_path):
     runs = json.loads((REPO / "docs" / "fast_preset_results.json").read_text())["runs"]
     ref = next(r for r in runs if r["scene"] == "3d_membrane_smooth_jammed" and r["tag"] == "ref")
     assert abs(defl - ref["defl"]) <= TOL * ref["defl"], (defl, ref["defl"])
+    # the pipeline's figure (summary.json, what sweeps and k_eff read): the frames of the passing settle
+    # checks, against the dynamic run's mean over its last quarter
+    tip_y = json.loads((tmp_path / "fast" / "summary.json").read_text())["tip_y_mean_last"]
+    assert abs(tip_y - ref["tip_y_mean_last"]) <= TOL * abs(ref["tip_y_mean_last"]), (tip_y, ref["tip_y_mean_last"])
     y_static = _newton_tip_y(cases.load_case(FAST, {"sleeve": False, "vacuum_model": "none", "core_surface": "spheres"}))
     assert abs(defl + y_static) <= TOL * abs(y_static), (defl, y_static)
+
+
+def test_settled_window_reads_the_passing_checks(tmp_path):
+    """postproc.analysis.settled_window: the steps N - (W - 1) E .. N of fix settle/stop's line (docs/runs.md).
+
+    Reference: the arithmetic of the line's own numbers; a note-only or unsettled log gives None, so those
+    runs keep the last-quarter mean.
+    """
+    from postproc.analysis import settled_window
+
+    log = tmp_path / "log.liggghts"
+    log.write_text("jamrod-status: settled at step 37000 time 5.0875 (criteria tip speed 0.000344884 <= 0.0005 m/s; "
+                   "18 passing checks every 100 steps, from time 0.8 s; fix settle, action stop)\n")
+    assert settled_window(log) == (37000 - 17 * 100, 37000)
+    log.write_text("jamrod-status: settled at step 165800 time 4.145 (criteria ke 7.6e-11 <= 1e-10 J; 20 passing checks "
+                   "every 100 steps, from time 2 s; fix settle, action note)\n")
+    assert settled_window(log) is None
+    log.write_text("Loop time of 1.0 on 1 procs for 10 steps with 2 atoms\n")
+    assert settled_window(log) is None
