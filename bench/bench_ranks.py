@@ -15,7 +15,8 @@ ratio of the bests is the speed-up of the second rank (target >= 1.8).
 
 What the machine could give: two 1-rank runs started together (no MPI between them) take the
 time T_pair each; 2 T_1 / T_pair is the throughput two independent jobs got from the machine at
-that moment, an upper bound for the 2-rank speed-up then. The script warns when a best run had
+that moment, the yardstick for the 2-rank speed-up then (which can pass it a little: each rank's
+half of the atoms fits the caches better). The script warns when a best run had
 less than QUIET_SHARE CPU per wall second and rank, or this bound is below 1.8: the ratio then
 measures the machine's load, not the program.
 
@@ -26,7 +27,13 @@ waits, which depends on the load). 1-rank instructions / the busier rank's is th
 work's split allows: it shows replicated work (O(all atoms) per rank) and imbalance, not the
 latency of the synchronisations or the cache.
 
+On a machine other jobs keep busy, --autogroup-nice N (Linux, root; e.g. -20) runs the script in
+a session of its own whose scheduling weight is raised (`echo N > /proc/self/autogroup`; the
+kernel's autogroups share the cores between sessions, so a plain `nice` does not reach past the
+session): the runs then get the cores for their few minutes, at the other jobs' expense.
+
 Usage: .venv/bin/python bench/bench_ranks.py [--steps N] [--repeat R] [--isteps N] [--workdir DIR] [--no-pair]
+       [--autogroup-nice N]
 """
 from __future__ import annotations
 
@@ -154,6 +161,23 @@ def loop_instructions(workdir: Path, np_: int, steps: int) -> list[tuple[int, in
     return out
 
 
+SESSION_FLAG = "JAMROD_BENCH_RANKS_SESSION"
+
+
+def raise_weight(nice: int, argv: list[str]) -> None:
+    """Re-run this script under `setsid` (a session, hence an autogroup, of its own) and set that
+    autogroup's nice; returns in the re-run process, exits with the re-run's code in the first."""
+    if os.environ.get(SESSION_FLAG) != str(nice):
+        env = dict(os.environ, **{SESSION_FLAG: str(nice)})
+        sys.exit(subprocess.run(["setsid", "-w", sys.executable, __file__, *argv], env=env).returncode)
+    try:
+        Path("/proc/self/autogroup").write_text(f"{nice}\n")
+    except OSError as exc:
+        raise SystemExit(f"--autogroup-nice {nice}: cannot write /proc/self/autogroup ({exc}); "
+                         "needs Linux with autogroups, and root for a negative value") from exc
+    print(f"session autogroup: {Path('/proc/self/autogroup').read_text().strip()}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000, help="time steps per run (2000)")
@@ -161,7 +185,11 @@ def main(argv=None) -> int:
     ap.add_argument("--workdir", type=Path, default=None, help="folder for the deck and logs (a fresh temporary one)")
     ap.add_argument("--no-pair", action="store_true", help="skip the two simultaneous 1-rank runs")
     ap.add_argument("--isteps", type=int, default=100, help="steps counted by callgrind (100; 0 skips it)")
+    ap.add_argument("--autogroup-nice", type=int, default=None, metavar="N",
+                    help="run in a session of its own with autogroup nice N (-20 .. 19; root for N < 0)")
     args = ap.parse_args(argv)
+    if args.autogroup_nice is not None:
+        raise_weight(args.autogroup_nice, argv if argv is not None else sys.argv[1:])
     workdir = args.workdir or Path(tempfile.mkdtemp(prefix="bench_ranks_"))
     workdir.mkdir(parents=True, exist_ok=True)
     params = render(workdir)
@@ -191,7 +219,7 @@ def main(argv=None) -> int:
         ta, tb = run_pair(workdir, args.steps)
         bound = 2 * best[1]["loop_s"] / max(ta, tb)
         print(f"two 1-rank runs together: {ta:.3f} s and {tb:.3f} s -> the machine gave {bound:.2f} runs' worth "
-              f"of throughput (an upper bound for the speed-up at that moment)")
+              f"of throughput; the 2-rank run's speed-up is {ratio / bound:.2f} of it")
         if bound < TARGET:
             warn.append(f"two independent runs got only {bound:.2f}x throughput")
     if args.isteps > 0:
