@@ -160,6 +160,9 @@ def test_every_stop_status_is_read_from_its_prefix_and_only_from_it():
     from postproc import names
 
     prefixes = _plugin_status_prefixes()
+    # "settled" is a note of fix settle/stop, not a stop: a settled run finishes with status ok
+    assert "settled" in prefixes and "settled" not in runner.STATUSES
+    prefixes.pop("settled")
     # ok (a finished run) and interrupted (a signal from outside) are the two not read from a message
     assert set(prefixes) == set(runner.STOP_STATUSES) == set(runner.STATUSES) - {"ok", "interrupted"}
     assert all(prefix.startswith(names.STATUS_PREFIX + " ") for prefix in prefixes.values())
