@@ -9,6 +9,7 @@ Each prints its own ratios measured side by side in one run:
   bench_core_contact.py   cost of fix core/contact per bead-step against the rest of the step
   bench_restart.py        cost of restart files against the run
   bench_bag_packing.py    bag scene set-up at 1e4 and 1e5 beads: packer, data file, LIGGGHTS read_data
+  bench_bag.py            cost of fix membrane/bag per bag node-step against the rest of the step
   bench_lammps_peer.py    the same ~10,100-particle confined sleeve on jamrod and on LAMMPS (BPM core)
   bench_ranks.py          the same 10,155-bead bag scene on 1 and 2 MPI ranks (speed-up of the second rank)
 and finally the analysis of the default 3-D case against its LIGGGHTS run time.
@@ -62,6 +63,7 @@ def main(argv=None) -> int:
     run("bench_core_contact.py", *(["--steps", "2000", "--repeat", "2"] if args.quick else []))
     run("bench_restart.py", *(["--repeats", "2"] if args.quick else []))
     run("bench_bag_packing.py", *(["--sizes", "10000"] if args.quick else []))
+    run("bench_bag.py", *(["--steps", "400", "--repeat", "1"] if args.quick else ["--device"]))
     run("bench_lammps_peer.py", *(["--repeat", "1", "--isteps", "50"] if args.quick else []))
     run("bench_ranks.py", *(["--steps", "500", "--repeat", "1", "--isteps", "20"] if args.quick else []))
     analysis_vs_simulation(BENCH / "out" / "analysis")
