@@ -263,8 +263,9 @@ def _cap_figures(fr: _Frame, p: dict, row: dict) -> dict:
     cap_p = -f_bag(2)
     return {"pressure_Pa": pressure, "axial_force_cap_N": beads_force + core_force, "cap_beads_force_N": beads_force,
             "core_compression_force_N": core_force, "cap_pressure_force_N": cap_p, "skin_axial_force_N": skin,
-            "cap_statics_residual": (beads_force + core_force - skin) / cap_p - 1.0,
-            "cap_area_force_ratio": (beads_force + core_force) / (pressure * math.pi * radius ** 2)}
+            # ratios to the pressure's load: None in a bag that is not evacuated (v = 0)
+            "cap_statics_residual": (beads_force + core_force - skin) / cap_p - 1.0 if cap_p else None,
+            "cap_area_force_ratio": (beads_force + core_force) / (pressure * math.pi * radius ** 2) if pressure else None}
 
 
 def _stress_figures(fr: _Frame, p: dict, row: dict, contacts_path: Path, pressure: float) -> dict:
