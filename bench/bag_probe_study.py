@@ -39,6 +39,10 @@ POINTS = {
     "bag_v0": ("3d_bag_probe", {"vacuum_level": 0.0}),
     "tube_v1": ("3d_tube_probe", {"vacuum_level": 1.0, **FAST}),
     "tube_v0": ("3d_tube_probe", {"vacuum_level": 0.0}),
+    # the tube's jammed sleeve creeps 0.6 mm sideways within ~15 ms of the ramp, past the 0.3 mm push: load it
+    # after 30 ms of rest and over 2 mm
+    "tube_v1_settled": ("3d_tube_probe", {"vacuum_level": 1.0, "tip_force_start": 0.03, "load_max": 2.0e-3,
+                                          "load_rate": 5.0e-2}),
 }
 KEYS = ("initial_stiffness_N_per_m", "secant_stiffness_N_per_m", "yield_force_N", "peak_force_N",
         "peak_deflection_m", "residual_deflection_m", "hysteresis_J", "quasi_static", "ke_over_work_max",
