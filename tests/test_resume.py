@@ -27,6 +27,10 @@ from postproc.errors import UserError
 
 # core alone: 20000 steps of 2e-4 s (~2 s wall), a frame every 100 steps, a restart every 2000
 CORE = {"duration": 4.0, "dt": 2.0e-4, "dump_interval": 0.02, "restart_interval": 0.4, "thermo_count": 200}
+# the killed run: 80000 steps, so that the kill lands between step 7000 and the end on a fast machine too
+# (20000 steps of the bare core run in ~0.4 s)
+LONG = dict(CORE, duration=16.0)
+LONG_STEPS = 80000
 # a tiny 3-D sleeve: 5 nodes, 3 rings of 6 beads on the ground, 600 steps, a restart every 100
 SLEEVE = {"n_core": 5, "sleeve_rings": 3, "duration": 0.03, "dump_interval": 5.0e-4, "restart_interval": 5.0e-3,
           "thermo_count": 60}
@@ -87,13 +91,13 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path, launcher_or_
     Tolerance: none (the same operations in the same order, fix restart/verlet carrying
     Verlet's state); every dump frame once, in step order; summary equal.
     """
-    full = runner.run_case("core_only", CORE, run_dir=tmp_path / "full", quiet=True, plot=False)
+    full = runner.run_case("core_only", LONG, run_dir=tmp_path / "full", quiet=True, plot=False)
     assert full["status"] == "ok"
     cut = tmp_path / "cut"
-    _kill_when(_jamrod("run", "core_only", *_set(CORE), "-o", str(cut)), cut, step=7000)
+    _kill_when(_jamrod("run", "core_only", *_set(LONG), "-o", str(cut)), cut, step=7000)
     info = json.loads((cut / "run.json").read_text())
     assert info["status"] == "running" and info["pid"] > 0  # jamrod itself was killed: the folder says how far
-    assert 7000 <= resume.last_step_seen(cut, "log.liggghts") < 20000
+    assert 7000 <= resume.last_step_seen(cut, "log.liggghts") < LONG_STEPS
     restarts = resume.restart_files(cut)
     assert restarts
 
@@ -103,7 +107,7 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path, launcher_or_
     assert out["status"] == "ok" and len(out["resumed_from"]) == 1 and out["resumed_from"][0] in restarts
     assert len(resume.restart_files(cut)) == resume.KEEP_RESTARTS  # the older ones pruned
     steps = _frames(cut / "dump.atoms")
-    assert steps == sorted(set(steps)) == list(range(0, 20001, 100))  # every frame once
+    assert steps == sorted(set(steps)) == list(range(0, LONG_STEPS + 1, 100))  # every frame once
     assert _atom_lines(cut / "dump.atoms") == _atom_lines(tmp_path / "full" / "dump.atoms")
     a, b = log.thermo(tmp_path / "full" / "log.liggghts"), log.thermo(cut / "log.liggghts")
     assert list(a["Step"]) == list(b["Step"]) and np.array_equal(a.to_numpy(), b.to_numpy())
