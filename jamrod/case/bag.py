@@ -79,7 +79,7 @@ def _bead_radii(p, length: float, seed: int | None = None) -> np.ndarray:
     rng = np.random.default_rng(p["packing_seed"] if seed is None else seed)
     target = p["packing_solid_fraction"] * bag_packing.annulus_volume(length, p["sleeve_inner_radius"],
                                                                       p["sleeve_outer_radius"])
-    return bag_packing._draw_radii(rng, p["bead_radius"], p["bead_size_spread"], target)
+    return bag_packing.draw_radii(rng, p["bead_radius"], p["bead_size_spread"], target)
 
 
 def derive(p: dict, path) -> None:

@@ -55,7 +55,7 @@ def annulus_volume(length: float, inner_radius: float, outer_radius: float) -> f
     return math.pi * (outer_radius ** 2 - inner_radius ** 2) * length
 
 
-def _draw_radii(rng: np.random.Generator, rb: float, spread: float, target_volume: float) -> np.ndarray:
+def draw_radii(rng: np.random.Generator, rb: float, spread: float, target_volume: float) -> np.ndarray:
     """Radii drawn one after the other until their sphere volumes sum nearest to target_volume."""
     mean_r3 = rb ** 3 * (1.0 + spread ** 2)  # E[r^3] for r uniform in rb (1 +- s)
     n_guess = int(1.1 * target_volume / (4.0 / 3.0 * math.pi * mean_r3)) + 16
@@ -121,7 +121,7 @@ def pack_annulus(length: float, inner_radius: float, outer_radius: float, bead_r
         raise PackingError(f"annulus length x0..x1 = {x0:.4g}..{x1:.4g} m is shorter than the largest "
                            f"bead diameter {2 * r_max:.4g} m")
     rng = np.random.default_rng(seed)
-    r = _draw_radii(rng, rb, s, solid_fraction * annulus_volume(x1 - x0, ri, ro))
+    r = draw_radii(rng, rb, s, solid_fraction * annulus_volume(x1 - x0, ri, ro))
     n = len(r)
     # Uniform by volume in each bead's own admissible annulus: r_perp^2 uniform in [lo^2, hi^2].
     u = rng.random((n, 3))
