@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from . import names
+from .dump import read_frame
 from .errors import UserError
 from .packing_stats import pair_gaps
 
@@ -31,45 +32,11 @@ def case_params(params: dict) -> dict:
 
 
 def read_local_dump(path, step: int | None = None) -> tuple[int, list[str], np.ndarray]:
-    """(step, columns, entries (n, ncol)) of one frame of a ``dump local`` file: the last one of ``step``, or the
-    file's last. Frame headers are found by byte search; only the chosen frame's lines are parsed."""
-    import io
-
-    import pandas as pd
-
+    """(step, columns, entries (n, ncol)) of one frame of a ``dump local`` file (postproc.dump.read_frame)."""
     path = Path(path)
     if not path.is_file():
         raise UserError(f"{path}: no such file (a bag deck writes it: templates/blocks/output.j2)")
-    buf = path.read_bytes()
-    frames = []  # (step, columns, first byte of the entries, count)
-    pos = buf.find(b"ITEM: TIMESTEP")
-    while pos >= 0:
-        head = buf[pos:buf.find(b"ITEM: ENTRIES", pos) + 4096].split(b"\n")
-        try:
-            st, n = int(head[1].split()[0]), int(head[3].split()[0])
-            k = next(k for k, ln in enumerate(head) if ln.startswith(b"ITEM: ENTRIES"))
-        except (IndexError, ValueError, StopIteration):
-            line = buf.count(b"\n", 0, pos) + 1
-            raise UserError(f"{path}: line {line}: malformed frame header") from None
-        start = pos + sum(len(ln) + 1 for ln in head[:k + 1])
-        frames.append((st, head[k].decode().split()[2:], start, n))
-        pos = buf.find(b"ITEM: TIMESTEP", start)
-    if not frames:
-        raise UserError(f"{path}: no frames")
-    # the last frame of that step: a resumed run appends the steps after its restart file again
-    pick = frames[-1] if step is None else next((f for f in reversed(frames) if f[0] == step), None)
-    if pick is None:
-        raise UserError(f"{path}: no frame at step {step} (steps {frames[0][0]}..{frames[-1][0]})")
-    st, cols, start, n = pick
-    if n == 0:
-        return st, cols, np.zeros((0, len(cols)))
-    end = buf.find(b"ITEM:", start)
-    block = buf[start:end if end >= 0 else len(buf)]
-    data = pd.read_csv(io.BytesIO(block), sep=r"\s+", header=None, dtype=np.float64, engine="c").to_numpy()
-    if data.shape != (n, len(cols)):
-        raise UserError(f"{path}: the frame at step {st} has {data.shape[0]} x {data.shape[1]} entries, its header "
-                        f"says {n} x {len(cols)}")
-    return st, cols, data
+    return read_frame(path, step)
 
 
 def thermo_row(log_path, step: int) -> dict:

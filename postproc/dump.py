@@ -84,7 +84,7 @@ def _scan_frames(buf: bytes, path: Path) -> list[_Frame]:
                 bad(ln, f"expected an 'ITEM:' header line, found {line[:60]!r}")
             key = line[5:].strip()
             p, ln = p2, ln + 1
-            if key.startswith(b"ATOMS"):
+            if key.startswith(b"ATOMS") or key.startswith(b"ENTRIES"):  # a custom dump's atoms, a local dump's entries
                 fr.columns = [c.decode() for c in key.split()[1:]]
                 break
             try:
@@ -92,7 +92,7 @@ def _scan_frames(buf: bytes, path: Path) -> list[_Frame]:
                     val, p = next_line(p)
                     fr.step = int(val.split()[0])
                     ln += 1
-                elif key == b"NUMBER OF ATOMS":
+                elif key in (b"NUMBER OF ATOMS", b"NUMBER OF ENTRIES"):
                     val, p = next_line(p)
                     fr.n = int(val.split()[0])
                     ln += 1
@@ -127,6 +127,23 @@ def _scan_frames(buf: bytes, path: Path) -> list[_Frame]:
         frames.append(fr)
         pos, line_no = end, ln + n_lines
     return frames
+
+
+def read_frame(path, step: int | None = None) -> tuple[int, list[str], np.ndarray]:
+    """(step, columns, values (n, ncol)) of one frame of a custom or ``dump local`` file: the last frame of
+    ``step`` (a resumed run writes the steps after its restart file again), or the file's last frame.
+    Only that frame's lines are parsed. UserError naming the file for a missing step or a malformed frame."""
+    path = Path(path)
+    buf = _read_bytes(path)
+    frames = _scan_frames(buf, path)
+    if not frames:
+        raise UserError(f"{path}: no frames")
+    pick = frames[-1] if step is None else next((fr for fr in reversed(frames) if fr.step == step), None)
+    if pick is None:
+        raise UserError(f"{path}: no frame at step {step} (steps {frames[0].step}..{frames[-1].step})")
+    if pick.n == 0:
+        return pick.step, pick.columns, np.zeros((0, len(pick.columns)))
+    return pick.step, pick.columns, _parse_chunk(buf, [pick], len(pick.columns), path, r"\s+")
 
 
 def _locate_bad_line(buf: bytes, frames, ncol: int):
