@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import names
+from . import hertz, names
 from .dump import read_frame
 from .errors import UserError
 from .packing_stats import pair_gaps
@@ -102,11 +102,6 @@ def skin_profile(nodes0, nodes, core, skin_radius: float):
 
 
 # ---------------------------------------------------------------------------- bead-core contacts (Hertz)
-def effective_modulus(y1, nu1, y2, nu2) -> float:
-    """Y* = 1 / ((1 - nu_1^2) / Y_1 + (1 - nu_2^2) / Y_2) (Pa), as LIGGGHTS 3.8 forms it."""
-    return 1.0 / ((1.0 - nu1 ** 2) / y1 + (1.0 - nu2 ** 2) / y2)
-
-
 def core_contacts(x, v, r, m, core_x, core_v, core_mass, r_c, y_star, restitution) -> dict:
     """Bead-core contacts on the smooth core (docs/core_contact.md, a second implementation of fix
     core/contact's normal force): per contacting bead its index, overlap delta = r_c + r - d, unit normal n,
@@ -129,8 +124,7 @@ def core_contacts(x, v, r, m, core_x, core_v, core_mass, r_c, y_star, restitutio
     sq = np.sqrt(r_e * delta)
     elastic = 4.0 / 3.0 * y_star * sq * delta
     meff = 1.0 / (1.0 / m[on] + (1.0 - s) ** 2 / core_mass[k] + s ** 2 / core_mass[k + 1])
-    le = math.log(restitution)
-    beta = le / math.sqrt(le * le + math.pi ** 2)
+    beta = hertz.restitution_beta(restitution)
     gn = -2.0 * math.sqrt(5.0 / 6.0) * beta * np.sqrt(2.0 * y_star * sq * meff)
     return {"bead": on, "delta": delta, "normal": n, "arm": ri - 0.5 * delta, "force": elastic - gn * vn,
             "elastic": elastic}
@@ -266,7 +260,7 @@ def _stress_figures(fr: _Frame, p: dict, row: dict, contacts_path: Path, pressur
             boundary[key] += float(np.sum(np.einsum("ij,ij->i", cp[m], sign * fn[m, None] * nrm[m])))
     bt, ct = fr.bead_t - 1, fr.core_t - 1
     young, poisson = p["material_youngs_modulus"], p["material_poisson_ratio"]
-    y_star = effective_modulus(young[bt], poisson[bt], young[ct], poisson[ct])
+    y_star = hertz.effective_modulus(young[bt], poisson[bt], young[ct], poisson[ct])
     r_c, r_n = float(p["core_radius"]), float(p["skin_node_radius"])
     cc = core_contacts(fr.beads, fr.v[fr.bead_i], fr.rb, float(p["bead_density"]) * 4.0 / 3.0 * math.pi * fr.rb ** 3,
                        fr.core, fr.v[fr.core_i], np.full(len(fr.core_i), float(p["core_node_mass"])), r_c, y_star,

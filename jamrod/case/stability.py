@@ -38,6 +38,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+from postproc import hertz
 from postproc.errors import UserError
 
 
@@ -159,8 +160,7 @@ def restitution_damping_ratio(e: float) -> float:
     """
     if e >= 1.0:
         return 0.0
-    beta = math.log(e) / math.sqrt(math.log(e) ** 2 + math.pi ** 2)
-    return math.sqrt(5.0 / 6.0) * abs(beta)
+    return math.sqrt(5.0 / 6.0) * abs(hertz.restitution_beta(e))
 
 
 def hertz_stiffness(force: float, y1: float, nu1: float, y2: float, nu2: float, radius: float) -> tuple:
@@ -172,8 +172,8 @@ def hertz_stiffness(force: float, y1: float, nu1: float, y2: float, nu2: float, 
     ``radius``: the effective radius R (sphere pair r1 r2 / (r1 + r2), a sphere on a plane r,
     a sphere on the core's smooth surface sqrt(R' r), docs/core_contact.md).
     """
-    ystar = 1.0 / ((1.0 - nu1 ** 2) / y1 + (1.0 - nu2 ** 2) / y2)
-    gstar = 1.0 / (2.0 * (2.0 - nu1) * (1.0 + nu1) / y1 + 2.0 * (2.0 - nu2) * (1.0 + nu2) / y2)
+    ystar = hertz.effective_modulus(y1, nu1, y2, nu2)
+    gstar = hertz.effective_shear_modulus(y1, nu1, y2, nu2)
     delta = (3.0 * force / (4.0 * ystar * math.sqrt(radius))) ** (2.0 / 3.0)
     root = math.sqrt(radius * delta)
     return 2.0 * ystar * root, 8.0 * gstar * root, delta
