@@ -163,12 +163,7 @@ def write_random_sleeve(p, out_dir: Path | str) -> dict:
     x0, x1 = p["sleeve_gap"], p["core_length"] - p["sleeve_gap"]
     centres, radii = _pack(p, x0, x1)
     core = core_positions(p["n_core"], p["core_length"])
-    dx = p["core_length"] / (p["n_core"] - 1)
-    d_core = 2.0 * p["core_radius"]
-    atoms = data_file.concatenate(
-        data_file.make_atoms(names.CORE_TYPE, d_core, data_file.sphere_density(
-            p["core_density"] * math.pi * p["core_radius"] ** 2 * dx, d_core), core),
-        data_file.make_atoms(names.BEAD_TYPE, 2.0 * radii, p["bead_density"], centres))
+    atoms = data_file.bag_scene_atoms(core, p["core_radius"], p["core_density"], centres, radii, p["bead_density"])
     data_file.write_data(Path(out_dir) / names.SLEEVE_DATA_FILE, atoms, n_types=3)
     volume = math.pi * (p["sleeve_outer_radius"] ** 2 - p["sleeve_inner_radius"] ** 2) * (x1 - x0)
     return {"n_beads": int(len(radii)), "solid_fraction_packed": float(np.sum(4.0 / 3.0 * math.pi * radii ** 3) / volume)}

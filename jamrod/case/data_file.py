@@ -105,7 +105,7 @@ def write_data(path: Path | str, atoms: Atoms, n_types: int = 4, margin: float |
 
 
 def bag_scene_atoms(core_positions, core_radius: float, core_density: float, bead_positions, bead_radii,
-                    bead_density: float, mesh, skin_density: float, skin_thickness: float) -> Atoms:
+                    bead_density: float, mesh=None, skin_density: float = 0.0, skin_thickness: float = 0.0) -> Atoms:
     """The bag scene's atoms in ID order: core nodes 1..n_core, beads, then the skin's nodes.
 
     core_positions (n_core, 3) m, evenly spaced: type CORE_TYPE, diameter 2 core_radius, the
@@ -113,7 +113,8 @@ def bag_scene_atoms(core_positions, core_radius: float, core_density: float, bea
     decks' m_i = rho A dx). bead_positions (n, 3), bead_radii (n,) m: type BEAD_TYPE, density
     bead_density (kg/m^3). mesh (bag_mesh.BagMesh): type MEMBRANE_TYPE, diameter 2 node_radius,
     mass skin_density (kg/m^3) x skin_thickness (m) x the node's lumped area. The skin's node
-    i has ID n_core + n_beads + 1 + i, the tag to give bag_mesh.write_mesh as first_tag.
+    i has ID n_core + n_beads + 1 + i, the tag to give bag_mesh.write_mesh as first_tag. Without a mesh:
+    the core nodes and the beads only.
     """
     core = np.asarray(core_positions, dtype=float).reshape(-1, 3)
     if len(core) < 2:
@@ -129,6 +130,8 @@ def bag_scene_atoms(core_positions, core_radius: float, core_density: float, bea
     beads = np.asarray(bead_positions, dtype=float).reshape(-1, 3)
     if len(beads):
         blocks.append(make_atoms(names.BEAD_TYPE, 2.0 * np.asarray(bead_radii, dtype=float), bead_density, beads))
+    if mesh is None:  # a sleeve without a bag (sleeve_packing = "random")
+        return concatenate(*blocks)
     d_node = 2.0 * mesh.node_radius
     blocks.append(make_atoms(names.MEMBRANE_TYPE, d_node,
                              sphere_density(skin_density * skin_thickness * mesh.lumped_areas(), d_node),
