@@ -112,8 +112,8 @@ bool parse_int(const std::string &s, int &v) {
 
 FixMembraneBag::FixMembraneBag(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), zones(NULL), youngs(-1.0), thick(-1.0), poisson(-1.0), pressure(0.0), lam(0.0),
-      mu(0.0), core_group(-1), core_bit(0), cap_mode(CAP_NONE), ncap(0), nskin_tri(0), tag_checksum(0.0),
-      cap_body(-1), any_core_body(false), ref_set(false), ref_xmin(0.0), ref_xmax(0.0), ref_len(0.0), cur_len(0.0),
+      mu(0.0), core_group(-1), core_bit(0), cap_mode(CAP_NONE), cap_body(-1), any_core_body(false),
+      ncap(0), nskin_tri(0), tag_checksum(0.0), ref_set(false), ref_xmin(0.0), ref_xmax(0.0), ref_len(0.0), cur_len(0.0),
       cap_mass(0.0), cap_started(false), built_step(-1), energy_local(0.0), stats_sampled(false), out_axial(0.0),
       out_press(0.0), out_disc(0.0), out_energy(0.0),
       out_strain(0.0), out_summed(0), work_committed(0.0), work_local(0.0), power_local(0.0), pend_local(0.0), power_restart(0.0),
@@ -648,8 +648,50 @@ void FixMembraneBag::set_reference(const std::vector<double> &pos) {
   ref_set = true;
 }
 
+// The elastic energy of a constant-strain triangle as a quadratic form in the Gram entries
+// g = (e1.e1, e1.e2, e2.e2) of its current edges e1 = x2 - x1, e2 = x3 - x1. The Green strain
+// E = (A^T G A - I) / 2, A = Dm^-1 and G = [[g0, g1], [g1, g2]], is affine in g and zero at the
+// reference g_ref = (Dm^T Dm entries), so E = sum_a (g_a - g_ref_a) M_a with M_0 = r0 r0^T / 2,
+// M_1 = (r0 r1^T + r1 r0^T) / 2, M_2 = r1 r1^T / 2 (r0, r1 the rows of A), and the plane-stress
+// St Venant-Kirchhoff energy A0 t (lambda (tr E)^2 / 2 + mu E:E) is W = d^T K d / 2, d = g - g_ref,
+// K_ab = A0 t (lambda tr M_a tr M_b + 2 mu M_a : M_b): the same W and forces as F S Dm^-T, with
+// neither F nor S formed in the step.
+void FixMembraneBag::set_gram_forms() {
+  for (size_t e = 0; e < tris.size(); ++e) {
+    Tri &tr = tris[e];
+    tr.carried = 0;
+    for (int m = 0; m < 3; ++m)
+      if (cap_of_tag[tr.tag[m]] >= 0) tr.carried |= 1 << m;
+    const double *A = tr.dinv;
+    const double r0[2] = {A[0], A[1]}, r1[2] = {A[2], A[3]};
+    double M[3][2][2];
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) {
+        M[0][i][j] = 0.5 * r0[i] * r0[j];
+        M[1][i][j] = 0.5 * (r0[i] * r1[j] + r1[i] * r0[j]);
+        M[2][i][j] = 0.5 * r1[i] * r1[j];
+      }
+    // Dm = A^-1 (upper triangular, set_reference): its columns are the reference edges in the plane
+    const double det = A[0] * A[3] - A[1] * A[2];
+    const double dm[4] = {A[3] / det, -A[1] / det, -A[2] / det, A[0] / det};
+    tr.gram0[0] = dm[0] * dm[0] + dm[2] * dm[2];
+    tr.gram0[1] = dm[0] * dm[1] + dm[2] * dm[3];
+    tr.gram0[2] = dm[1] * dm[1] + dm[3] * dm[3];
+    const double vol0 = tr.area0 * thick;
+    double tr_m[3];
+    for (int a = 0; a < 3; ++a) tr_m[a] = M[a][0][0] + M[a][1][1];
+    int k = 0;
+    for (int a = 0; a < 3; ++a)
+      for (int b = a; b < 3; ++b) {
+        double mm = 0.0;
+        for (int i = 0; i < 2; ++i)
+          for (int j = 0; j < 2; ++j) mm += M[a][i][j] * M[b][i][j];
+        tr.hess[k++] = vol0 * (lam * tr_m[a] * tr_m[b] + 2.0 * mu * mm);
+      }
+  }
+}
+
 void FixMembraneBag::init() {
-  char msg[1024];
   if (!atom->tag_enable || atom->map_style == 0)
     error->all(FLERR, "Fix membrane/bag: atoms need IDs and a map (atom_modify map array)");
   if (domain->xperiodic || domain->yperiodic || domain->zperiodic)
@@ -659,6 +701,7 @@ void FixMembraneBag::init() {
   std::vector<double> pos;
   gather_reference(pos);
   if (!ref_set) set_reference(pos);
+  set_gram_forms();
   cur_len = 0.0;
   for (size_t e = 0; e < tris.size(); ++e)
     for (int m = 0; m < 3; ++m) {
@@ -985,10 +1028,9 @@ void FixMembraneBag::post_integrate() {
   place_cap();
 }
 
-double FixMembraneBag::tri_level(const Tri &tr, const double *c, const double *n, double area) const {
-  if (!zones->dynamic()) {
-    return tr.septum ? zones->level(tr.zone[0]) - zones->level(tr.zone[1]) : zones->level(tr.zone[0]);
-  }
+// The level on a triangle under `tag dynamic`: its zone from the centroid c (a septum's: the difference
+// between the points just off its plane along the unit normal n, the chambers' two sides).
+double FixMembraneBag::tri_level_moving(const Tri &tr, const double *c, const double *n, double area) const {
   if (!tr.septum) return zones->level(tri_zone(c));
   const double off = SEPTUM_OFFSET * std::sqrt(2.0 * area);
   double po[3], pi[3];
@@ -1012,6 +1054,7 @@ void FixMembraneBag::post_force(int) {
   // unused), [6..8] pressure, [9..11] the skin's elastic force; contact = total - pressure - elastic
   std::vector<double> mine(12 * nb, 0.0), all(12 * nb, 0.0);
 
+  const bool moving_zones = zones->dynamic();
   for (size_t j = 0; j < local_tri.size(); ++j) {
     const Tri &tr = tris[local_tri[j]];
     const int *idx = &local_idx[3 * j];
@@ -1020,47 +1063,54 @@ void FixMembraneBag::post_force(int) {
     sub3(x2, x1, e1);
     sub3(x3, x1, e2);
     cross3(e1, e2, cr);
-    const double twice_area = std::sqrt(dot3(cr, cr));
-    double fe[3][3] = {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
-    double W = 0.0;
+    // W = d^T K d / 2 in the Gram entries (set_gram_forms): g1 = dW/de1 = 2 w0 e1 + w1 e2,
+    // g2 = dW/de2 = w1 e1 + 2 w2 e2; node 2 feels -g1, node 3 -g2, node 1 g1 + g2
+    double g1[3] = {0.0, 0.0, 0.0}, g2[3] = {0.0, 0.0, 0.0};
     if (tr.elastic) {
-      const double *D = tr.dinv;
-      Strain st;
-      strain_of(D, e1, e2, lam, mu, st);
-      const double vol0 = tr.area0 * thick;
-      W = vol0 * (0.5 * lam * st.trE * st.trE + mu * (st.E00 * st.E00 + st.E11 * st.E11 + 2.0 * st.E01 * st.E01));
-      // P = F S (3x2), H = vol0 P Dm^-T: dW/de1 = H col 0, dW/de2 = H col 1
+      const double *K = tr.hess;
+      const double d0 = dot3(e1, e1) - tr.gram0[0], d1 = dot3(e1, e2) - tr.gram0[1],
+                   d2 = dot3(e2, e2) - tr.gram0[2];
+      const double w0 = K[0] * d0 + K[1] * d1 + K[2] * d2;
+      const double w1 = K[1] * d0 + K[3] * d1 + K[4] * d2;
+      const double w2 = K[2] * d0 + K[4] * d1 + K[5] * d2;
+      if (idx[0] < nlocal) energy += 0.5 * (w0 * d0 + w1 * d1 + w2 * d2);
       for (int m = 0; m < 3; ++m) {
-        const double P0 = st.F0[m] * st.S00 + st.F1[m] * st.S01, P1 = st.F0[m] * st.S01 + st.F1[m] * st.S11;
-        const double h0 = vol0 * (P0 * D[0] + P1 * D[1]);
-        const double h1 = vol0 * (P0 * D[2] + P1 * D[3]);
-        fe[1][m] = -h0;
-        fe[2][m] = -h1;
-        fe[0][m] = h0 + h1;
+        g1[m] = 2.0 * w0 * e1[m] + w1 * e2[m];
+        g2[m] = w1 * e1[m] + 2.0 * w2 * e2[m];
       }
     }
     // follower pressure: f = coef A n = coef cr / 2, a third on each node
-    double c[3], nrm[3];
-    for (int m = 0; m < 3; ++m) {
-      c[m] = (x1[m] + x2[m] + x3[m]) / 3.0;
-      nrm[m] = twice_area > 0.0 ? cr[m] / twice_area : 0.0;
+    double v;
+    if (moving_zones) {
+      const double twice_area = std::sqrt(dot3(cr, cr));
+      double c[3], nrm[3];
+      for (int m = 0; m < 3; ++m) {
+        c[m] = (x1[m] + x2[m] + x3[m]) / 3.0;
+        nrm[m] = twice_area > 0.0 ? cr[m] / twice_area : 0.0;
+      }
+      v = tri_level_moving(tr, c, nrm, 0.5 * twice_area);
+    } else {  // static tagging: the zone's level (a septum's: the difference across it)
+      v = tr.septum ? zones->level(tr.zone[0]) - zones->level(tr.zone[1]) : zones->level(tr.zone[0]);
     }
-    const double v = tri_level(tr, c, nrm, 0.5 * twice_area);
     const double coef = (tr.septum ? pressure * v : -pressure * v) / 6.0;  // (1/3)(1/2)
-    double fp[3];
-    for (int m = 0; m < 3; ++m) fp[m] = coef * cr[m];
+    const double fp[3] = {coef * cr[0], coef * cr[1], coef * cr[2]};
+    const double fe[3][3] = {{g1[0] + g2[0], g1[1] + g2[1], g1[2] + g2[2]}, {-g1[0], -g1[1], -g1[2]},
+                             {-g2[0], -g2[1], -g2[2]}};
     for (int k = 0; k < 3; ++k) {
       const int i = idx[k];
       if (i >= nlocal) continue;
-      for (int m = 0; m < 3; ++m) {
-        f[i][m] += fe[k][m] + fp[m];
-        fpress[3 * i + m] += fp[m];
+      double *fi = f[i], *pi = &fpress[3 * i];
+      fi[0] += fe[k][0] + fp[0];
+      fi[1] += fe[k][1] + fp[1];
+      fi[2] += fe[k][2] + fp[2];
+      pi[0] += fp[0];
+      pi[1] += fp[1];
+      pi[2] += fp[2];
+      if (tr.carried & (1 << k)) {
+        double *elastic_sum = &mine[12 * carried_body[cap_of_tag[tr.tag[k]]] + 9];
+        for (int m = 0; m < 3; ++m) elastic_sum[m] += fe[k][m];
       }
-      const int c = cap_of_tag[tr.tag[k]];
-      if (c >= 0)
-        for (int m = 0; m < 3; ++m) mine[12 * carried_body[c] + 9 + m] += fe[k][m];
     }
-    if (idx[0] < nlocal) energy += W;
   }
 
   for (size_t j = 0; j < local_base.size(); ++j)

@@ -130,6 +130,9 @@ class FixMembraneBag : public Fix {
     double dinv[4];  // Dm^-1, row major
     double area0;    // m^2
     int zone[2];     // static zone (skin: [0]; septum: out, in)
+    int carried;     // bit m set: node m is carried by a rigid body (cap or disc)
+    double gram0[3];  // reference Gram entries of the edges e1 = x2 - x1, e2 = x3 - x1: e1.e1, e1.e2, e2.e2
+    double hess[6];   // energy Hessian in those entries: K00 K01 K02 K11 K12 K22 (set_gram_forms)
   };
 
   // A rigid body of carried nodes: the tip cap (role cap, key -1) or a disc (role disc K, key K).
@@ -205,8 +208,9 @@ class FixMembraneBag : public Fix {
   void place_cap();
   double power_at_step() const;
   void sample_stresses();
+  void set_gram_forms();
   int tri_zone(const double *c) const;
-  double tri_level(const Tri &tr, const double *c, const double *n, double area) const;
+  double tri_level_moving(const Tri &tr, const double *c, const double *n, double area) const;
 };
 
 }  // namespace LAMMPS_NS
