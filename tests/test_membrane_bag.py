@@ -202,6 +202,42 @@ def test_forces_are_minus_the_energy_gradient(tmp_path, run_deck):
     assert np.abs(forces.sum(axis=0)).max() < 1e-12 * scale  # internal forces balance
 
 
+def svk_energy(x0, x, tri, youngs, thickness, poisson):
+    """Plane-stress St Venant-Kirchhoff energy of constant-strain triangles, from the deformation
+    gradient in each reference triangle's own plane: F = [e1 e2] Dm^-1 (3 x 2), E = (F^T F - I)/2,
+    W = A0 t (lambda (tr E)^2 / 2 + mu E:E), lambda = E nu/(1 - nu^2), mu = E/(2 (1 + nu))."""
+    lam, mu = youngs * poisson / (1 - poisson ** 2), youngs / (2 * (1 + poisson))
+    total = 0.0
+    for a, b, c in tri:
+        E1, E2 = x0[b] - x0[a], x0[c] - x0[a]
+        n = np.cross(E1, E2)
+        u = E1 / np.linalg.norm(E1)
+        w = np.cross(n / np.linalg.norm(n), u)
+        Dm = np.array([[E1 @ u, E2 @ u], [E1 @ w, E2 @ w]])
+        F = np.column_stack([x[b] - x[a], x[c] - x[a]]) @ np.linalg.inv(Dm)
+        E = 0.5 * (F.T @ F - np.eye(2))
+        total += 0.5 * np.linalg.norm(n) * thickness * (0.5 * lam * np.trace(E) ** 2 + mu * np.sum(E * E))
+    return total
+
+
+def test_energy_is_the_textbook_svk_energy(tmp_path, run_deck):
+    """A tetrahedron deformed arbitrarily (~20 %) and stretched homogeneously by 1.3 / 0.9 / 1.1:
+    the energy the fix reports against the plane-stress SVK energy summed in numpy from each
+    triangle's deformation gradient (svk_energy, a second implementation: F and E formed, not the
+    fix's Gram form); tolerance 1e-12 (17 printed digits, round-off of Dm^-1 ~1e-15)."""
+    bag = bk.tetrahedron(0.01)
+    info = bk.write_bag(tmp_path, bag, RHO, T0, D_NODE)
+    info["first_tag"] = bag.first_tag
+    rng = np.random.default_rng(11)
+    shapes = [bag.x + 0.002 * rng.standard_normal(bag.x.shape), bag.x @ np.diag([1.3, 0.9, 1.1]).T]
+    run = run_deck(fd_deck(tmp_path, info, [bag.x, *shapes]))
+    for k, shape in enumerate(shapes, start=1):
+        reported = bk.thermo_table(run.log, k)[0][1]
+        expected = svk_energy(bag.x, shape, bag.tri, Y, T0, NU)
+        assert expected > 0.0
+        assert reported == pytest.approx(expected, rel=1e-12)
+
+
 def rotation(axis, angle):
     a = np.asarray(axis, float) / np.linalg.norm(axis)
     K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
