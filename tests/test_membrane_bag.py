@@ -1,7 +1,8 @@
 """fix membrane/bag: a sealed elastic bag of constant-strain triangles (src/fix_membrane_bag.h).
 
 References, independent of the fix's code: Laplace's law for a thin cylinder under internal
-pressure (hoop N = p R, axial N = p R/2 from the equilibrium of a cut); central differences of
+pressure (hoop N = p R, axial N = p R/2 from the equilibrium of a cut); the plane-stress SVK
+energy formed in numpy from each triangle's deformation gradient; central differences of
 the energy the fix reports; the energy of a rigidly rotated configuration; the energy balance
 of an undamped inflation (pressure work = elastic + kinetic energy); the same run on 1 and 2
 ranks; the static transfer of a tip cap's load to the core (EA of the chain, force and moment
