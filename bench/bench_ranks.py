@@ -136,9 +136,7 @@ def loop_instructions(workdir: Path, np_: int, steps: int) -> list[tuple[int, in
     cmd = engine.liggghts_command("in.deck", np=np_, variables=variables(steps), log=None)
     at = cmd.index(str(engine.find_launcher()))  # valgrind runs each rank, under mpirun at 2 ranks
     cmd = cmd[:at] + cg + cmd[at:]
-    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_ALLOW_RUN_AS_ROOT="1",
-               OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    env.setdefault("OMPI_MCA_pml", "ob1")
+    env = engine.launch_environment(np_)
     proc = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True)
     files = sorted(workdir.glob("cg.out.*"))
     if proc.returncode or len(files) != np_:

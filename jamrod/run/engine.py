@@ -50,6 +50,26 @@ def _is_openmpi(mpirun: str) -> bool:
     return "Open MPI" in out or "OpenRTE" in out
 
 
+def launch_environment(np: int = 1) -> dict:
+    """The environment of a LIGGGHTS process: Open MPI settings that cut its start-up and share cores.
+
+    Settings of your own (already in the environment) win. Other MPI libraries ignore them.
+    """
+    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_ALLOW_RUN_AS_ROOT="1",
+               OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    # Open MPI's ob1 point-to-point layer (shared memory / TCP) instead of probing UCX/OFI first
+    # (docs/tradeoff.md, "Start-up").
+    env.setdefault("OMPI_MCA_pml", "ob1")
+    if np == 1:
+        # One rank started without mpirun: a singleton that does not fork a runtime daemon (orted)
+        # for spawning processes LIGGGHTS never spawns; MPI_Init 0.39 -> 0.14 s on a loaded 2-core machine.
+        env.setdefault("OMPI_MCA_ess_singleton_isolated", "1")
+    # A rank waiting at a synchronisation yields its core: on a machine shared with other jobs a
+    # spinning rank otherwise holds the core its partner needs (docs/runs.md, "Two ranks").
+    env.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
+    return env
+
+
 def run_liggghts(deck: Path | str, cwd: Path | str, np: int = 1, variables: dict | None = None,
                  log: str = "log.liggghts", timeout: float | None = None,
                  stdout=None) -> subprocess.CompletedProcess:
@@ -59,14 +79,7 @@ def run_liggghts(deck: Path | str, cwd: Path | str, np: int = 1, variables: dict
     non-zero return code; the message is the last 'ERROR' line of the log or stdout.
     """
     cmd = liggghts_command(deck, np=np, variables=variables, log=log, screen=stdout is not None)
-    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_ALLOW_RUN_AS_ROOT="1",
-               OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    # Open MPI's ob1 point-to-point layer (shared memory / TCP) instead of probing UCX/OFI first:
-    # start-up 0.35 -> 0.20 s per run on one node (docs/tradeoff.md); an OMPI_MCA_pml of your own wins.
-    env.setdefault("OMPI_MCA_pml", "ob1")
-    # A rank waiting at a synchronisation yields its core: on a machine shared with other jobs a
-    # spinning rank otherwise holds the core its partner needs (docs/runs.md, "Two ranks").
-    env.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
+    env = launch_environment(np)
     if stdout is not None:
         return subprocess.run(cmd, cwd=cwd, env=env, stdout=stdout, stderr=subprocess.STDOUT,
                               text=True, timeout=timeout)
@@ -81,10 +94,7 @@ def start_liggghts(deck: Path | str, cwd: Path | str, output: Path | str, np: in
     it) and gets SIGTERM when the calling process dies (Linux), so no run outlives its jamrod.
     """
     cmd = liggghts_command(deck, np=np, variables=variables, log=log, screen=False)
-    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_ALLOW_RUN_AS_ROOT="1",
-               OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    env.setdefault("OMPI_MCA_pml", "ob1")
-    env.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
+    env = launch_environment(np)
     with open(output, "w") as out:
         return subprocess.Popen(cmd, cwd=cwd, env=env, stdout=out, stderr=subprocess.STDOUT, text=True,
                                 preexec_fn=_die_with_parent)
