@@ -214,3 +214,14 @@ def test_each_stop_status_is_reached_by_a_fix_through_the_launcher(run_deck):
         run = run_deck(deck, expect_ok=False)
         assert run.returncode != 0, status
         assert runner._classify(run.returncode, run.error, {}, {}) == status, run.error
+
+
+def test_launch_environment_keeps_your_own_mpi_settings(monkeypatch):
+    """The engine's Open MPI defaults fill only what the caller left unset: the isolated singleton
+    for one rank only (under mpirun there is no singleton), and a user's OMPI_MCA_pml wins."""
+    monkeypatch.delenv("OMPI_MCA_ess_singleton_isolated", raising=False)
+    monkeypatch.setenv("OMPI_MCA_pml", "ucx")
+    one, two = engine.launch_environment(1), engine.launch_environment(2)
+    assert one["OMPI_MCA_ess_singleton_isolated"] == "1"
+    assert "OMPI_MCA_ess_singleton_isolated" not in two
+    assert one["OMPI_MCA_pml"] == two["OMPI_MCA_pml"] == "ucx"
