@@ -18,6 +18,8 @@ Definitions (the ones experiments on jamming beams report; docs/loading.md):
   stiffness falls below ``YIELD_FRACTION`` x k0; the yield force is F there (None: it did
   not yield);
 - residual deflection: the deflection at the end of the run (after the hold at zero load);
+  None for a run that ends at the first loading's peak (case key ``load_end = "peak"``), which
+  has no unloading, so no residual and no loop either;
 - hysteresis of a cycle: the net work of the load over it, the integral of F d(deflection)
   from the start of its loading to the end of its unloading (the loop's area when it
   closes); ``hysteresis_J`` is that of the last cycle;
@@ -41,11 +43,13 @@ PHASES = ("load", "unload", "reload")
 
 @dataclass(frozen=True)
 class Protocol:
-    """Timing of a loading protocol (s): start t0, phase length T, number of cycles."""
+    """Timing of a loading protocol (s): start t0, phase length T, number of cycles; ``to_peak``: the run
+    ends at the first loading's peak (load_end = "peak")."""
 
     start: float
     phase_time: float
     cycles: int
+    to_peak: bool = False
 
     @classmethod
     def from_params(cls, params: dict) -> "Protocol | None":
@@ -53,12 +57,12 @@ class Protocol:
         load = params.get("load") or {}
         if not load.get("protocol"):
             return None
-        return cls(float(load["start"]), float(load["phase_time"]), int(load["cycles"]))
+        return cls(float(load["start"]), float(load["phase_time"]), int(load["cycles"]), load.get("end") == "peak")
 
     @property
     def end(self) -> float:
-        """End of the last unloading (s)."""
-        return self.start + 2 * self.cycles * self.phase_time
+        """End of the last unloading (s); of the first loading when the run ends at its peak."""
+        return self.start + (1 if self.to_peak else 2 * self.cycles) * self.phase_time
 
     def phase_index(self, time: np.ndarray) -> np.ndarray:
         """Phase number of every time: -1 before the start, 0, 1, ... during, the last phase's number after."""
@@ -167,7 +171,7 @@ def analyse(time, deflection, force, kinetic, protocol: Protocol, initial_range:
     secant = secant_stiffness(d1, f1, at)
     y_defl, y_force = yield_point(d1, f1, k0, d0)
     loops = []
-    for c in range(protocol.cycles):  # each cycle closed at both ends: its loading's start to its unloading's end
+    for c in range(0 if protocol.to_peak else protocol.cycles):  # each cycle closed at both ends: its loading's start to its unloading's end
         t0 = protocol.start + 2 * c * protocol.phase_time
         m = (time >= t0) & (time <= t0 + 2 * protocol.phase_time)
         loops.append(work(deflection[m], force[m]) if m.sum() >= 2 else None)
@@ -184,6 +188,6 @@ def analyse(time, deflection, force, kinetic, protocol: Protocol, initial_range:
     return Response(
         initial_stiffness_N_per_m=fin(k0), initial_range_m=fin(d0), secant_stiffness_N_per_m=fin(secant), secant_at_m=fin(at),
         yield_force_N=fin(y_force), yield_deflection_m=fin(y_defl), peak_deflection_m=fin(peak),
-        peak_force_N=fin(np.nanmax(f1)), residual_deflection_m=fin(deflection[-1]),
+        peak_force_N=fin(np.nanmax(f1)), residual_deflection_m=None if protocol.to_peak else fin(deflection[-1]),
         hysteresis_J=fin(loops[-1]) if loops else None, hysteresis_per_cycle_J=[fin(x) for x in loops],
         quasi_static=bool(ratio is not None and ratio < ke_bound), ke_over_work_max=fin(ratio))

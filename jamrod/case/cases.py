@@ -125,6 +125,9 @@ SCHEMA: dict[str, Key] = {
                       "the reversals); triangle: constant rate", choices=("cosine", "triangle")),
     "load_direction": Key("vec3", "-", "direction of the load and of the measured deflection (normalised)"),
     "load_hold": Key("float", "s", "rest at zero load after the last unloading", min=0),
+    "load_end": Key("str", "-", "release: the run goes through every cycle and the hold; peak: it ends at the first "
+                    "loading's peak (k0, k_sec and yield only; needs load_cycles = 1, load_hold = 0)",
+                    choices=("release", "peak")),
     "load_initial_range": Key("float", "m", "deflection up to which the initial stiffness is fitted (from a tenth of "
                               "it); 0 = 2 % of the core's free length", min=0),
     "load_secant_at": Key("float", "m", "deflection of the secant stiffness; 0 = half the first loading's peak", min=0),
@@ -171,7 +174,8 @@ SCHEMA: dict[str, Key] = {
     # run
     "dt": Key("float", "s", "time step", min=0, min_open=True),
     "duration": Key("float", "s", "simulated time T; with a loading protocol (load_max > 0) it is set to "
-                    "tip_force_start + 2 load_cycles load_max / load_rate + load_hold", min=0, min_open=True),
+                    "tip_force_start + 2 load_cycles load_max / load_rate + load_hold (load_end = 'peak': "
+                    "tip_force_start + load_max / load_rate)", min=0, min_open=True),
     "dump_interval": Key("float", "s", "simulated time between dump frames", min=0, min_open=True),
     "thermo_count": Key("int", "-", "number of thermo lines over the run (progress and energies)", min=1, max=100000),
     "restart_interval": Key("float", "s", "simulated time between LIGGGHTS restart files restart.<step> (`jamrod run "
@@ -369,7 +373,8 @@ DERIVED: dict[str, Key] = {
     "load_unit_direction": Key("list", "-", "load_direction normalised"),
     "load_phase_time": Key("float?", "s", "duration of one load or unload phase, load_max / load_rate"),
     "load_pusher_k": Key("float?", "N/m", "the pusher's spring (displacement control)"),
-    "load_end_time": Key("float?", "s", "end of the last unloading, tip_force_start + 2 cycles x phase time"),
+    "load_end_time": Key("float?", "s", "end of the last unloading, tip_force_start + 2 cycles x phase time (load_end "
+                         "= 'peak': of the first loading, tip_force_start + phase time)"),
     "load_initial_range_m": Key("float?", "m", "the initial stiffness's deflection range d0 (load_initial_range, or "
                                 "2 % of the free length)"),
 }
@@ -528,7 +533,8 @@ def _derive(values: dict, path: Path) -> dict:
     if p["load_max"] > 0:  # the protocol sets the run's length: the cycles, then the hold at zero load
         if "duration" in p["overrides"]:
             raise UserError(f"--set duration: with a loading protocol (load_max > 0) the run lasts tip_force_start + "
-                            f"2 load_cycles load_max / load_rate + load_hold; change those instead")
+                            f"2 load_cycles load_max / load_rate + load_hold (load_end = 'peak': tip_force_start + "
+                            f"load_max / load_rate); change those instead")
         p["duration"] = _protocol_end(p) + p["load_hold"]
     steps = round(p["duration"] / p["dt"])
     if steps < 1:
@@ -621,8 +627,10 @@ def _derive_materials(p: dict, path: Path) -> dict:
 
 
 def _protocol_end(p: dict) -> float:
-    """End of the last unloading (s): tip_force_start + 2 load_cycles load_max / load_rate."""
-    return p["tip_force_start"] + 2 * p["load_cycles"] * p["load_max"] / p["load_rate"]
+    """End of the last unloading (s): tip_force_start + 2 load_cycles load_max / load_rate; with load_end =
+    "peak", the end of the first loading, tip_force_start + load_max / load_rate."""
+    phases = 1 if p["load_end"] == "peak" else 2 * p["load_cycles"]
+    return p["tip_force_start"] + phases * p["load_max"] / p["load_rate"]
 
 
 def _derive_loading(p: dict, path: Path) -> dict:
@@ -647,6 +655,9 @@ def _derive_loading(p: dict, path: Path) -> dict:
     if p["vacuum_model"] != "none" and p["tip_force_start"] < p["vacuum_ramp_time"]:
         raise UserError(f"{path}: key 'tip_force_start' = {p['tip_force_start']:g} s: the load starts before the vacuum "
                         f"is pulled (vacuum_ramp_time = {p['vacuum_ramp_time']:g} s)")
+    if p["load_end"] == "peak" and (p["load_cycles"] != 1 or p["load_hold"] != 0.0):
+        raise UserError(f"{path}: key 'load_end' = 'peak' ends the run at the first loading's peak: set "
+                        f"load_cycles = 1 and load_hold = 0.0 (got {p['load_cycles']}, {p['load_hold']:g})")
     if not p["bend"]:
         raise UserError(f"{path}: key 'load_max' > 0 needs bend = true: a pure chain has no static response to load")
     if any(c != 0.0 for c in p["tip_force"]):
@@ -759,6 +770,7 @@ def resolved_params_json(p: dict) -> dict:
         "load": {"protocol": p["load_protocol"], "mode": p["load_mode"], "max": p["load_max"], "rate": p["load_rate"],
                  "cycles": p["load_cycles"], "shape": p["load_shape"], "direction": p["load_unit_direction"], "start": p["tip_force_start"],
                  "phase_time": p["load_phase_time"], "end_time": p["load_end_time"], "hold": p["load_hold"],
+                 "end": p["load_end"],
                  "pusher_k": p["load_pusher_k"], "secant_at": p["load_secant_at"],
                  "initial_range": p["load_initial_range_m"], "ke_bound": p["load_ke_bound"]},
         "parameters": {k: p[k] for k in sorted(p) if k not in ("source",)},
