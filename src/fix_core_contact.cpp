@@ -92,6 +92,10 @@ const double SAFETY = 0.5;
 // Drift of the core polyline (fraction of the contact reach R_C + r_max) before its segments are binned again.
 const double GRID_MARGIN = 0.25;
 
+// for (int m = 0; m < 3; ++m), unrolled: GCC -O2 leaves such loops rolled, and the contact loop
+// has a dozen of them (unrolled: ~15 % fewer instructions per contact, the same operations).
+#define EACH_COMPONENT(m) _Pragma("GCC unroll 3") for (int m = 0; m < 3; ++m)
+
 inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 inline void cross3(const double *a, const double *b, double *c) {
   c[0] = a[1] * b[2] - a[2] * b[1];
@@ -109,7 +113,7 @@ inline bool turn_with_normal(double *v, const double *a, const double *b) {
   cross3(a, b, k);
   cross3(k, v, kv);
   const double kdot = dot3(k, v) / (1.0 + c);
-  for (int m = 0; m < 3; ++m) v[m] = c * v[m] + kv[m] + k[m] * kdot;
+  EACH_COMPONENT(m) v[m] = c * v[m] + kv[m] + k[m] * kdot;
   return true;
 }
 }  // namespace
@@ -505,13 +509,11 @@ void FixCoreContact::setup(int vflag) {
   setting_up = false;
 }
 
-// Positions, velocities and spins of every core node on every rank (owners contribute, one sum).
-// Each rank finds its own nodes through the atom map (O(n); it holds the owned copy of an ID),
-// else by a scan of its owned atoms.
+// Positions, velocities and spins of every core node on every rank (owners contribute, one sum;
+// on one rank every node is its own: copied). Each rank finds its own nodes through the atom
+// map (O(n); it holds the owned copy of an ID), else by a scan of its owned atoms.
 void FixCoreContact::gather_core() {
   const int n = (int)chain.size();
-  gather_mine.assign(10 * n, 0.0);
-  gather_all.resize(10 * n);
   double **x = atom->x, **v = atom->v, **omega = atom->omega;
   const int *mask = atom->mask;
   core_local.assign(n, -1);
@@ -527,6 +529,24 @@ void FixCoreContact::gather_core() {
       if (k < n && chain[k] == atom->tag[i]) core_local[k] = i;  // else counted as missing below
     }
   }
+  grid_current = false;
+  if (comm->nprocs == 1) {
+    for (int k = 0; k < n; ++k) {
+      const int i = core_local[k];
+      if (i < 0) {
+        core_lost(k, 0.0);
+        continue;
+      }
+      for (int m = 0; m < 3; ++m) {
+        core_x[3 * k + m] = x[i][m];
+        core_v[3 * k + m] = v[i][m];
+        core_w[3 * k + m] = omega[i][m];
+      }
+    }
+    return;
+  }
+  gather_mine.assign(10 * n, 0.0);
+  gather_all.resize(10 * n);
   for (int k = 0; k < n; ++k) {
     const int i = core_local[k];
     if (i < 0) continue;
@@ -539,16 +559,18 @@ void FixCoreContact::gather_core() {
   }
   MPI_Allreduce(&gather_mine[0], &gather_all[0], 10 * n, MPI_DOUBLE, MPI_SUM, world);
   for (int k = 0; k < n; ++k)
-    if (gather_all[9 * n + k] != 1.0) {
-      char msg[256];
-      snprintf(msg, sizeof(msg), "%s: core atom ID %d is %s", STYLE, chain[k],
-               gather_all[9 * n + k] == 0.0 ? "lost (the core's axis is broken)" : "owned twice");
-      error->all(FLERR, msg);
-    }
+    if (gather_all[9 * n + k] != 1.0) core_lost(k, gather_all[9 * n + k]);
   std::copy(gather_all.begin(), gather_all.begin() + 3 * n, core_x.begin());
   std::copy(gather_all.begin() + 3 * n, gather_all.begin() + 6 * n, core_v.begin());
   std::copy(gather_all.begin() + 6 * n, gather_all.begin() + 9 * n, core_w.begin());
-  grid_current = false;
+}
+
+// A core node no rank owns (owners 0) or several do: the axis is broken.
+void FixCoreContact::core_lost(int k, double owners) {
+  char msg[256];
+  snprintf(msg, sizeof(msg), "%s: core atom ID %d is %s", STYLE, chain[k],
+           owners == 0.0 ? "lost (the core's axis is broken)" : "owned twice");
+  error->all(FLERR, msg);
 }
 
 // The own grid at this step's core_x, for the beads the membrane's result does not serve.
@@ -564,6 +586,12 @@ void FixCoreContact::update_grid() {
   grid_current = true;
 }
 
+// GCC's basic-block (SLP) vectoriser packs pairs of the x, y, z components here and pays for it
+// in shuffles and spills: measured (callgrind, the membrane probe), the contact loop takes a
+// third more instructions with it than without. Same operations either way (no reassociation).
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("no-tree-slp-vectorize")))
+#endif
 void FixCoreContact::post_force(int) {
   gather_core();
   const int n = (int)chain.size();
@@ -582,6 +610,9 @@ void FixCoreContact::post_force(int) {
   const FixVacuumMembrane::NearestOfStep *shared = membrane ? membrane->nearest_of_step() : NULL;
   if (shared && !shared->valid_for(update->ntimestep, neighbor->ncalls, nlocal, atom->x)) shared = NULL;
   const int shared_bit = shared ? membrane->groupbit : 0;
+  const int *sh_k = shared ? shared->k.data() : NULL;
+  const double *sh_t = shared ? shared->t.data() : NULL, *sh_d2 = shared ? shared->d2.data() : NULL;
+  const double *sh_d = shared ? shared->d.data() : NULL, *sh_dx = shared ? shared->dx.data() : NULL;
   // the step's invariants in locals (the force stores could alias members)
   const double rc = radius_c;
   const double *cx = core_x.data(), *cvel = core_v.data(), *cspin = core_w.data(), *cinvm = core_inv_mass.data();
@@ -603,16 +634,16 @@ void FixCoreContact::post_force(int) {
     double d2, d;  // d2 -1: farther than R_C + r from every segment
     double nrm[3];
     if (mask[i] & shared_bit) {  // the membrane's d and x - q: the same operations on the same numbers
-      k = shared->k[i];
-      s = shared->t[i];
-      d2 = shared->d2[i] < reach * reach ? shared->d2[i] : -1.0;
+      k = sh_k[i];
+      s = sh_t[i];
+      d2 = sh_d2[i] < reach * reach ? sh_d2[i] : -1.0;
       if (d2 <= 0.0) {
         for (int m = 0; m < NHIST; ++m) h[m] = 0.0;  // out of contact: the spring is released
         continue;
       }
-      d = shared->d[i];
+      d = sh_d[i];
       const double inv_d = 1.0 / d;
-      for (int m = 0; m < 3; ++m) nrm[m] = shared->dx[3 * i + m] * inv_d;
+      EACH_COMPONENT(m) nrm[m] = sh_dx[3 * i + m] * inv_d;
     } else {
       if (!grid_current) update_grid();
       d2 = grid.nearest_within(xi, reach, k, s);
@@ -623,22 +654,22 @@ void FixCoreContact::post_force(int) {
       d = std::sqrt(d2);
       const double *xa = cx + 3 * k, *xb = xa + 3;
       const double inv_d = 1.0 / d;
-      for (int m = 0; m < 3; ++m) nrm[m] = (xi[m] - (xa[m] + s * (xb[m] - xa[m]))) * inv_d;
+      EACH_COMPONENT(m) nrm[m] = (xi[m] - (xa[m] + s * (xb[m] - xa[m]))) * inv_d;
     }
     const double delta = reach - d;
     const double wa = 1.0 - s, wb = s;
     const double cb = r - 0.5 * delta, cc = rc - 0.5 * delta;  // lever arms of bead and core
     double vq[3], wq[3], wbn[3], wqn[3], vrel[3];
-    for (int m = 0; m < 3; ++m) {
+    EACH_COMPONENT(m) {
       vq[m] = wa * cvel[3 * k + m] + wb * cvel[3 * k + 3 + m];
       wq[m] = wa * cspin[3 * k + m] + wb * cspin[3 * k + 3 + m];
     }
     cross3(oi, nrm, wbn);
     cross3(wq, nrm, wqn);
-    for (int m = 0; m < 3; ++m) vrel[m] = vi[m] - vq[m] - cb * wbn[m] - cc * wqn[m];
+    EACH_COMPONENT(m) vrel[m] = vi[m] - vq[m] - cb * wbn[m] - cc * wqn[m];
     const double vn = dot3(vrel, nrm);
     double vt[3];
-    for (int m = 0; m < 3; ++m) vt[m] = vrel[m] - vn * nrm[m];
+    EACH_COMPONENT(m) vt[m] = vrel[m] - vn * nrm[m];
 
     const int ti = type[i], tj = ctype[s < 0.5 ? k : k + 1];
     const int pk = ti * w + tj;
@@ -670,15 +701,15 @@ void FixCoreContact::post_force(int) {
       double xi[3] = {h[0], h[1], h[2]};
       if (h[6] == 0.0 || !turn_with_normal(xi, &h[3], nrm)) xi[0] = xi[1] = xi[2] = 0.0;
       const double xin = dot3(xi, nrm);  // round-off only: keep xi in the tangent plane
-      for (int m = 0; m < 3; ++m) xi[m] -= xin * nrm[m];
+      EACH_COMPONENT(m) xi[m] -= xin * nrm[m];
       const double u_old = 0.5 * kt * dot3(xi, xi);
       if (update_history)
-        for (int m = 0; m < 3; ++m) xi[m] += vt[m] * dt;
-      for (int m = 0; m < 3; ++m) Ft[m] = -kt * xi[m] - gt * vt[m];
+        EACH_COMPONENT(m) xi[m] += vt[m] * dt;
+      EACH_COMPONENT(m) Ft[m] = -kt * xi[m] - gt * vt[m];
       const double ftmag = std::sqrt(dot3(Ft, Ft));
       if (ftmag > cap) {
         const double scale = ftmag > 0.0 ? cap / ftmag : 0.0;
-        for (int m = 0; m < 3; ++m) {
+        EACH_COMPONENT(m) {
           Ft[m] *= scale;
           xi[m] = kt > 0.0 ? -(Ft[m] + gt * vt[m]) / kt : 0.0;  // the spring that, with the dashpot, gives the cap
         }
@@ -686,18 +717,18 @@ void FixCoreContact::post_force(int) {
       ut = 0.5 * kt * dot3(xi, xi);
       dut = ut - u_old;
       if (update_history) {
-        for (int m = 0; m < 3; ++m) {
+        EACH_COMPONENT(m) {
           h[m] = xi[m];
           h[3 + m] = nrm[m];
         }
         h[6] = 1.0;
       }
     } else {
-      for (int m = 0; m < 3; ++m) Ft[m] = -gt * vt[m];
+      EACH_COMPONENT(m) Ft[m] = -gt * vt[m];
       const double ftmag = std::sqrt(dot3(Ft, Ft));
       if (ftmag > cap) {
         const double scale = ftmag > 0.0 ? cap / ftmag : 0.0;
-        for (int m = 0; m < 3; ++m) Ft[m] *= scale;
+        EACH_COMPONENT(m) Ft[m] *= scale;
       }
     }
 
@@ -705,7 +736,7 @@ void FixCoreContact::post_force(int) {
     double nxft[3];
     cross3(nrm, Ft, nxft);
     double *ra = rx + 6 * k, *rb = rx + 6 * (k + 1);
-    for (int m = 0; m < 3; ++m) {
+    EACH_COMPONENT(m) {
       const double F = Fn * nrm[m] + Ft[m];
       fi[m] += F;
       tqi[m] -= cb * nxft[m];
@@ -721,7 +752,8 @@ void FixCoreContact::post_force(int) {
     max_ratio = std::max(max_ratio, delta / r);
   }
 
-  MPI_Allreduce(&react[0], &react_total[0], 6 * n, MPI_DOUBLE, MPI_SUM, world);
+  if (comm->nprocs == 1) react_total.swap(react);  // this rank's sums are the totals (react: zeroed next step)
+  else MPI_Allreduce(&react[0], &react_total[0], 6 * n, MPI_DOUBLE, MPI_SUM, world);
   for (int k = 0; k < n; ++k) {  // this step's owners (gather_core)
     const int i = core_local[k];
     if (i < 0) continue;

@@ -117,6 +117,7 @@ class FixCoreContact : public Fix {
   void check_pair_exclusion();
   void find_membrane();
   void gather_core();
+  void core_lost(int k, double owners);
   void update_grid();
 };
 

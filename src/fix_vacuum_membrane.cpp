@@ -94,6 +94,29 @@ const double GRID_GUARD = 1e-9;
 // bead-steps query the grid.)
 const double CERT_SKIN = 0.02;
 
+// x - q, q = a + t (b - a): a bead's offset from its nearest point on segment a-b (the
+// components written out: a loop over them is not unrolled at -O2).
+inline void offset_from_segment(const double *x, const double *a, const double *b, double t, double *dv) {
+  dv[0] = x[0] - (a[0] + t * (b[0] - a[0]));
+  dv[1] = x[1] - (a[1] + t * (b[1] - a[1]));
+  dv[2] = x[2] - (a[2] + t * (b[2] - a[2]));
+}
+
+// Radial force F along unit n: -F n on the bead (fi), F n on the segment's nodes by the lever
+// rule, (1 - t) on a (fab[0..2]) and t on b (fab[3..5]).
+inline void push_apart(double F, const double *n, double t, double *fi, double *fab) {
+  const double wa = 1.0 - t, f0 = F * n[0], f1 = F * n[1], f2 = F * n[2];
+  fi[0] -= f0;
+  fi[1] -= f1;
+  fi[2] -= f2;
+  fab[0] += wa * f0;
+  fab[1] += wa * f1;
+  fab[2] += wa * f2;
+  fab[3] += t * f0;
+  fab[4] += t * f1;
+  fab[5] += t * f2;
+}
+
 // Pressure weight w(s) and its integral g(s) (see the file comment).
 inline double pressure_weight(double s, double H, double W, double &g) {
   if (s >= -H) {
@@ -113,7 +136,8 @@ inline double pressure_weight(double s, double H, double W, double &g) {
 FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), core_group(-1), core_bit(0), radius_m(-1.0), p_max(-1.0), kwall(-1.0), cwall(0.0),
       band(0.0), fade(0.0), band_given(false), fade_given(false), zones(lmp, STYLE), zones_assigned(false),
-      zone(NULL), septum_lo(NULL), septum_hi(NULL), chambers_assigned(false), grid_built(false), grid_within(0.0),
+      zone(NULL), septum_lo(NULL), septum_hi(NULL), chambers_assigned(false), located_builds(-1), located_nlocal(0),
+      grid_built(false), grid_current(false), grid_within(0.0),
       nearest_requested(false), nearest_published(false), cert(NULL), cert_nmax(0), cert_skin(0.0), epoch(0.0),
       have_prev(false), work(0.0), outputs_summed(0) {
   char msg[512];
@@ -315,8 +339,9 @@ void FixVacuumMembrane::check_geometry() {
 }
 
 void FixVacuumMembrane::setup(int vflag) {
-  grid_built = false;  // atoms may have been moved between runs
-  epoch_x.clear();     // and every certificate is void
+  grid_built = false;   // atoms may have been moved between runs
+  epoch_x.clear();      // and every certificate is void
+  located_builds = -1;  // and the core's nodes found again
   if (!zones_assigned) {
     zones.assign(zone, groupbit);
     zones_assigned = true;
@@ -333,6 +358,10 @@ void FixVacuumMembrane::setup(int vflag) {
 // map (O(n); it holds the owned copy of an ID when ghosts share it), else a scan of the owned atoms.
 // Atoms of the group that are not in the chain are not part of the axis.
 void FixVacuumMembrane::locate_core() {
+  // Local indices change only where atoms are exchanged or sorted: at a neighbour-list build.
+  if (located_builds == neighbor->ncalls && located_nlocal == atom->nlocal) return;
+  located_builds = neighbor->ncalls;
+  located_nlocal = atom->nlocal;
   const int n = (int)chain.size();
   core_local.assign(n, -1);
   const int *mask = atom->mask;
@@ -350,13 +379,52 @@ void FixVacuumMembrane::locate_core() {
   }
 }
 
-// Positions and velocities of every core node on every rank (owners contribute, one sum).
+// Positions and velocities of every core node on every rank (owners contribute, one sum; on
+// one rank every node is its own: copied), this step's segments for the certificates' distances
+// (the grid's bounds wait for the step's first grid query: update_grid) and the epoch.
 void FixVacuumMembrane::gather_core() {
+  locate_core();
+  if (comm->nprocs == 1) copy_core();
+  else reduce_core();
+  if (grid_built) core_grid.move_nodes(&core_x[0]);
+  grid_current = false;
+  update_epoch();
+}
+
+// One rank: every core node is owned here (else it is lost).
+void FixVacuumMembrane::copy_core() {
+  const int n = (int)chain.size();
+  double **x = atom->x, **v = atom->v;
+  for (int k = 0; k < n; ++k) {
+    const int i = core_local[k];
+    if (i < 0) {
+      core_lost(k, 0.0);
+      continue;
+    }
+    const double *xi = x[i], *vi = v[i];
+    double *xk = &core_x[3 * k], *vk = &core_v[3 * k];
+    xk[0] = xi[0];
+    xk[1] = xi[1];
+    xk[2] = xi[2];
+    vk[0] = vi[0];
+    vk[1] = vi[1];
+    vk[2] = vi[2];
+  }
+}
+
+void FixVacuumMembrane::core_lost(int k, double owners) {
+  char msg[256];
+  snprintf(msg, sizeof(msg), JAMROD_STATUS_FAILED "%s: core atom ID %d is %s", STYLE, chain[k],
+           owners == 0.0 ? "lost (the membrane's axis is broken)" : "owned twice");
+  error->all(FLERR, msg);
+}
+
+// Several ranks: each node's owner contributes its position, velocity and a count of 1; one sum.
+void FixVacuumMembrane::reduce_core() {
   const int n = (int)chain.size();
   std::vector<double> &mine = gather_mine, &all = gather_all;  // reused every step
   mine.assign(7 * n, 0.0);
   all.resize(7 * n);
-  locate_core();
   for (int k = 0; k < n; ++k) {
     const int i = core_local[k];
     if (i < 0) continue;
@@ -368,23 +436,24 @@ void FixVacuumMembrane::gather_core() {
   }
   MPI_Allreduce(&mine[0], &all[0], 7 * n, MPI_DOUBLE, MPI_SUM, world);
   for (int k = 0; k < n; ++k)
-    if (all[6 * n + k] != 1.0) {
-      char msg[256];
-      snprintf(msg, sizeof(msg), JAMROD_STATUS_FAILED "%s: core atom ID %d is %s", STYLE, chain[k],
-               all[6 * n + k] == 0.0 ? "lost (the membrane's axis is broken)" : "owned twice");
-      error->all(FLERR, msg);
-    }
+    if (all[6 * n + k] != 1.0) core_lost(k, all[6 * n + k]);
   std::copy(all.begin(), all.begin() + 3 * n, core_x.begin());
   std::copy(all.begin() + 3 * n, all.begin() + 6 * n, core_v.begin());
+}
+
+// The grid at this step's core_x, before the step's first grid query: refreshed, and binned
+// again once the polyline has drifted by more than the margin; grid_within is the reach exact
+// for this drift (segment_grid.h, refresh()).
+void FixVacuumMembrane::update_grid() {
   const double margin = GRID_MARGIN * radius_m, guard = GRID_GUARD * radius_m;
   double drift = grid_built ? core_grid.refresh(&core_x[0]) : 0.0;
   if (!grid_built || drift > margin - guard) {
-    core_grid.build(&core_x[0], n, radius_m + margin);
+    core_grid.build(&core_x[0], (int)chain.size(), radius_m + margin);
     grid_built = true;
     drift = 0.0;
   }
   grid_within = radius_m + margin - drift - guard;  // >= radius_m; exact: within + drift < reach
-  update_epoch();
+  grid_current = true;
 }
 
 // A new epoch (every certificate void) once a core node is delta/4 from the epoch's snapshot.
@@ -401,30 +470,16 @@ void FixVacuumMembrane::update_epoch() {
   epoch += 1.0;
 }
 
-// Nearest segment of bead i through its certificate when it holds (file comment), else through
-// the grid (certify()).
-inline double FixVacuumMembrane::nearest_certified(int i, int &kbest, double &tbest) {
-  double *c = cert[i];
-  const double *p = atom->x[i];
-  if (c[CERT_EPOCH] == epoch && c[CERT_TAG] == (double)atom->tag[i]) {
+// Nearest segment of bead i (at p, ID tag) through its certificate when it holds (file
+// comment), else through the grid (certify()). epoch_now and skin2 = (delta/2)^2 are the step's
+// (arguments, so that the bead loop keeps them in registers). The certificate's segments are in
+// ascending order: their first strict minimum is the scan's (ties to the lower index).
+inline double FixVacuumMembrane::nearest_certified(int i, const double *p, int tag, double epoch_now, double skin2,
+                                                   int &kbest, double &tbest) {
+  const double *c = cert[i];
+  if (c[CERT_EPOCH] == epoch_now && c[CERT_TAG] == (double)tag) {
     const double dx = p[0] - c[CERT_P], dy = p[1] - c[CERT_P + 1], dz = p[2] - c[CERT_P + 2];
-    if (dx * dx + dy * dy + dz * dz <= 0.25 * cert_skin * cert_skin) {
-      const int nc = (int)c[CERT_N];
-      double d2best = 0.0;
-      kbest = -1;
-      tbest = 0.0;
-      for (int j = 0; j < nc; ++j) {
-        const int k = (int)c[CERT_K + j];
-        double t;
-        const double d2 = core_grid.distance2(p, k, t);
-        if (kbest < 0 || d2 < d2best || (d2 == d2best && k < kbest)) {  // ties to the lower index
-          d2best = d2;
-          kbest = k;
-          tbest = t;
-        }
-      }
-      return d2best;
-    }
+    if (dx * dx + dy * dy + dz * dz <= skin2) return core_grid.nearest_of(p, c + CERT_K, (int)c[CERT_N], kbest, tbest);
   }
   return certify(i, kbest, tbest);
 }
@@ -440,6 +495,8 @@ double FixVacuumMembrane::certify(int i, int &kbest, double &tbest) {
   int ks[CERT_CAP];
   const int nc = radius <= grid_within ? core_grid.collect_within(p, radius, ks, CERT_CAP) : -1;
   if (nc > 0) {
+    for (int j = 1; j < nc; ++j)  // ascending (nearest_of()'s tie rule); at most CERT_CAP, insertion
+      for (int l = j; l > 0 && ks[l - 1] > ks[l]; --l) std::swap(ks[l - 1], ks[l]);
     c[CERT_EPOCH] = epoch;
     c[CERT_TAG] = atom->tag[i];
     for (int m = 0; m < 3; ++m) c[CERT_P + m] = p[m];
@@ -472,7 +529,8 @@ void FixVacuumMembrane::arc_lengths() {
 // Nearest point of the polyline to x: segment index, parameter t, squared distance.
 // Through the grid of segments (segment_grid.h, exact within grid_within >= R_m); a bead
 // farther than that from the axis (outside the membrane) falls back to the full scan.
-double FixVacuumMembrane::nearest_on_core(const double *x, int &kbest, double &tbest) const {
+double FixVacuumMembrane::nearest_on_core(const double *x, int &kbest, double &tbest) {
+  if (!grid_current) update_grid();
   const double d2 = core_grid.nearest_within(x, grid_within, kbest, tbest);
   if (d2 >= 0.0) return d2;
   return jamrod::nearest_on_polyline(&core_x[0], (int)chain.size(), x, kbest, tbest);
@@ -522,8 +580,7 @@ void FixVacuumMembrane::post_force(int) {
 // (The step's invariants are held in locals: the force stores could alias members.)
 FixVacuumMembrane::BeadTally FixVacuumMembrane::press_beads() {
   std::fill(core_f.begin(), core_f.end(), 0.0);
-  BeadTally tally = {0.0, 0.0, 0.0, -1e300, 0.0, 0.0, 0.0, 0.0};
-  const int *mask = atom->mask;
+  const int *mask = atom->mask, *tag = atom->tag;
   const int nlocal = atom->nlocal;
   const bool publish = nearest_requested;
   if (publish) {
@@ -549,24 +606,28 @@ FixVacuumMembrane::BeadTally FixVacuumMembrane::press_beads() {
   double *cf = &core_f[0];
   double *geom = cf + 3 * chain.size();  // per-zone sum of A g(s), reduced with the reactions
   const double R_m = radius_m, H = band, W = fade, pmax = p_max, kw = kwall, cw = cwall;
+  const double epoch_now = epoch, skin2 = 0.25 * cert_skin * cert_skin;
   const bool has_septa = !septa.empty();
   const int groupbit_ = groupbit;
+  // the tally in locals too (registers: the force stores could alias a struct in memory)
+  double confining = 0.0, touching = 0.0, wall_energy = 0.0, max_pen = -1e300, outer = 0.0, level_sum = 0.0,
+         septum = 0.0, beads = 0.0;
 
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit_)) continue;
     // Geometry: nearest point of the core polyline.
+    const double *xi = x[i];
     int kbest;
     double tbest;
-    const double d2best = nearest_certified(i, kbest, tbest);
+    const double d2best = nearest_certified(i, xi, tag[i], epoch_now, skin2, kbest, tbest);
     if (publish) {
       pub_k[i] = kbest;
       pub_t[i] = tbest;
       pub_d2[i] = d2best;
     }
-    const double *a = cx + 3 * kbest, *b = a + 3, *xi = x[i];
-    double *fi = f[i];
+    const double *a = cx + 3 * kbest;
     double dvec[3];
-    for (int m = 0; m < 3; ++m) dvec[m] = xi[m] - (a[m] + tbest * (b[m] - a[m]));
+    offset_from_segment(xi, a, a + 3, tbest, dvec);
     const double d = std::sqrt(d2best);
     const double r = radius[i];
     const double s = d + r - R_m;
@@ -582,50 +643,55 @@ FixVacuumMembrane::BeadTally FixVacuumMembrane::press_beads() {
     double g;
     const double w = pressure_weight(s, H, W, g);
     geom[z] += area * g;
-    tally.level_sum += level[z];
-    tally.beads += 1.0;
-    tally.max_penetration = std::max(tally.max_penetration, s / r);
-    tally.outer_radius = std::max(tally.outer_radius, d + r);
-    if (has_septa) tally.septum_force += septum_force(i, kbest, tbest, dvec);
+    level_sum += level[z];
+    beads += 1.0;
+    max_pen = std::max(max_pen, s / r);
+    outer = std::max(outer, d + r);
+    if (has_septa) septum += septum_force(i, kbest, tbest, dvec);
     if (d <= 0.0) continue;  // on the axis: no direction (never reached with the radius check)
 
     // Wall: a penalty beyond R_m with its dashpot on the radial closing speed.
     double F = w * p * area;  // radial, inward on the bead (N)
     const double nrm[3] = {dvec[0] / d, dvec[1] / d, dvec[2] / d};
     if (s > 0.0) {
-      double vq[3], dv[3];
-      jamrod::blend3(cv + 3 * kbest, cv + 3 * kbest + 3, tbest, vq);
-      jamrod::sub3(v[i], vq, dv);
+      const double *va = cv + 3 * kbest, *vb = va + 3, *vi = v[i], wa = 1.0 - tbest;
+      const double dv[3] = {vi[0] - (wa * va[0] + tbest * vb[0]), vi[1] - (wa * va[1] + tbest * vb[1]),
+                            vi[2] - (wa * va[2] + tbest * vb[2])};  // v - v_q (v_q: lever-rule blend)
       const double vrel = jamrod::dot3(dv, nrm);
       F += std::max(0.0, kw * s + cw * vrel);  // a membrane pushes, never pulls
-      tally.wall_energy += 0.5 * kw * s * s;
+      wall_energy += 0.5 * kw * s * s;
     }
-    if (w > 0.0 || s > 0.0) tally.touching += 1.0;
+    if (w > 0.0 || s > 0.0) touching += 1.0;
     if (F == 0.0) continue;
 
     // Reaction: -F n on the bead, F n on the segment's nodes by the lever rule.
-    tally.confining_force += F;
-    double *fa = cf + 3 * kbest;
-    for (int m = 0; m < 3; ++m) {
-      const double fm = F * nrm[m];
-      fi[m] -= fm;
-      fa[m] += (1.0 - tbest) * fm;
-      fa[3 + m] += tbest * fm;
-    }
+    confining += F;
+    push_apart(F, nrm, tbest, f[i], cf + 3 * kbest);
   }
+  const BeadTally tally = {confining, touching, wall_energy, max_pen, outer, level_sum, septum, beads};
   return tally;
 }
 
-// The reactions summed over ranks (with the zones' A g sums); each core node's owner adds its share.
+// The reactions summed over ranks (with the zones' A g sums) into core_f_total (on one rank the
+// buffers are swapped: this rank's sums are the totals); each core node's owner adds its share.
 void FixVacuumMembrane::apply_core_reactions() {
   std::vector<double> &total = core_f_total;  // reused every step
-  total.resize(core_f.size());
-  MPI_Allreduce(&core_f[0], &total[0], (int)core_f.size(), MPI_DOUBLE, MPI_SUM, world);
+  if (comm->nprocs == 1) {
+    total.swap(core_f);
+    core_f.resize(total.size());  // zeroed by the next press_beads()
+  } else {
+    total.resize(core_f.size());
+    MPI_Allreduce(&core_f[0], &total[0], (int)core_f.size(), MPI_DOUBLE, MPI_SUM, world);
+  }
   double **f = atom->f;
   for (int k = 0; k < (int)chain.size(); ++k) {  // this step's owners (gather_core)
     const int i = core_local[k];
-    if (i >= 0)
-      for (int m = 0; m < 3; ++m) f[i][m] += total[3 * k + m];
+    if (i < 0) continue;
+    double *fi = f[i];
+    const double *tk = &total[3 * k];
+    fi[0] += tk[0];
+    fi[1] += tk[1];
+    fi[2] += tk[2];
   }
 }
 

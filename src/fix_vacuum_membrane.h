@@ -135,8 +135,11 @@ class FixVacuumMembrane : public Fix {
   std::vector<int> chain;                    // core atom IDs, ascending
   std::vector<double> core_x, core_v, core_f;
   std::vector<int> core_local;               // per core node: its owned local index on this rank, or -1
+  long long located_builds;                  // neighbor->ncalls when core_local was found (-1: to find)
+  int located_nlocal;                        // atom->nlocal then
   jamrod::SegmentGrid core_grid;             // nearest-segment search over core_x (binned with a margin)
   bool grid_built;                           // binned since the last setup
+  bool grid_current;                         // refreshed to this step's core_x (update_grid)
   double grid_within;                        // this step's exact query reach (m, >= radius_m)
   bool nearest_requested, nearest_published;
   NearestOfStep nearest_step;
@@ -181,10 +184,14 @@ class FixVacuumMembrane : public Fix {
   void check_geometry();
   void locate_core();
   void gather_core();
+  void copy_core();
+  void reduce_core();
+  void core_lost(int k, double owners);
+  void update_grid();
   void update_zone_levels();
   void arc_lengths();
-  double nearest_on_core(const double *x, int &k, double &t) const;
-  double nearest_certified(int i, int &k, double &t);
+  double nearest_on_core(const double *x, int &k, double &t);
+  double nearest_certified(int i, const double *p, int tag, double epoch_now, double skin2, int &k, double &t);
   double certify(int i, int &k, double &t);
   void update_epoch();
   void assign_chambers();

@@ -15,9 +15,10 @@
 // segments evaluated and one coordinate compared on each side, instead of every
 // candidate's midpoint distance. O(27 n) to build, against O(n) per query for a scan.
 //
-// Moving polylines: build() with a margin in reach, then refresh() every step (O(n), ~30x
-// cheaper than binning) and build() again only once the drift refresh() returns exceeds the
-// margin (see refresh() for why queries stay exact).
+// Moving polylines: build() with a margin in reach, then refresh() before a step's first query
+// (O(n), ~30x cheaper than binning) and build() again only once the drift refresh() returns
+// exceeds the margin (see refresh() for why queries stay exact). A step without queries needs
+// only move_nodes() (cheaper still) for distance2() and nearest_of() on known candidates.
 //
 // Results do not depend on the candidates' order: the minimum is exact, ties go to the lower
 // segment index (as the scan's first strict minimum), and a skipped candidate is provably
@@ -78,7 +79,8 @@ class SegmentGrid {
     const int nseg = std::max(0, n - 1);
     seg_.resize(SEG * nseg);
     mid_built_.resize(3 * nseg);
-    store_segments(x, nseg, h);
+    store_segments(x, nseg);
+    store_bounds(x, nseg, h);
     for (int k = 0; k < nseg; ++k)
       for (int m = 0; m < 3; ++m) mid_built_[3 * k + m] = seg_[SEG * k + MID + m];
     h_built_ = h;
@@ -161,7 +163,8 @@ class SegmentGrid {
   double refresh(const double *x) {
     const int nseg = (int)mid_built_.size() / 3;
     double h = 0.0;
-    store_segments(x, nseg, h);
+    store_segments(x, nseg);
+    store_bounds(x, nseg, h);
     double move2 = 0.0;
     for (int k = 0; k < nseg; ++k) {
       double dd[3];
@@ -173,7 +176,33 @@ class SegmentGrid {
     return move_ + std::max(0.0, h - h_built_);
   }
 
+  // Moves only what distance2() reads (node a, b - a, |b - a|^2) to the same polyline's new node
+  // positions x: O(n) and cheaper than refresh(). The grid's bounds (midpoints, half lengths)
+  // stay those of the last build() or refresh(), so nearest_within() and collect_within() need a
+  // refresh() before they are asked again; distance2() and nearest_of() are exact at x.
+  void move_nodes(const double *x) { store_segments(x, (int)mid_built_.size() / 3); }
+
   double reach() const { return reach_; }
+
+  // Nearest of the candidate segments k[0 .. n) (n >= 1, ascending indices, stored as any
+  // number type) to p: squared distance, segment and parameter, with distance2()'s arithmetic;
+  // ties go to the lower index (the first strict minimum of the ascending list), as in a scan.
+  template <class Index>
+  double nearest_of(const double *p, const Index *k, int n, int &kbest, double &tbest) const {
+    kbest = (int)k[0];
+    double d2best = distance2(p, kbest, tbest);
+    for (int j = 1; j < n; ++j) {
+      double t;
+      const int kj = (int)k[j];
+      const double d2 = distance2(p, kj, t);
+      if (d2 < d2best) {
+        d2best = d2;
+        kbest = kj;
+        tbest = t;
+      }
+    }
+    return d2best;
+  }
 
   // Nearest segment to p if it lies within `within` (<= reach - drift): squared distance,
   // or -1. Exact lower bounds skip the rest (a margin of 1e-12 cell keeps round-off from
@@ -300,23 +329,29 @@ class SegmentGrid {
     }
   }
 
-  // The segments' stored geometry from node positions x; h: the longest half length.
-  void store_segments(const double *x, int nseg, double &h) {
-    h = 0.0;
+  // What distance2() reads of each segment, from node positions x: node a, b - a, |b - a|^2.
+  void store_segments(const double *x, int nseg) {
     for (int k = 0; k < nseg; ++k) {
       double *s = &seg_[SEG * k];
       const double *a = &x[3 * k], *b = &x[3 * k + 3];
-      double l2 = 0.0;
-      for (int m = 0; m < 3; ++m) {
-        const double dm = b[m] - a[m];
-        l2 += dm * dm;
-        s[MID + m] = a[m] + 0.5 * dm;
-        s[A + m] = a[m];
-      }
+      s[A] = a[0];
+      s[A + 1] = a[1];
+      s[A + 2] = a[2];
       sub3(b, a, &s[AB]);
       s[L2] = dot3(&s[AB], &s[AB]);
-      s[HALF] = 0.5 * std::sqrt(l2);
       s[SEG - 1] = 0.0;
+    }
+  }
+
+  // The queries' bounds of each segment from node positions x: midpoint and half length;
+  // h: the longest half length.
+  void store_bounds(const double *x, int nseg, double &h) {
+    h = 0.0;
+    for (int k = 0; k < nseg; ++k) {
+      double *s = &seg_[SEG * k];
+      const double *a = &x[3 * k];
+      for (int m = 0; m < 3; ++m) s[MID + m] = a[m] + 0.5 * s[AB + m];
+      s[HALF] = 0.5 * std::sqrt(s[L2]);
       h = std::max(h, s[HALF]);
     }
   }
@@ -326,7 +361,7 @@ class SegmentGrid {
   }
 
   double reach_ = 0.0, cell_ = 1.0, inv_cell_ = 1.0, lo_[3] = {0, 0, 0};
-  std::vector<double> seg_;        // per segment: SEG values (store_segments)
+  std::vector<double> seg_;        // per segment: SEG values (store_segments, store_bounds)
   std::vector<double> mid_built_;  // midpoints when binned (refresh() measures the drift from them)
   double h_built_ = 0.0;           // longest half length when binned
   int dims_[3] = {1, 1, 1};
