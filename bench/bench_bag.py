@@ -4,8 +4,9 @@ The bag scene cannot run without its bag (the skin's nodes would fly off, the be
 different, cheaper step), so the fix's cost is measured the way bench_fixes measures the membrane's: the scene
 with the fix, and with it twice at half thickness and half pressure (the same forces: the skin's stiffness is
 E t, its load p; the trajectories agree to round-off, checked here), so the rest of the step is the same work
-and fix = T(twice) - T(once), rest = T(once) - fix. Two scenes: the 30 mm bag of the tests (947 beads, 2,960
-bag nodes) and the 150 mm device (4,907 beads, 11,654 bag nodes), settled for a short warm-up first.
+and fix = T(twice) - T(once), rest = T(once) - fix. Scenes: the 30 mm bag of the tests (947 beads, 2,960
+bag nodes); with --device also the 150 mm device (4,907 beads, 11,654 bag nodes) and the device's cross-section 310 mm long (10,155
+beads, as bench_ranks.py), settled for a short warm-up first.
 
 Two measures side by side: LIGGGHTS' Loop time (best of REPEAT) and, with valgrind, the instructions of the
 time-step loop (callgrind; repeat exactly on a shared machine).
@@ -85,11 +86,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--device", action="store_true", help="also the 150 mm device (slow)")
+    ap.add_argument("--device", action="store_true", help="also the 150 mm device and the 310 mm bag (slow)")
     args = ap.parse_args(argv)
     scenes = [("bag 30 mm", dict(SMALL))]
     if args.device:
         scenes.append(("device 150 mm", {"vacuum_ramp_time": 0.001}))
+        scenes.append(("bag 310 mm", {"vacuum_ramp_time": 0.001, "core_length": 0.31}))
     with tempfile.TemporaryDirectory() as tmp:
         rows = [measure(f"s{i}", ov, args.steps, 1000, args.repeat, Path(tmp)) | {"scene": name}
                 for i, (name, ov) in enumerate(scenes)]
