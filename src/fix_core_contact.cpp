@@ -217,6 +217,7 @@ void FixCoreContact::init() {
   if (chain.empty()) build_chain();
   read_static();
   read_materials();
+  pack_laws();
   check_fix_order();
   check_time_step();
   find_membrane();
@@ -445,6 +446,17 @@ void FixCoreContact::read_materials() {
     }
 }
 
+// The materials per type pair as the contact loop reads them: PAIR_SIZE values per pair (the
+// law's own; the other law's stay 0).
+void FixCoreContact::pack_laws() {
+  const int npair = (ntypes_mat + 1) * (ntypes_mat + 1);
+  const std::vector<double> *from[PAIR_SIZE] = {&m_kn, &m_kt, &m_gn, &m_gt, &m_mu, &m_Y, &m_G, &m_beta};
+  m_law.assign(PAIR_SIZE * npair, 0.0);
+  for (int c = 0; c < PAIR_SIZE; ++c)
+    if ((int)from[c]->size() == npair)
+      for (int p = 0; p < npair; ++p) m_law[PAIR_SIZE * p + c] = (*from[c])[p];
+}
+
 // This fix adds torques to the core nodes; fix chain/kelvinvoigt's sections turn
 // the node torques into bending force pairs in its own post_force, so it must run later.
 void FixCoreContact::check_fix_order() {
@@ -586,24 +598,52 @@ void FixCoreContact::update_grid() {
   grid_current = true;
 }
 
-// GCC's basic-block (SLP) vectoriser packs pairs of the x, y, z components here and pays for it
-// in shuffles and spills: measured (callgrind, the membrane probe), the contact loop takes a
-// third more instructions with it than without. Same operations either way (no reassociation).
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((optimize("no-tree-slp-vectorize")))
-#endif
 void FixCoreContact::post_force(int) {
   gather_core();
   const int n = (int)chain.size();
   std::fill(react.begin(), react.end(), 0.0);
+  // Set-up forces leave the springs as they are (whatever update->setupflag says: fix
+  // restart/verlet lowers it for the pair's history, whose restart copy predates the step's
+  // growth; this fix's copy is written after it).
+  const bool grow = !setting_up && !update->setupflag;
+  const bool hooke = law == LAW_HOOKE;
+  if (hooke && history) grow ? touch_beads<true, true, true>() : touch_beads<true, true, false>();
+  else if (hooke) grow ? touch_beads<true, false, true>() : touch_beads<true, false, false>();
+  else if (history) grow ? touch_beads<false, true, true>() : touch_beads<false, true, false>();
+  else grow ? touch_beads<false, false, true>() : touch_beads<false, false, false>();
+
+  if (comm->nprocs == 1) react_total.swap(react);  // this rank's sums are the totals (react: zeroed next step)
+  else MPI_Allreduce(&react[0], &react_total[0], 6 * n, MPI_DOUBLE, MPI_SUM, world);
+  double **f = atom->f, **torque = atom->torque;
+  for (int k = 0; k < n; ++k) {  // this step's owners (gather_core)
+    const int i = core_local[k];
+    if (i < 0) continue;
+    for (int m = 0; m < 3; ++m) {
+      f[i][m] += react_total[6 * k + m];
+      torque[i][m] += react_total[6 * k + 3 + m];
+    }
+  }
+  accum_summed = 0;
+}
+
+// Every owned bead's contact with the core surface: forces and torques on the bead, reactions per
+// node into react, the step's sums into accum_local and dissipated. One copy per law (HOOKE:
+// hooke/stiffness, else hertz), tangential model (HISTORY) and GROW (springs advanced: a step,
+// not a set-up): the flags are fixed for a run, and a loop without their branches keeps more of
+// the contact's values in registers (5 % fewer instructions). GCC's basic-block (SLP) vectoriser
+// packs pairs of the x, y, z components here and pays for it in shuffles and spills: measured
+// (callgrind, the membrane probe), the loop takes a third more instructions with it than without.
+// Same operations either way (no reassociation).
+template <bool HOOKE, bool HISTORY, bool GROW>
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("no-tree-slp-vectorize")))
+#endif
+void FixCoreContact::touch_beads() {
   double **x = atom->x, **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
   const double *radius = atom->radius, *rmass = atom->rmass;
   const int *mask = atom->mask, *type = atom->type;
   const int nlocal = atom->nlocal, w = ntypes_mat + 1;
-  // Set-up forces leave the springs as they are (whatever update->setupflag says: fix
-  // restart/verlet lowers it for the pair's history, whose restart copy predates the step's
-  // growth; this fix's copy is written after it).
-  const bool update_history = !setting_up && !update->setupflag;
+  const bool update_history = GROW;
   const double dt = update->dt;
   double energy = 0.0, contacts = 0.0, max_ratio = 0.0, fn_sum = 0.0, diss = 0.0;
   // the membrane's nearest segments of this very evaluation (file comment), or none
@@ -617,9 +657,9 @@ void FixCoreContact::post_force(int) {
   const double rc = radius_c;
   const double *cx = core_x.data(), *cvel = core_v.data(), *cspin = core_w.data(), *cinvm = core_inv_mass.data();
   const int *ctype = core_type.data();
-  const double *mkn = m_kn.data(), *mkt = m_kt.data(), *mgn = m_gn.data(), *mgt = m_gt.data(), *mmu = m_mu.data();
+  const double *law_of = m_law.data();
   double *rx = react.data();
-  const bool hooke = law == LAW_HOOKE, with_history = history;
+  const bool hooke = HOOKE, with_history = HISTORY;
   const int groupbit_ = groupbit;
 
   for (int i = 0; i < nlocal; ++i) {
@@ -672,25 +712,25 @@ void FixCoreContact::post_force(int) {
     EACH_COMPONENT(m) vt[m] = vrel[m] - vn * nrm[m];
 
     const int ti = type[i], tj = ctype[s < 0.5 ? k : k + 1];
-    const int pk = ti * w + tj;
+    const double *pair = law_of + PAIR_SIZE * (ti * w + tj);
     double kn, kt, gn, gt, un;
-    const double mu = mmu[pk];
+    const double mu = pair[PAIR_MU];
     if (hooke) {
-      kn = mkn[pk];
-      kt = mkt[pk];
-      gn = mgn[pk];
-      gt = mgt[pk];
+      kn = pair[PAIR_KN];
+      kt = pair[PAIR_KT];
+      gn = pair[PAIR_GN];
+      gt = pair[PAIR_GT];
       un = 0.5 * kn * delta * delta;
     } else {
       const double r1 = r * rc / (r + rc);  // 1/R' = 1/r + 1/R_C; R'' = r
       const double sq = std::sqrt(std::sqrt(r1 * r) * delta);  // sqrt(R_e delta)
       const double inv_mq = wa * wa * cinvm[k] + wb * wb * cinvm[k + 1];
       const double meff = 1.0 / (1.0 / rmass[i] + inv_mq);
-      kn = 4.0 / 3.0 * m_Y[pk] * sq;
-      kt = 8.0 * m_G[pk] * sq;
-      const double Sn = 2.0 * m_Y[pk] * sq;
-      gn = -2.0 * SQRT_5_6 * m_beta[pk] * std::sqrt(Sn * meff);
-      gt = -2.0 * SQRT_5_6 * m_beta[pk] * std::sqrt(kt * meff);
+      kn = 4.0 / 3.0 * pair[PAIR_Y] * sq;
+      kt = 8.0 * pair[PAIR_G] * sq;
+      const double Sn = 2.0 * pair[PAIR_Y] * sq;
+      gn = -2.0 * SQRT_5_6 * pair[PAIR_BETA] * std::sqrt(Sn * meff);
+      gt = -2.0 * SQRT_5_6 * pair[PAIR_BETA] * std::sqrt(kt * meff);
       un = 0.4 * kn * delta * delta;  // integral of 4/3 Y* sqrt(R_e) delta^1.5 = 8/15 Y* sqrt(R_e) delta^2.5
     }
     const double Fn = kn * delta - gn * vn;
@@ -752,22 +792,11 @@ void FixCoreContact::post_force(int) {
     max_ratio = std::max(max_ratio, delta / r);
   }
 
-  if (comm->nprocs == 1) react_total.swap(react);  // this rank's sums are the totals (react: zeroed next step)
-  else MPI_Allreduce(&react[0], &react_total[0], 6 * n, MPI_DOUBLE, MPI_SUM, world);
-  for (int k = 0; k < n; ++k) {  // this step's owners (gather_core)
-    const int i = core_local[k];
-    if (i < 0) continue;
-    for (int m = 0; m < 3; ++m) {
-      f[i][m] += react_total[6 * k + m];
-      torque[i][m] += react_total[6 * k + 3 + m];
-    }
-  }
   dissipated += diss;
   accum_local[0] = energy;
   accum_local[1] = contacts;
   accum_local[2] = max_ratio;
   accum_local[3] = fn_sum;
-  accum_summed = 0;
 }
 
 double FixCoreContact::compute_scalar() { return compute_vector(-1); }

@@ -103,6 +103,9 @@ class FixCoreContact : public Fix {
   int ntypes_mat;
   std::vector<double> m_kn, m_kt, m_gn, m_gt, m_mu;  // hooke/stiffness
   std::vector<double> m_Y, m_G, m_beta;              // hertz: Y*, G*, ln e / sqrt(ln^2 e + pi^2)
+  // the same per pair, packed for the contact loop (one table to address instead of eight)
+  enum { PAIR_KN, PAIR_KT, PAIR_GN, PAIR_GT, PAIR_MU, PAIR_Y, PAIR_G, PAIR_BETA, PAIR_SIZE };
+  std::vector<double> m_law;
 
   double dissipated;                  // accumulated on this rank (J)
   double accum_local[4], accum_total[4];  // energy, contacts, max delta / r, normal force sum
@@ -112,6 +115,7 @@ class FixCoreContact : public Fix {
   void build_chain();
   void read_static();
   void read_materials();
+  void pack_laws();
   void check_fix_order();
   void check_time_step();
   void check_pair_exclusion();
@@ -119,6 +123,11 @@ class FixCoreContact : public Fix {
   void gather_core();
   void core_lost(int k, double owners);
   void update_grid();
+  template <bool HOOKE, bool HISTORY, bool GROW>
+#if defined(__GNUC__) && !defined(__clang__)
+  __attribute__((optimize("no-tree-slp-vectorize")))  // why: at its definition
+#endif
+  void touch_beads();
 };
 
 }  // namespace LAMMPS_NS
