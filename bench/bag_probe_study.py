@@ -11,6 +11,12 @@ work, the quasi-static check) and its wall time per step go into docs/bag_probe_
 The jammed points load at 7.5 mm/s (a 40 ms phase, about five periods of the jammed segment's first mode, ~8 ms)
 with --force: the case's own rate bound is set by the unjammed segment (58 ms), which a jammed one is far from.
 Each run's `quasi_static` flag (kinetic energy below 1 % of the load's work) says whether that held.
+
+The figures are read from thermo rows at most ROW_STEPS steps and a fifth of the tip's rattle period apart
+(reading()): the tip node rattles against the pusher's spring (period 2 pi sqrt(m_node / k_pusher), 0.21 ms on
+17 core nodes), each row carries the pusher's instantaneous force, and rows far apart read single phases of that
+rattle (docs/tradeoff.md, "The bag probe"). Every point sets its own thermo_count for its own run length; the row
+spacing (steps and s) and the rattle period go into each run's entry of the JSON.
 """
 from __future__ import annotations
 
@@ -27,6 +33,8 @@ sys.path.insert(0, str(ROOT))
 
 RESULTS = ROOT / "docs" / "bag_probe_results.json"
 FAST = {"load_rate": 7.5e-3}   # m/s: the jammed points' rate (module docstring)
+ROW_STEPS = 40                 # steps between thermo rows at most: 40 us at dt 1e-6 s, a fifth of the rattle's 0.21 ms
+ROWS_PER_RATTLE = 5            # rows per rattle period at least: the least-squares slopes average its phases
 
 # name: (case, overrides)
 POINTS = {
@@ -49,20 +57,49 @@ KEYS = ("initial_stiffness_N_per_m", "secant_stiffness_N_per_m", "yield_force_N"
         "solid_fraction", "coordination_number", "axial_force_cap_N")
 
 
+def rattle_period(p: dict) -> float:
+    """Period (s) of the tip node (lumped mass core_node_mass) on the pusher's spring load_pusher_k: 2 pi sqrt(m / k)."""
+    return 2.0 * math.pi * math.sqrt(p["core_node_mass"] / p["load_pusher_k"])
+
+
+def reading(name: str) -> dict:
+    """thermo_count of a point: rows at most ROW_STEPS steps and a ROWS_PER_RATTLE-th of the rattle period apart
+    over the point's own run length (the bag deck then takes the largest divisor of the dump interval's steps at or
+    below steps // thermo_count); with the resulting spacing and the period, for the JSON."""
+    from jamrod.case import cases
+
+    case, overrides = POINTS[name]
+    p = cases.load_case(case, overrides)
+    period = rattle_period(p)
+    target = max(1, min(ROW_STEPS, math.floor(period / (ROWS_PER_RATTLE * p["dt"]))))
+    count = math.ceil(p["steps"] / target)   # steps // count <= target
+    q = cases.load_case(case, dict(overrides, thermo_count=count))
+    return {"thermo_count": count, "thermo_every": q["thermo_every"], "row_spacing_s": q["thermo_every"] * q["dt"],
+            "rattle_period_s": period}
+
+
 def run_point(name: str, out_root: str) -> dict:
     from jamrod.run import runner
 
     case, overrides = POINTS[name]
-    t0 = time.time()
+    read = reading(name)
+    overrides = dict(overrides, thermo_count=read["thermo_count"])
+    load0, t0 = _load(), time.time()
     info = runner.run_case(case, overrides=overrides, force=True, run_dir=Path(out_root) / name, quiet=True,
                            plot=False)
     return {"name": name, "status": info["status"], "wall_s": time.time() - t0, "steps": info["steps"],
-            "n_particles": info["n_particles"], "loop_s": info.get("liggghts_loop_s"), "message": info["message"]}
+            "n_particles": info["n_particles"], "loop_s": info.get("liggghts_loop_s"), "message": info["message"],
+            "load_before": load0, "load_after": _load(), **read}
+
+
+def _load() -> float:
+    """The machine's 1-minute load (/proc/loadavg): 2 cores shared with other jobs, so loop times carry it."""
+    return float(Path("/proc/loadavg").read_text().split()[0])
 
 
 def analyse(name: str, out_root: Path, run: dict) -> dict:
     summ = out_root / name / "summary.json"
-    row = dict(run, case=POINTS[name][0], overrides=POINTS[name][1])
+    row = dict(run, case=POINTS[name][0], overrides=dict(POINTS[name][1], thermo_count=run.get("thermo_count")))
     if summ.is_file():
         data = json.loads(summ.read_text())
         row.update({k: data.get(k) for k in KEYS})
@@ -75,7 +112,7 @@ def analyse(name: str, out_root: Path, run: dict) -> dict:
 def table(rows: list[dict]) -> str:
     ref = next((r for r in rows if r["name"] == "bag_v1"), None)
     lines = [f"{'run':18s} {'status':9s} {'k0 N/m':>9s} {'vs bag_v1':>9s} {'ksec N/m':>9s} {'yield mN':>9s} "
-             f"{'qs':>3s} {'KE/W':>7s} {'us/step':>8s} {'atoms':>6s}"]
+             f"{'qs':>3s} {'KE/W':>7s} {'us/step':>8s} {'atoms':>6s} {'row':>4s}"]
     for r in rows:
         k0 = r.get("initial_stiffness_N_per_m")
         rel = (f"{100 * (k0 / ref['initial_stiffness_N_per_m'] - 1):+8.1f}%" if ref and k0 and
@@ -84,7 +121,7 @@ def table(rows: list[dict]) -> str:
         lines.append(f"{r['name']:18s} {r['status']:9s} {k0 if k0 else math.nan:9.4g} {rel} "
                      f"{r.get('secant_stiffness_N_per_m') or math.nan:9.4g} {1e3 * y if y else math.nan:9.3g} "
                      f"{'y' if r.get('quasi_static') else 'n':>3s} {r.get('ke_over_work_max') or math.nan:7.2g} "
-                     f"{r.get('us_per_step') or math.nan:8.0f} {r.get('n_particles') or 0:6d}")
+                     f"{r.get('us_per_step') or math.nan:8.0f} {r.get('n_particles') or 0:6d} {r.get('thermo_every') or 0:4d}")
     return "\n".join(lines)
 
 
@@ -106,7 +143,7 @@ def main(argv=None) -> int:
                 d = json.loads(info.read_text())
                 runs[name] = {"name": name, "status": d["status"], "wall_s": d["wall_s"], "steps": d["steps"],
                               "n_particles": d["n_particles"], "loop_s": d.get("liggghts_loop_s"),
-                              "message": d["message"]}
+                              "message": d["message"], **reading(name)}
     else:
         with ProcessPoolExecutor(max_workers=args.j) as pool:
             for run in pool.map(run_point, names, [str(out_root)] * len(names)):

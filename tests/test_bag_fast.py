@@ -33,20 +33,21 @@ def _var(text: str, name: str) -> float:
 
 def test_fast_deck_carries_its_settings():
     """The rendered deck is the dynamic reference's (3d_bag_probe at v = 1, 7.5 mm/s) but for the run's length and
-    the thermo rows' count, and the run ends at the first loading's peak with bag_v1's thermo rows (every 800 steps)."""
+    the thermo rows' count, and the run ends at the first loading's peak with bag_v1's thermo rows (every 40 steps:
+    bench/bag_probe_study.py's reading, thermo_count = 98,000 steps / 40)."""
     p = cases.load_case(FAST)
-    ref = cases.load_case("3d_bag_probe", {"vacuum_level": 1.0, "load_rate": 7.5e-3})
+    ref = cases.load_case("3d_bag_probe", {"vacuum_level": 1.0, "load_rate": 7.5e-3, "thermo_count": 2450})
     text, ref_text = decks.render_case(p), decks.render_case(ref)
     for name, value in (("dt", 1.0e-6), ("vacuum_level", 1.0), ("vacuum_ramp_time", 0.004), ("load_start", 0.008),
                         ("load_max", 3.0e-4), ("load_rate", 7.5e-3)):
         assert _var(text, name) == pytest.approx(value, rel=1e-9), name
     # the run ends at the peak: start + load_max / load_rate = 8 ms + 40 ms (the protocol's arithmetic)
     assert _var(text, "steps") == round((0.008 + 3.0e-4 / 7.5e-3) / 1.0e-6) == 48000
-    assert _var(text, "thermo_every") == 800 == _var(ref_text, "thermo_every")
+    assert _var(text, "thermo_every") == 40 == _var(ref_text, "thermo_every")
     differ = {a.split("#")[0].split()[1] if a.startswith("variable") else a
               for a, b in zip(text.splitlines(), ref_text.splitlines()) if a != b and not a.startswith("#")}
     assert len(text.splitlines()) == len(ref_text.splitlines())
-    assert differ == {"steps"}, differ  # thermo_every equal (both 800); everything else the same deck
+    assert differ == {"steps"}, differ  # thermo_every equal (both 40); everything else the same deck
     assert p["n_beads"] == ref["n_beads"] and p["n_membrane_nodes"] == ref["n_membrane_nodes"]
     assert p["dt"] <= p["stability_safety"] * stability.assess(p).dt_crit
 
