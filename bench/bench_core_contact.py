@@ -10,8 +10,10 @@ gammat_abs, coefficientFriction) and `law hertz` (Young's moduli of a 5 MPa core
 beads). For hooke/stiffness also from the fix twice with half the bead-core kn, kt, gamman_abs and
 gammat_abs (same physics: the force and the capped spring are linear in them, the cap mu |Fn|
 halves with Fn), so the rest of the step is exactly the same work. Wall clock: best of REPEAT
-runs (a shared 2-core machine jitters by ~10 %).
-Usage: .venv/bin/python bench/bench_core_contact.py [--steps N] [--repeat R]
+runs (a shared 2-core machine jitters by ~10 %); when valgrind is installed, also instructions
+of the timed run (callgrind, the deck with ISTEPS steps minus with 0 after the same warm-up:
+exact on a loaded machine) for hooke/stiffness, its same-physics twin and the scene without.
+Usage: .venv/bin/python bench/bench_core_contact.py [--steps N] [--repeat R] [--isteps N] [--keep DIR]
 """
 from __future__ import annotations
 
@@ -26,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from jamrod.case import cases  # noqa: E402
 from jamrod.deck import render  # noqa: E402
-from bench_fixes import loop_time  # noqa: E402  (best loop time of a deck over repeats)
+from bench_fixes import loop_instructions, loop_time  # noqa: E402  (a deck's loop cost over repeats)
 
 HERTZ_PROPS = ("fix m_Y all property/global youngsModulus peratomtype 5e6 2.5e9 2.5e9\n"
                "fix m_nu all property/global poissonsRatio peratomtype 0.45 0.35 0.35\n"
@@ -82,12 +84,32 @@ def two_half_core_contacts(text: str) -> str:
     return text
 
 
+def instruction_ratios(isteps: int, tmp: Path) -> None:
+    """hooke/stiffness: the fix's instructions against the rest of the step, from the fix once
+    against the scene without it and against the fix twice at half stiffness (same physics)."""
+    for n_core, steps, warm in ((21, isteps, 1000), (1668, max(20, isteps // 25), 300)):
+        base, n_beads = scene(n_core, steps, warm, None)
+        deck, _ = scene(n_core, steps, warm, "hooke/stiffness")
+        i_none = loop_instructions(base, tmp / f"i{n_core}_none", steps)
+        if i_none is None:
+            return
+        i_with = loop_instructions(deck, tmp / f"i{n_core}_hooke", steps)
+        i_two = loop_instructions(two_half_core_contacts(deck), tmp / f"i{n_core}_hooke2", steps)
+        extra = i_two - i_with
+        print(f"  {n_core:5d} nodes, {n_beads:6d} beads, hooke/stiffness, instructions ({warm} + {steps} steps, "
+              f"callgrind): {extra / steps / n_beads:6.0f} per bead-step and ratio {extra / (i_with - extra):.3f} from "
+              f"the fix twice (target <= 0.3); {(i_with - i_none) / i_none:.3f} against the scene without")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=4000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--isteps", type=int, default=1000,
+                    help="steps counted by callgrind at 144 beads (1/25 of them at 11,508, after 300 warm-up steps)")
+    ap.add_argument("--keep", type=Path, help="directory for the decks and work files (default: a new temporary one)")
     args = ap.parse_args(argv)
-    tmp = Path(tempfile.mkdtemp(prefix="jamrod-bench-core-contact-"))
+    tmp = args.keep or Path(tempfile.mkdtemp(prefix="jamrod-bench-core-contact-"))
     print("fix core/contact: cost per bead-step = (with - without) / (steps x beads); ratio to the rest of the step")
     for n_core, steps, warm in ((21, args.steps, 1000), (1668, max(100, args.steps // 20), 1000)):
         base, n_beads = scene(n_core, steps, warm, None)
@@ -107,6 +129,7 @@ def main(argv=None) -> int:
                 print(f"  {'':5s}        {'':6s}        {'(same physics)':15s}: {t_two:.3f} s with the fix twice at half "
                       f"stiffness -> {1e9 * extra / steps / n_beads:6.1f} ns per bead-step, ratio "
                       f"{extra / (t_with - extra):.3f} (target <= 0.3)")
+    instruction_ratios(args.isteps, tmp)
     print(f"(work files in {tmp})")
     return 0
 

@@ -19,7 +19,7 @@ Two measures, side by side: LIGGGHTS' own "Loop time" (best of REPEAT runs;
 wall clock on a shared 2-core machine jitters by ~10%), and, when valgrind is
 installed, instructions executed in the time-step loop (callgrind, the run of
 N steps minus the same deck with 0 steps), which repeat exactly.
-Usage: .venv/bin/python bench/bench_fixes.py [--steps N] [--repeat R]
+Usage: .venv/bin/python bench/bench_fixes.py [--steps N] [--repeat R] [--isteps N] [--keep DIR]
 """
 from __future__ import annotations
 
@@ -160,8 +160,9 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--isteps", type=int, default=2000, help="steps counted by callgrind")
+    ap.add_argument("--keep", type=Path, help="directory for the decks and work files (default: a new temporary one)")
     args = ap.parse_args(argv)
-    tmp = Path(tempfile.mkdtemp(prefix="jamrod-bench-fixes-"))
+    tmp = args.keep or Path(tempfile.mkdtemp(prefix="jamrod-bench-fixes-"))
 
     print("chain/kelvinvoigt on a bare chain (pair none), per step:")
     per_node = {}
@@ -222,7 +223,14 @@ def main(argv=None) -> int:
               f"{t_none:.3f} s without over {steps} steps -> {1e9 * cost / steps / n_beads:6.1f} ns per bead-step, "
               f"ratio to the rest of the step {cost / (t_fix - cost):.3f} (target <= 0.3); "
               f"step x {t_fix / t_none:.3f} of the scene without (fewer contacts there)")
-    print(f"(work files in {tmp})")
+        isteps = args.isteps if n_core == 21 else max(20, args.isteps // 50)
+        i_fix = loop_instructions(deck, tmp / f"mem{n_core}_fix", isteps)  # -var steps overrides the deck's
+        if i_fix is not None:
+            i_two = loop_instructions(two_half_membranes(deck), tmp / f"mem{n_core}_two", isteps)
+            cost = i_two - i_fix
+            print(f"  {n_core:5d} nodes, {n_beads:6d} beads: {cost / isteps / n_beads:6.0f} instructions per bead-step, "
+                  f"ratio to the rest of the step {cost / (i_fix - cost):.3f} in instructions ({isteps} steps, "
+                  "callgrind; target <= 0.3)")
     return 0
 
 
