@@ -411,7 +411,8 @@ def test_newton_predicts_the_half_jammed_tip_out_of_sample(half_jammed_run, tmp_
     # it per half (v = 0 proximal, v = 1 distal) and is compared with a fresh DEM run of the
     # half-jammed scene (mean tip y over the last 20 %, the k_eff window). References that bound
     # the answer: the bare core everywhere (Newton with the law's factor 1 on both halves, which
-    # matches the unjammed DEM to 0.01 %) and a rigid distal half (factor 1e6). The prediction must
+    # matches the unjammed DEM to 0.01 %) and a rigid distal half (factor 1e4: its tip is within 2e-5 of
+    # factor 1e5's; at 1e6 the ill-conditioned solve stalls in its load steps). The prediction must
     # beat both: closer to the DEM than the rigid-distal limit (measured 2.9 % away) and the bare
     # core (14 %). Tolerance 2.5 % on the tip: what separates the law from the rigid limit, and
     # 2.5 x the DEM tip's own spread over the window (std 1 %); measured 1.4 %. The soft half
@@ -435,7 +436,7 @@ def test_newton_predicts_the_half_jammed_tip_out_of_sample(half_jammed_run, tmp_
         prob = problem_from_case(p, law=StiffnessLaw(gain=gain, exponent=law.exponent, axial_gain=0.0))
         return float((solve(prob.rod, **prob.kwargs).positions + prob.offset)[-1, 1])
 
-    rigid, bare = tip_with_gain(1e6), tip_with_gain(0.0)
+    rigid, bare = tip_with_gain(1e4), tip_with_gain(0.0)
     assert abs(newton - dem) < abs(rigid - dem) and abs(newton - dem) < abs(bare - dem)
     assert newton == pytest.approx(dem, rel=0.025)
 
