@@ -179,11 +179,13 @@ class FixMembraneBag : public Fix {
   std::vector<int> local_idx;     // 3 local atom indices per entry
   std::vector<int> local_cap;     // owned cap atoms
   std::vector<int> local_base;    // owned base atoms
+  std::vector<int> local_nodes;   // owned bag nodes, ascending local index
   std::vector<double> fpress;     // pressure force on owned atoms (3 per atom), this step
   bigint built_step;              // neighbor->lastcall of the lists above
 
   // outputs
-  double energy_local;             // this rank's elastic energy (J)
+  double energy_local;             // this rank's elastic energy (J), when energy_sampled
+  bool energy_sampled;             // energy_local computed for this step's positions
   bool stats_sampled;              // [5]-[7] computed for this step's positions
   double out_axial, out_press, out_disc;
   double out_energy, out_stat[3], out_strain;
@@ -208,6 +210,7 @@ class FixMembraneBag : public Fix {
   void place_cap();
   double power_at_step() const;
   void sample_stresses();
+  void sample_energy();
   void set_gram_forms();
   int tri_zone(const double *c) const;
   double tri_level_moving(const Tri &tr, const double *c, const double *n, double area) const;
