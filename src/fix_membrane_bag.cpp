@@ -101,6 +101,19 @@ inline void strain_of(const double *D, const double *e1, const double *e2, doubl
   s.S01 = 2.0 * mu * s.E01;
 }
 
+// The skin's energy as a quadratic form in the edges' Gram entries (docs/bag.md, set_gram_forms):
+// d = (e1.e1, e1.e2, e2.e2) - gram0, w = K d (K symmetric, six entries K00 K01 K02 K11 K12 K22);
+// W = d.w / 2, dW/de1 = 2 w0 e1 + w1 e2, dW/de2 = w1 e1 + 2 w2 e2.
+inline void gram_work(const double *gram0, const double *K, const double *e1, const double *e2, double *d,
+                      double *w) {
+  d[0] = dot3(e1, e1) - gram0[0];
+  d[1] = dot3(e1, e2) - gram0[1];
+  d[2] = dot3(e2, e2) - gram0[2];
+  w[0] = K[0] * d[0] + K[1] * d[1] + K[2] * d[2];
+  w[1] = K[1] * d[0] + K[3] * d[1] + K[4] * d[2];
+  w[2] = K[2] * d[0] + K[4] * d[1] + K[5] * d[2];
+}
+
 bool parse_int(const std::string &s, int &v) {
   char *end = NULL;
   const long x = strtol(s.c_str(), &end, 10);
@@ -1071,19 +1084,14 @@ void FixMembraneBag::post_force(int) {
     sub3(x2, x1, e1);
     sub3(x3, x1, e2);
     cross3(e1, e2, cr);
-    // W = d^T K d / 2 in the Gram entries (set_gram_forms): g1 = dW/de1 = 2 w0 e1 + w1 e2,
-    // g2 = dW/de2 = w1 e1 + 2 w2 e2; node 2 feels -g1, node 3 -g2, node 1 g1 + g2
+    // g1 = dW/de1, g2 = dW/de2 (gram_work); node 2 feels -g1, node 3 -g2, node 1 g1 + g2
     double g1[3] = {0.0, 0.0, 0.0}, g2[3] = {0.0, 0.0, 0.0};
     if (tr.elastic) {
-      const double *K = tr.hess;
-      const double d0 = dot3(e1, e1) - tr.gram0[0], d1 = dot3(e1, e2) - tr.gram0[1],
-                   d2 = dot3(e2, e2) - tr.gram0[2];
-      const double w0 = K[0] * d0 + K[1] * d1 + K[2] * d2;
-      const double w1 = K[1] * d0 + K[3] * d1 + K[4] * d2;
-      const double w2 = K[2] * d0 + K[4] * d1 + K[5] * d2;
+      double d[3], w[3];
+      gram_work(tr.gram0, tr.hess, e1, e2, d, w);
       for (int m = 0; m < 3; ++m) {
-        g1[m] = 2.0 * w0 * e1[m] + w1 * e2[m];
-        g2[m] = w1 * e1[m] + 2.0 * w2 * e2[m];
+        g1[m] = 2.0 * w[0] * e1[m] + w[1] * e2[m];
+        g2[m] = w[1] * e1[m] + 2.0 * w[2] * e2[m];
       }
     }
     // follower pressure: f = coef A n = coef cr / 2, a third on each node
@@ -1184,8 +1192,8 @@ void FixMembraneBag::post_force(int) {
   stats_sampled = false;
 }
 
-// The skin's elastic energy on the owned triangles (first node owned), W = d^T K d / 2 in the Gram
-// entries as post_force forms it, for this step's positions: on demand (thermo steps), not every step.
+// The skin's elastic energy on the owned triangles (first node owned), W = d.w / 2 (gram_work), for
+// this step's positions: on demand (thermo steps), not every step.
 void FixMembraneBag::sample_energy() {
   double **x = atom->x;
   const int nlocal = atom->nlocal;
@@ -1198,13 +1206,9 @@ void FixMembraneBag::sample_energy() {
     double e1[3], e2[3];
     sub3(x2, x1, e1);
     sub3(x3, x1, e2);
-    const double *K = tr.hess;
-    const double d0 = dot3(e1, e1) - tr.gram0[0], d1 = dot3(e1, e2) - tr.gram0[1],
-                 d2 = dot3(e2, e2) - tr.gram0[2];
-    const double w0 = K[0] * d0 + K[1] * d1 + K[2] * d2;
-    const double w1 = K[1] * d0 + K[3] * d1 + K[4] * d2;
-    const double w2 = K[2] * d0 + K[4] * d1 + K[5] * d2;
-    energy += 0.5 * (w0 * d0 + w1 * d1 + w2 * d2);
+    double d[3], w[3];
+    gram_work(tr.gram0, tr.hess, e1, e2, d, w);
+    energy += 0.5 * (w[0] * d[0] + w[1] * d[1] + w[2] * d[2]);
   }
   energy_local = energy;
   energy_sampled = true;
