@@ -3,7 +3,9 @@
 Pairs (docs/tradeoff.md, "The membrane probe" and "The bag probe"):
   3d_membrane_smooth_jammed    / 3d_membrane_smooth_jammed_fast    settled tip (tip_y_mean_last)
   3d_membrane_smooth_unjammed  / 3d_membrane_smooth_unjammed_fast  settled tip
-  3d_bag_probe                 / 3d_bag_probe_fast (with --bag)     k0, k_sec, yield force
+  bag_v1                       / 3d_bag_probe_fast (with --bag)     k0, k_sec, yield force
+bag_v1 is the fast case's reference: 3d_bag_probe at v = 1 and 7.5 mm/s, read every 40 steps
+(bench/bag_probe_study.py's point, 98,000 steps).
 
 Each pair runs dynamic then fast, REPEAT times in turn, through jamrod.run.runner.run_case (the same
 path as `jamrod run`: start-up, analysis included in the whole run, figures off). Printed side by
@@ -23,15 +25,28 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from bag_probe_study import POINTS, reading  # noqa: E402
 from jamrod.run import runner  # noqa: E402
 from postproc.analysis import analyze_run  # noqa: E402
 
-MEMBRANE_PAIRS = [("3d_membrane_smooth_jammed", "3d_membrane_smooth_jammed_fast"),
-                  ("3d_membrane_smooth_unjammed", "3d_membrane_smooth_unjammed_fast")]
-BAG_PAIR = ("3d_bag_probe", "3d_bag_probe_fast")
 MEMBRANE_FIGURES = ("tip_y_mean_last",)
 BAG_FIGURES = ("initial_stiffness_N_per_m", "secant_stiffness_N_per_m", "yield_force_N")
+
+
+def membrane_pairs() -> list[tuple]:
+    """(label, dynamic case, its overrides, fast case, figures, force) of the membrane probes."""
+    return [(c, c, {}, f"{c}_fast", MEMBRANE_FIGURES, False)
+            for c in ("3d_membrane_smooth_jammed", "3d_membrane_smooth_unjammed")]
+
+
+def bag_pair() -> tuple:
+    """The bag probe's pair, run with force as bench/bag_probe_study.py runs bag_v1: the rate check bounds the
+    push by the unjammed segment's first mode (docs/tradeoff.md, "The bag probe")."""
+    case, overrides = POINTS["bag_v1"]
+    return ("bag_v1", case, dict(overrides, thermo_count=reading("bag_v1")["thermo_count"]), "3d_bag_probe_fast",
+            BAG_FIGURES, True)
 
 
 def load_1min() -> float | None:
@@ -48,24 +63,26 @@ def steps_done(run_dir: Path) -> int:
     return total
 
 
-def run_one(case: str, run_dir: Path) -> dict:
+def run_one(case: str, overrides: dict, run_dir: Path, force: bool = False) -> dict:
     if run_dir.exists():
         shutil.rmtree(run_dir)
     load = load_1min()
-    info = runner.run_case(case, run_dir=run_dir, quiet=True, plot=False, timeout=7200)
+    info = runner.run_case(case, overrides=overrides, run_dir=run_dir, quiet=True, plot=False, timeout=7200,
+                           force=force)
     if info["status"] != "ok":
         raise SystemExit(f"bench_fast_cases: {case} ended {info['status']}: {info['message']}")
     return {"loop_s": info.get("liggghts_loop_s"), "wall_s": info["wall_s"], "steps": steps_done(run_dir),
             "load": load, "summary": analyze_run(run_dir, write=False)}
 
 
-def bench_pair(dynamic: str, fast: str, figures: tuple, repeat: int, work: Path) -> None:
+def bench_pair(dynamic: str, case: str, overrides: dict, fast: str, figures: tuple, force: bool, repeat: int,
+               work: Path) -> None:
     runs: dict[str, list[dict]] = {dynamic: [], fast: []}
     for k in range(repeat):
-        for case in (dynamic, fast):
-            r = run_one(case, work / f"{case}.{k}")
-            runs[case].append(r)
-            print(f"  run {k + 1} {case}: {r['steps']} steps, loop {r['loop_s']:.2f} s, whole run "
+        for label, name, over in ((dynamic, case, overrides), (fast, fast, {})):
+            r = run_one(name, over, work / f"{label}.{k}", force)
+            runs[label].append(r)
+            print(f"  run {k + 1} {label}: {r['steps']} steps, loop {r['loop_s']:.2f} s, whole run "
                   f"{r['wall_s']:.2f} s, load {r['load']}", flush=True)
     best = {c: (min(r["loop_s"] for r in rs), min(r["wall_s"] for r in rs)) for c, rs in runs.items()}
     d, f = runs[dynamic][0], runs[fast][0]
@@ -94,12 +111,10 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="bench_fast_") as tmp:
         work = args.keep or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
-        pairs = [(d, f, MEMBRANE_FIGURES) for d, f in MEMBRANE_PAIRS]
-        if args.bag:
-            pairs.append((*BAG_PAIR, BAG_FIGURES))
-        for dynamic, fast, figures in pairs:
-            print(f"\n{fast} against {dynamic}", flush=True)
-            bench_pair(dynamic, fast, figures, args.repeat, work)
+        pairs = membrane_pairs() + ([bag_pair()] if args.bag else [])
+        for dynamic, case, overrides, fast, figures, force in pairs:
+            print(f"\n{fast} against {dynamic} ({case} {overrides or ''})", flush=True)
+            bench_pair(dynamic, case, overrides, fast, figures, force, args.repeat, work)
     return 0
 
 
