@@ -121,7 +121,9 @@ def test_one_and_two_ranks_agree(tmp_path, run_deck):
     """processors 2 1 1 cuts the cylinder at x = L/2, through a ring of triangles: node
     positions after 300 steps agree with one rank's to 1e-10 m (only the order of floating-point
     sums may differ: the cap's summed force). A 20 um neighbour skin makes the run re-neighbour
-    (and exchange atoms, and rebuild the fix's triangle lists) many times."""
+    (and exchange atoms, and rebuild the fix's triangle lists) many times. The reductions agree
+    too, row by row: the elastic energy (summed over each rank's owned triangles on output steps)
+    and the pressure work (each rank's f_p . v over its own nodes, every step) to 1e-9 relative."""
     _, info = cylinder_files(tmp_path, n_theta=32, n_seg=8)
     runs = []
     for np_, procs in ((1, ""), (2, "processors 2 1 1")):
@@ -134,6 +136,13 @@ def test_one_and_two_ranks_agree(tmp_path, run_deck):
     assert np.array_equal(a[:, 0], b[:, 0])
     assert np.abs(a[:, 1:4] - b[:, 1:4]).max() < 1e-10
     assert np.abs(a[:, 4:7]).max() > 1e-3, "the bag moves"
+    one, two = bk.thermo_table(runs[0].log), bk.thermo_table(runs[1].log)
+    assert len(one) == len(two) >= 3
+    for r1, r2 in zip(one[1:], two[1:]):
+        energy, work = r1[2], r1[5]
+        assert energy > 0.0 and work > 0.0
+        assert r2[2] == pytest.approx(energy, rel=1e-9)
+        assert r2[5] == pytest.approx(work, rel=1e-9)
 
 
 def test_cap_on_the_core_one_and_two_ranks_agree(tmp_path, run_deck):
