@@ -12,7 +12,7 @@ path as `jamrod run`: start-up, analysis included in the whole run, figures off)
 side: the steps done, LIGGGHTS' loop time and the whole run's wall time (run.json wall_s) of each, their
 ratios (best of REPEAT each), and each figure's relative difference (fast / dynamic - 1). The figures
 are deterministic, so one run of each gives them; the times are the machine's, so quote them with the
-1-minute load printed beside them. The bag pair takes ~6 min on an idle core, the membrane pairs ~40 s.
+1-minute load printed beside them. The bag pair takes ~4.5 min a repeat on an idle core (loops of 179 and 83 s), the membrane pairs ~40 s.
 
     .venv/bin/python bench/bench_fast_cases.py [--repeat 2] [--bag] [--keep DIR]
 """
@@ -103,7 +103,7 @@ def bench_pair(dynamic: str, case: str, overrides: dict, fast: str, figures: tup
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2, help="runs of each case, in turn; the best times kept (2)")
-    ap.add_argument("--bag", action="store_true", help="also the bag probe pair (~6 min a repeat)")
+    ap.add_argument("--bag", action="store_true", help="also the bag probe pair (~4.5 min a repeat)")
     ap.add_argument("--keep", type=Path, default=None, help="run folders here (default: a temporary folder)")
     args = ap.parse_args(argv)
     if args.repeat < 1:

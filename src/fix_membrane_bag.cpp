@@ -811,6 +811,7 @@ void FixMembraneBag::build_local() {
   const int nlocal = atom->nlocal;
   local_tri.clear();
   local_idx.clear();
+  local_owned.clear();
   local_cap.clear();
   local_base.clear();
   local_nodes.clear();
@@ -834,6 +835,7 @@ void FixMembraneBag::build_local() {
     }
     local_tri.push_back((int)e);
     for (int m = 0; m < 3; ++m) local_idx.push_back(idx[m]);
+    local_owned.push_back((unsigned char)((idx[0] < nlocal) | (idx[1] < nlocal) << 1 | (idx[2] < nlocal) << 2));
   }
   // collective (every rank rebuilds at the same step): the first triangle a rank cannot complete
   int local[2] = {missing < 0 ? -1 : missing, missing < 0 ? -1 : comm->me}, total[2];
@@ -1069,7 +1071,12 @@ void FixMembraneBag::post_force(int) {
   if (zones->dynamic()) zones->prematch();
   double **x = atom->x, **f = atom->f;
   const int nlocal = atom->nlocal;
-  fpress.assign(3 * nlocal, 0.0);
+  // only the bag's nodes carry a pressure force: their entries are the ones set, summed and read
+  if (fpress.size() < 3 * (size_t)nlocal) fpress.resize(3 * (size_t)nlocal);
+  for (const int i : local_nodes) fpress[3 * i] = fpress[3 * i + 1] = fpress[3 * i + 2] = 0.0;
+  const int nzones = zones->size();
+  skin_coef.resize(nzones);
+  for (int z = 0; z < nzones; ++z) skin_coef[z] = -pressure * zones->level(z) / 6.0;  // (1/3)(1/2)
   const int nb = (int)bodies.size();
   // per body: [0..2] total force, [3..5] moment about its carrier (the free cap: about the origin,
   // unused), [6..8] pressure, [9..11] the skin's elastic force; contact = total - pressure - elastic
@@ -1095,7 +1102,7 @@ void FixMembraneBag::post_force(int) {
       }
     }
     // follower pressure: f = coef A n = coef cr / 2, a third on each node
-    double v;
+    double coef;
     if (moving_zones) {
       const double twice_area = std::sqrt(dot3(cr, cr));
       double c[3], nrm[3];
@@ -1103,17 +1110,20 @@ void FixMembraneBag::post_force(int) {
         c[m] = (x1[m] + x2[m] + x3[m]) / 3.0;
         nrm[m] = twice_area > 0.0 ? cr[m] / twice_area : 0.0;
       }
-      v = tri_level_moving(tr, c, nrm, 0.5 * twice_area);
-    } else {  // static tagging: the zone's level (a septum's: the difference across it)
-      v = tr.septum ? zones->level(tr.zone[0]) - zones->level(tr.zone[1]) : zones->level(tr.zone[0]);
+      const double v = tri_level_moving(tr, c, nrm, 0.5 * twice_area);
+      coef = (tr.septum ? pressure * v : -pressure * v) / 6.0;
+    } else if (tr.septum) {  // static tagging: a septum's level is the difference across it
+      coef = pressure * (zones->level(tr.zone[0]) - zones->level(tr.zone[1])) / 6.0;
+    } else {
+      coef = skin_coef[tr.zone[0]];
     }
-    const double coef = (tr.septum ? pressure * v : -pressure * v) / 6.0;  // (1/3)(1/2)
     const double fp[3] = {coef * cr[0], coef * cr[1], coef * cr[2]};
     const double fe[3][3] = {{g1[0] + g2[0], g1[1] + g2[1], g1[2] + g2[2]}, {-g1[0], -g1[1], -g1[2]},
                              {-g2[0], -g2[1], -g2[2]}};
+    const unsigned owned = local_owned[j];
     for (int k = 0; k < 3; ++k) {
+      if (!(owned & (1u << k))) continue;
       const int i = idx[k];
-      if (i >= nlocal) continue;
       double *fi = f[i], *pi = &fpress[3 * i];
       fi[0] += fe[k][0] + fp[0];
       fi[1] += fe[k][1] + fp[1];
@@ -1124,7 +1134,7 @@ void FixMembraneBag::post_force(int) {
     }
     if (tr.carried) {  // a triangle at a cap or disc: the skin's pull on the body's nodes, summed per body
       for (int k = 0; k < 3; ++k) {
-        if (idx[k] >= nlocal || !(tr.carried & (1 << k))) continue;
+        if (!(owned & tr.carried & (1u << k))) continue;
         double *elastic_sum = &mine[12 * carried_body[cap_of_tag[tr.tag[k]]] + 9];
         for (int m = 0; m < 3; ++m) elastic_sum[m] += fe[k][m];
       }
@@ -1270,6 +1280,9 @@ double FixMembraneBag::compute_scalar() { return compute_vector(-1); }
 
 // index -1: elastic energy; 0..7: vector [1]..[8] (fix_membrane_bag.h).
 double FixMembraneBag::compute_vector(int idx) {
+  // A read before this step's post_force (a variable evaluated by an earlier fix) may follow a
+  // re-neighbouring: the triangles' local indices are rebuilt first (collective, as this call is).
+  if (neighbor->lastcall != built_step) build_local();
   if (!out_summed) {
     if (!energy_sampled) sample_energy();
     double sums[2] = {energy_local, (comm->me == 0 ? work_committed : 0.0) + work_local - pend_local}, all[2];

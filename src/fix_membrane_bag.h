@@ -177,10 +177,12 @@ class FixMembraneBag : public Fix {
   // local triangle list (rebuilt on re-neighbouring steps and at set-up)
   std::vector<int> local_tri;     // indices into tris
   std::vector<int> local_idx;     // 3 local atom indices per entry
+  std::vector<unsigned char> local_owned;  // per entry: bit k set when node k is owned
   std::vector<int> local_cap;     // owned cap atoms
   std::vector<int> local_base;    // owned base atoms
   std::vector<int> local_nodes;   // owned bag nodes, ascending local index
-  std::vector<double> fpress;     // pressure force on owned atoms (3 per atom), this step
+  std::vector<double> fpress;     // pressure force on owned atoms (3 per atom), this step; set on bag nodes only
+  std::vector<double> skin_coef;  // per zone, this step: -p v / 6, a skin triangle's pressure factor (static tagging)
   bigint built_step;              // neighbor->lastcall of the lists above
 
   // outputs

@@ -123,7 +123,10 @@ def test_one_and_two_ranks_agree(tmp_path, run_deck):
     sums may differ: the cap's summed force). A 20 um neighbour skin makes the run re-neighbour
     (and exchange atoms, and rebuild the fix's triangle lists) many times. The reductions agree
     too, row by row: the elastic energy (summed over each rank's owned triangles on output steps)
-    and the pressure work (each rank's f_p . v over its own nodes, every step) to 1e-9 relative."""
+    and the pressure work (each rank's f_p . v over its own nodes, every step) to 1e-9 relative.
+    That bound is for the faults a reduction can have: a triangle or node counted on both ranks or
+    on none moves a sum by about one of its ~500 terms (1e-3 relative and more); the two runs'
+    own difference, the order of the sums and positions apart by round-off, is at most 1.3e-15 (measured)."""
     _, info = cylinder_files(tmp_path, n_theta=32, n_seg=8)
     runs = []
     for np_, procs in ((1, ""), (2, "processors 2 1 1")):
