@@ -100,7 +100,7 @@ def main(argv=None) -> int:
           f"{'instr.':>6s} {'ns/node':>8s} {'ns/bead':>8s} {'twin diff m':>11s}")
     for r in rows:
         print(f"{r['scene']:15s} {r['beads']:6d} {r['bag_nodes']:6d} {r['once_s']:8.3f} {r['twice_s']:8.3f} "
-              f"{r['ratio']:6.2f} {r.get('ratio_instructions', float('nan')):6.2f} {r['ns_per_node_step']:8.1f} "
+              f"{r['ratio']:6.3f} {r.get('ratio_instructions', float('nan')):6.3f} {r['ns_per_node_step']:8.1f} "
               f"{r['ns_per_bead_step']:8.1f} {r['twice_vs_once_m']:11.2g}")
     return 0
 
