@@ -186,7 +186,10 @@ def test_load_protocol_resumes_mid_cycle(tmp_path, launcher_or_skip, mode, peak,
 def test_sigint_stops_cleanly_and_says_interrupted(tmp_path, launcher_or_skip):
     """SIGINT to jamrod: LIGGGHTS stopped, summary.json says interrupted, the dump's frames whole; resumable."""
     run_dir = tmp_path / "r"
-    ov = dict(CORE, duration=8.0)
+    # 200000 steps (1.5 s on a fast machine), a thermo row every 50: the log is written in blocks of about
+    # 80 rows, so step 10000 shows up near step 12000 (measured: 12050) and the signal lands early in the
+    # run; with rows far apart the first block comes late and a fast run can end before the signal
+    ov = dict(CORE, duration=40.0, thermo_count=4000)
     proc = subprocess.Popen(_jamrod("run", "core_only", *_set(ov), "-o", str(run_dir)),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     t0 = time.time()
@@ -205,7 +208,7 @@ def test_sigint_stops_cleanly_and_says_interrupted(tmp_path, launcher_or_skip):
     with pytest.raises(ProcessLookupError):  # LIGGGHTS (its pid in run.json) stopped and reaped
         os.kill(json.loads((run_dir / "run.json").read_text())["pid"], 0)
     info = runner.run_case("core_only", ov, run_dir=run_dir, quiet=True, plot=False, analyze=False, resume=True)
-    assert info["status"] == "ok" and _frames(run_dir / "dump.atoms") == list(range(0, 40001, 100))
+    assert info["status"] == "ok" and _frames(run_dir / "dump.atoms") == list(range(0, 200001, 100))
 
 
 def test_resume_errors_name_the_problem(tmp_path, launcher_or_skip):
