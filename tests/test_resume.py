@@ -28,8 +28,9 @@ from postproc.errors import UserError
 # core alone: 20000 steps of 2e-4 s (~2 s wall), a frame every 100 steps, a restart every 2000
 CORE = {"duration": 4.0, "dt": 2.0e-4, "dump_interval": 0.02, "restart_interval": 0.4, "thermo_count": 200}
 # the killed run: 80000 steps, so that the kill lands between step 7000 and the end on a fast machine too
-# (20000 steps of the bare core run in ~0.4 s)
-LONG = dict(CORE, duration=16.0)
+# (20000 steps of the bare core run in ~0.4 s); a thermo row every 50 steps, because the log is written
+# in blocks of about 80 rows and the kill waits for the block that shows step 7000
+LONG = dict(CORE, duration=16.0, thermo_count=1600)
 LONG_STEPS = 80000
 # a tiny 3-D sleeve: 5 nodes, 3 rings of 6 beads on the ground, 600 steps, a restart every 100
 SLEEVE = {"n_core": 5, "sleeve_rings": 3, "duration": 0.03, "dump_interval": 5.0e-4, "restart_interval": 5.0e-3,
