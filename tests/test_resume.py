@@ -28,9 +28,8 @@ from postproc.errors import UserError
 # core alone: 20000 steps of 2e-4 s (~2 s wall), a frame every 100 steps, a restart every 2000
 CORE = {"duration": 4.0, "dt": 2.0e-4, "dump_interval": 0.02, "restart_interval": 0.4, "thermo_count": 200}
 # the killed run: 80000 steps, so that the kill lands between step 7000 and the end on a fast machine too
-# (20000 steps of the bare core run in ~0.4 s); a thermo row every 50 steps, because the log is written
-# in blocks of about 80 rows and the kill waits for the block that shows step 7000
-LONG = dict(CORE, duration=16.0, thermo_count=1600)
+# (20000 steps of the bare core run in ~0.4 s)
+LONG = dict(CORE, duration=16.0)
 LONG_STEPS = 80000
 # a tiny 3-D sleeve: 5 nodes, 3 rings of 6 beads on the ground, 600 steps, a restart every 100
 SLEEVE = {"n_core": 5, "sleeve_rings": 3, "duration": 0.03, "dump_interval": 5.0e-4, "restart_interval": 5.0e-3,
@@ -187,12 +186,12 @@ def test_load_protocol_resumes_mid_cycle(tmp_path, launcher_or_skip, mode, peak,
 def test_sigint_stops_cleanly_and_says_interrupted(tmp_path, launcher_or_skip):
     """SIGINT to jamrod: LIGGGHTS stopped, summary.json says interrupted, the dump's frames whole; resumable."""
     run_dir = tmp_path / "r"
-    # 200000 steps (1.5 s on a fast machine), a thermo row every 50: the log is written in blocks of about
-    # 80 rows, so step 10000 shows up near step 12000 (measured: 12050) and the signal lands early in the
-    # run; with rows far apart the first block comes late and a fast run can end before the signal
-    ov = dict(CORE, duration=40.0, thermo_count=4000)
+    ov = dict(CORE, duration=8.0)
+    # jamrod as started from a terminal: SIGINT at its default, whatever the test runner inherited (a
+    # shell's background job ignores SIGINT, and Python keeps an ignored SIGINT ignored)
     proc = subprocess.Popen(_jamrod("run", "core_only", *_set(ov), "-o", str(run_dir)),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     t0 = time.time()
     while time.time() - t0 < 60:
         table = log.thermo(run_dir / "log.liggghts")
@@ -209,7 +208,7 @@ def test_sigint_stops_cleanly_and_says_interrupted(tmp_path, launcher_or_skip):
     with pytest.raises(ProcessLookupError):  # LIGGGHTS (its pid in run.json) stopped and reaped
         os.kill(json.loads((run_dir / "run.json").read_text())["pid"], 0)
     info = runner.run_case("core_only", ov, run_dir=run_dir, quiet=True, plot=False, analyze=False, resume=True)
-    assert info["status"] == "ok" and _frames(run_dir / "dump.atoms") == list(range(0, 200001, 100))
+    assert info["status"] == "ok" and _frames(run_dir / "dump.atoms") == list(range(0, 40001, 100))
 
 
 def test_resume_errors_name_the_problem(tmp_path, launcher_or_skip):
