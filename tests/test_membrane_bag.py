@@ -148,6 +148,34 @@ def test_one_and_two_ranks_agree(tmp_path, run_deck):
         assert r2[5] == pytest.approx(work, rel=1e-9)
 
 
+def test_a_read_before_the_bag_fix_sees_this_steps_atoms(tmp_path, run_deck):
+    """A fix defined before the bag (here fix addforce on the free cap's nodes, a force in proportion
+    to the bag's elastic energy) reads f_bag before the bag's own post_force, after atoms may have
+    moved between ranks at this step's re-neighbouring. The bag rebuilds its triangles' local indices
+    on such a read, so the run on 2 ranks (the cut through the middle ring, a 20 um skin: many
+    exchanges) follows the 1-rank run to 1e-10 m, the bound of test_one_and_two_ranks_agree. An energy
+    formed from the previous build's indices would sum other atoms' positions on a rank that received
+    atoms, far from the true energy (with that rebuild removed, the 2-rank run's push tears the bag and
+    the fix stops it: a node lost). The push (1 N/J per node)
+    is small against the pressure force but moves the nodes by far more than that bound: checked
+    against the same run without it."""
+    _, info = cylinder_files(tmp_path, n_theta=32, n_seg=8)
+    push = "variable fpush equal 1.0*f_bag\nfix push cap addforce v_fpush 0.0 0.0\n"
+    runs = []
+    for np_, procs, with_push in ((1, "", False), (1, "", True), (2, "processors 2 1 1", True)):
+        deck = inflation_deck(tmp_path, info, steps=300, ramp=0.002, damping=0.005, processors=procs,
+                              neighbor=2e-5)
+        if with_push:
+            deck = deck.replace("fix bag bag membrane/bag", push + "fix bag bag membrane/bag", 1)
+        runs.append(run_deck(deck, np=np_))
+    builds = int(runs[2].log.split("Neighbor list builds = ")[1].split()[0])
+    assert builds >= 10
+    free, one, two = (bk.last_frame(r.path("dump.bag"))["data"] for r in runs)
+    assert np.array_equal(one[:, 0], two[:, 0])
+    assert np.abs(one[:, 1:4] - two[:, 1:4]).max() < 1e-10
+    assert np.abs(one[:, 1:4] - free[:, 1:4]).max() > 1e-8, "the push moves the bag"
+
+
 def test_cap_on_the_core_one_and_two_ranks_agree(tmp_path, run_deck):
     """The cap on the core, inflating (the restart test's deck, 300 steps): processors 1 2 1
     splits along y, so the cap's nodes lie on both ranks and the tip node on one: positions
