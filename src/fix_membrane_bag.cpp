@@ -1011,7 +1011,8 @@ void FixMembraneBag::setup(int vflag) {
 }
 
 // Sum of f_pressure . v over the owned bag nodes (forces of this step's post_force; atoms migrate
-// only at a re-neighbouring, after which post_force rebuilds local_nodes before any power is summed).
+// only at a re-neighbouring, after which post_force, or an earlier read of the outputs, rebuilds
+// local_nodes before any power is summed).
 double FixMembraneBag::power_at_step() const {
   double **v = atom->v;
   double p = 0.0;

@@ -152,8 +152,8 @@ def test_a_read_before_the_bag_fix_sees_this_steps_atoms(tmp_path, run_deck):
     """A fix defined before the bag (here fix addforce on the free cap's nodes, a force in proportion
     to the bag's elastic energy) reads f_bag before the bag's own post_force, after atoms may have
     moved between ranks at this step's re-neighbouring. The bag rebuilds its triangles' local indices
-    on such a read, so the run on 2 ranks (the cut through the middle ring, a 20 um skin: many
-    exchanges) follows the 1-rank run to 1e-10 m, the bound of test_one_and_two_ranks_agree. An energy
+    on such a read, so the run on 2 ranks (the cut through the middle ring, a 20 um skin: at least ten
+    re-neighbourings) follows the 1-rank run to 1e-10 m, the bound of test_one_and_two_ranks_agree. An energy
     formed from the previous build's indices would sum other atoms' positions on a rank that received
     atoms, far from the true energy (with that rebuild removed, the 2-rank run's push tears the bag and
     the fix stops it: a node lost). The push (1 N/J per node)
