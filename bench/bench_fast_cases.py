@@ -30,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bag_probe_study import POINTS, reading  # noqa: E402
 from jamrod.run import runner  # noqa: E402
 from postproc.analysis import analyze_run  # noqa: E402
+from postproc.log import loop_steps  # noqa: E402  (a settled or peak-ended run stops before its plan)
 
 MEMBRANE_FIGURES = ("tip_y_mean_last",)
 BAG_FIGURES = ("initial_stiffness_N_per_m", "secant_stiffness_N_per_m", "yield_force_N")
@@ -54,15 +55,6 @@ def load_1min() -> float | None:
     return float(p.read_text().split()[0]) if p.exists() else None
 
 
-def steps_done(run_dir: Path) -> int:
-    """Steps of every `run` in the LIGGGHTS log (a settled or peak-ended run stops before its plan)."""
-    total = 0
-    for line in (run_dir / "log.liggghts").read_text(errors="replace").splitlines():
-        if line.startswith("Loop time of"):
-            total += int(line.split(" for ")[1].split()[0])
-    return total
-
-
 def run_one(case: str, overrides: dict, run_dir: Path, force: bool = False) -> dict:
     if run_dir.exists():
         shutil.rmtree(run_dir)
@@ -71,7 +63,7 @@ def run_one(case: str, overrides: dict, run_dir: Path, force: bool = False) -> d
                            force=force)
     if info["status"] != "ok":
         raise SystemExit(f"bench_fast_cases: {case} ended {info['status']}: {info['message']}")
-    return {"loop_s": info.get("liggghts_loop_s"), "wall_s": info["wall_s"], "steps": steps_done(run_dir),
+    return {"loop_s": info.get("liggghts_loop_s"), "wall_s": info["wall_s"], "steps": loop_steps(run_dir / "log.liggghts"),
             "load": load, "summary": analyze_run(run_dir, write=False)}
 
 

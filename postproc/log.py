@@ -125,8 +125,8 @@ def thermo(path):
     return df.drop_duplicates("Step", keep="last").sort_values("Step").reset_index(drop=True)
 
 
-def loop_time(path) -> float | None:
-    """Wall time of the time-step loops (s): the sum of the log's ``Loop time of T`` lines; None if none."""
+def _loop_sum(path, field, kind):
+    """Sum of one field of the log's ``Loop time of T on P procs for N steps ...`` lines; None if none."""
     path = Path(path)
     if not path.is_file():
         return None
@@ -134,7 +134,18 @@ def loop_time(path) -> float | None:
     for line in path.read_text(errors="replace").splitlines():
         if line.startswith("Loop time of "):
             try:
-                total = (total or 0.0) + float(line.split()[3])
+                total = (total or kind(0)) + kind(line.split()[field])
             except (IndexError, ValueError):
                 pass
     return total
+
+
+def loop_time(path) -> float | None:
+    """Wall time of the time-step loops (s): the sum of the log's ``Loop time of T`` lines; None if none."""
+    return _loop_sum(path, 3, float)
+
+
+def loop_steps(path) -> int | None:
+    """Steps of the time-step loops: the sum of the log's ``... for N steps`` (a run ended early counts
+    the steps it did); None if none."""
+    return _loop_sum(path, 8, int)

@@ -1207,12 +1207,11 @@ void FixMembraneBag::post_force(int) {
 // this step's positions: on demand (thermo steps), not every step.
 void FixMembraneBag::sample_energy() {
   double **x = atom->x;
-  const int nlocal = atom->nlocal;
   double energy = 0.0;
   for (size_t j = 0; j < local_tri.size(); ++j) {
     const Tri &tr = tris[local_tri[j]];
     const int *idx = &local_idx[3 * j];
-    if (!tr.elastic || idx[0] >= nlocal) continue;
+    if (!tr.elastic || !(local_owned[j] & 1u)) continue;  // counted by the rank owning node 1
     const double *x1 = x[idx[0]], *x2 = x[idx[1]], *x3 = x[idx[2]];
     double e1[3], e2[3];
     sub3(x2, x1, e1);
@@ -1229,14 +1228,13 @@ void FixMembraneBag::sample_energy() {
 // are those of this step's force (final_integrate changes only velocities).
 void FixMembraneBag::sample_stresses() {
   double **x = atom->x;
-  const int nlocal = atom->nlocal;
   const double third = (ref_xmax - ref_xmin) / 3.0, mid_lo = ref_xmin + third, mid_hi = ref_xmax - third;
   const double e33_per_trE = -poisson / (1.0 - poisson);
   double s_theta = 0.0, s_x = 0.0, n_mid = 0.0, max_strain = 0.0;
   for (size_t j = 0; j < local_tri.size(); ++j) {
     const Tri &tr = tris[local_tri[j]];
     const int *idx = &local_idx[3 * j];
-    if (!tr.elastic || idx[0] >= nlocal) continue;
+    if (!tr.elastic || !(local_owned[j] & 1u)) continue;  // counted by the rank owning node 1
     const double *x1 = x[idx[0]], *x2 = x[idx[1]], *x3 = x[idx[2]];
     double e1[3], e2[3], cr[3];
     sub3(x2, x1, e1);
