@@ -1,4 +1,4 @@
-# jamrod: make setup | build | decks | run-case CASE=... | sweep | test | bench | clean
+# jamrod: make setup | build | decks | run-case CASE=... | sweep | test | bench | studies | tables | clean
 SHELL := /bin/bash
 # mpicxx brings MPI's include and link flags (make's built-in default CXX is g++).
 ifeq ($(origin CXX),default)
@@ -16,7 +16,7 @@ APT_PACKAGES := liggghts libliggghts-dev libopenmpi-dev openmpi-bin
 SOURCES := $(wildcard src/*.cpp)
 HEADERS := $(wildcard src/*.h)
 
-.PHONY: setup apt venv build decks run-case sweep test bench bench-peer-deps bench-tradeoff clean
+.PHONY: setup apt venv build decks run-case sweep test bench bench-peer-deps bench-tradeoff studies tables clean
 
 setup: apt venv
 
@@ -68,10 +68,23 @@ $(PEER_VENV)/.installed:
 
 bench-peer-deps: $(PEER_VENV)/.installed
 
+# The studies (studies/): each writes its results into results/ (and figures into docs/figures/);
+# studies/tables.py then rebuilds the docs' tables from results/. Hours in all on 2 cores.
+STUDIES := membrane_study membrane_convergence membrane_timestep loading_study fast_preset_study \
+           bag_probe_study bag_fast_study tradeoff tradeoff_ensemble
+studies: setup build
+	@for s in $(STUDIES); do echo "== studies/$$s.py"; $(PY) studies/$$s.py || exit 1; done
+	$(PY) studies/tables.py --write
+
+# The speed-accuracy study alone (~9 min): the study, its ensemble of references, the membrane time step.
 bench-tradeoff: setup build
-	$(PY) bench/tradeoff.py
-	$(PY) bench/tradeoff_ensemble.py
-	$(PY) bench/membrane_timestep.py
+	$(PY) studies/tradeoff.py
+	$(PY) studies/tradeoff_ensemble.py
+	$(PY) studies/membrane_timestep.py
+
+# The docs' tables from results/ (seconds; tests/test_results_tables.py checks they agree).
+tables: venv
+	$(PY) studies/tables.py --write
 
 clean:
 	rm -rf build runs bench/out

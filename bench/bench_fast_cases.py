@@ -5,7 +5,7 @@ Pairs (docs/tradeoff.md, "The membrane probe" and "The bag probe"):
   3d_membrane_smooth_unjammed  / 3d_membrane_smooth_unjammed_fast  settled tip
   bag_v1                       / 3d_bag_probe_fast (with --bag)     k0, k_sec, yield force
 bag_v1 is the fast case's reference: 3d_bag_probe at v = 1 and 7.5 mm/s, read every 40 steps
-(bench/bag_probe_study.py's point, 98,000 steps).
+(studies/bag_probe_study.py's point, 98,000 steps).
 
 Each pair runs dynamic then fast, REPEAT times in turn, through jamrod.run.runner.run_case (the same
 path as `jamrod run`: start-up, analysis included in the whole run, figures off). Printed side by
@@ -25,7 +25,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "studies"))  # the bag probe's points
 
 from bag_probe_study import POINTS, reading  # noqa: E402
 from jamrod.run import runner  # noqa: E402
@@ -43,7 +43,7 @@ def membrane_pairs() -> list[tuple]:
 
 
 def bag_pair() -> tuple:
-    """The bag probe's pair, run with force as bench/bag_probe_study.py runs bag_v1: the rate check bounds the
+    """The bag probe's pair, run with force as studies/bag_probe_study.py runs bag_v1: the rate check bounds the
     push by the unjammed segment's first mode (docs/tradeoff.md, "The bag probe")."""
     case, overrides = POINTS["bag_v1"]
     return ("bag_v1", case, dict(overrides, thermo_count=reading("bag_v1")["thermo_count"]), "3d_bag_probe_fast",

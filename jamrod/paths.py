@@ -9,4 +9,5 @@ DECKS_DIR = REPO_ROOT / "decks"          # rendered decks, one folder per case (
 TEMPLATES_DIR = REPO_ROOT / "templates"  # Jinja2 deck templates
 RUNS_DIR = REPO_ROOT / "runs"            # run folders written by `jamrod run` and `jamrod sweep`
 LAUNCHER = REPO_ROOT / "build" / "liggghts-jamrod"
-MEMBRANE_LAW = REPO_ROOT / "docs" / "membrane_law.json"  # Newton law fitted by bench/membrane_study.py
+RESULTS_DIR = REPO_ROOT / "results"      # what the studies in studies/ write; the docs quote it
+MEMBRANE_LAW = RESULTS_DIR / "membrane_law.json"  # Newton law fitted by studies/membrane_study.py

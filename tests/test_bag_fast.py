@@ -22,7 +22,7 @@ from postproc import loading
 
 REPO = Path(__file__).resolve().parent.parent
 FAST = "3d_bag_probe_fast"
-RESULTS = REPO / "docs" / "bag_fast_results.json"
+RESULTS = REPO / "results" / "bag_fast_results.json"
 
 
 def _var(text: str, name: str) -> float:
@@ -34,7 +34,7 @@ def _var(text: str, name: str) -> float:
 def test_fast_deck_carries_its_settings():
     """The rendered deck is the dynamic reference's (3d_bag_probe at v = 1, 7.5 mm/s) but for the run's length and
     the thermo rows' count, and the run ends at the first loading's peak with bag_v1's thermo rows (every 40 steps:
-    bench/bag_probe_study.py's reading, thermo_count = 98,000 steps / 40)."""
+    studies/bag_probe_study.py's reading, thermo_count = 98,000 steps / 40)."""
     p = cases.load_case(FAST)
     ref = cases.load_case("3d_bag_probe", {"vacuum_level": 1.0, "load_rate": 7.5e-3, "thermo_count": 2450})
     text, ref_text = decks.render_case(p), decks.render_case(ref)

@@ -4,7 +4,7 @@ The fast cases trade the time history for steps: a step near the critical one, s
 first bending mode's critical damping, and fix settle/stop. What they must keep is the settled tip, the
 figure the probe reads. References: the static elastica of the same discrete rod from the Newton solver
 (postproc.newton, a second implementation that has no dynamics at all), and the fully dynamic probe's
-tip deflection recorded by bench/fast_preset_study.py in docs/fast_preset_results.json.
+tip deflection recorded by studies/fast_preset_study.py in results/fast_preset_results.json.
 """
 from __future__ import annotations
 
@@ -93,7 +93,7 @@ def test_fast_bare_core_settles_at_the_static_elastica(tmp_path):
 def test_fast_membrane_probe_matches_the_dynamic_run(tmp_path):
     """The jammed fast probe's settled tip deflection against the fully dynamic case's (10 s, dt 2.5e-5 s).
 
-    References: the dynamic run's deflection recorded in docs/fast_preset_results.json (tag `ref`, tip y
+    References: the dynamic run's deflection recorded in results/fast_preset_results.json (tag `ref`, tip y
     before the load minus the mean of the last 20 %), and the bare core's static elastica (Newton): on the
     core's smooth surface the sleeve adds < 0.5 % (docs/membrane.md, secant 1.003-1.009). Tolerance 2 %.
     The fast run must also stop well before its 10 s cap (the speed-up it exists for).
@@ -106,7 +106,7 @@ def test_fast_membrane_probe_matches_the_dynamic_run(tmp_path):
     t, y = _tip(tmp_path / "fast")
     pre = (t >= p["tip_force_start"] - 0.2 - 1e-9) & (t <= p["tip_force_start"] + 1e-9)
     defl = float(y[pre].mean() - y[-1])
-    runs = json.loads((REPO / "docs" / "fast_preset_results.json").read_text())["runs"]
+    runs = json.loads((REPO / "results" / "fast_preset_results.json").read_text())["runs"]
     ref = next(r for r in runs if r["scene"] == "3d_membrane_smooth_jammed" and r["tag"] == "ref")
     assert abs(defl - ref["defl"]) <= TOL * ref["defl"], (defl, ref["defl"])
     # the pipeline's figure (summary.json, what sweeps and k_eff read): the frames of the passing settle

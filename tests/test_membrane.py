@@ -443,16 +443,16 @@ def test_newton_predicts_the_half_jammed_tip_out_of_sample(half_jammed_run, tmp_
 
 def test_calibration_newton_membrane_law_reproduces_its_fit_points(tmp_path):
     # Calibration check, not a prediction: `jamrod newton` on a membrane case takes
-    # docs/membrane_law.json (fitted by bench/membrane_study.py to the membrane sweep's tip
+    # results/membrane_law.json (fitted by studies/membrane_study.py to the membrane sweep's tip
     # deflections, these scenes among them) and reproduces the jammed scene in milliseconds.
-    # Reference: the DEM tip of the same scene recorded with the law (docs/membrane_results.json);
+    # Reference: the DEM tip of the same scene recorded with the law (results/membrane_results.json);
     # tolerance: the fit's own largest relative error over the sweep.
     import json
 
     from jamrod.cli import main
 
     law = json.loads((paths.MEMBRANE_LAW).read_text())
-    results = json.loads((paths.REPO_ROOT / "docs" / "membrane_results.json").read_text())
+    results = json.loads((paths.REPO_ROOT / "results" / "membrane_results.json").read_text())
     assert main(["newton", "3d_membrane_jammed", "-o", str(tmp_path)]) == 0
     out = json.loads((tmp_path / "newton.json").read_text())
     assert out["model"]["law"] == law["law"]

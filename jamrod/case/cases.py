@@ -434,7 +434,7 @@ def load_case(name_or_path: str | Path, overrides: dict | None = None) -> Case:
     return Case(**_derive(values, path), fidelity_preset=values.get("fidelity_preset"))
 
 
-# Fidelity presets (docs/tradeoff.md, measured by bench/tradeoff.py): core nodes and the
+# Fidelity presets (docs/tradeoff.md, measured by studies/tradeoff.py): core nodes and the
 # time step as a fraction of the scene's critical step (jamrod.case.stability, the smallest of
 # contact, ground and chain limits), so a preset stays stable whatever the stiffnesses.
 # The sleeve is kept: its rings stay those of the case (sleeve_rings = the case's n_core).

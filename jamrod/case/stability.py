@@ -17,7 +17,7 @@ The scene's modes, each against its lightest mass:
   only, its spin being the rod's bending rate): for two beads
   omega^2 = 3.5 x that of the normal spring, the fastest mode of a packed frictional
   sleeve (3d_membrane_jammed: 5900 rad/s; at the step the membrane wall alone allowed,
-  1.67e-4 s, the sleeve buzzed and never jammed: bench/membrane_timestep.py);
+  1.67e-4 s, the sleeve buzzed and never jammed: studies/membrane_timestep.py);
 - hertz (``contact_law = "hertz"``, hertz_modes): each Hertz contact (bead-bead, bead-core or
   bead-surface with ``core_surface = "smooth"``, bead-ground) at contact_force_scale x the largest
   steady load, its tangent stiffness Sn = dF/d(delta) and Mindlin's kt against the masses above,

@@ -7,7 +7,7 @@ CASE is a case name (cases/<case>.toml) or a path. The core is the case's rod
 (same nodes and spacing as the DEM, clamp at the midpoint of the held first edge),
 loaded by gravity, the tip force and, with a sleeve, the beads' weight; its
 stiffness follows the effective-stiffness law at the case's vacuum levels
-(default gain = the case's vacuum_gain; membrane cases: docs/membrane_law.json, fitted to the
+(default gain = the case's vacuum_gain; membrane cases: results/membrane_law.json, fitted to the
 membrane sweep; `jamrod calibrate` fits one). Writes
 OUT_DIR/newton.json and OUT_DIR/newton.png (default OUT_DIR: RUN_DIR, else
 runs/<case>). With --run, the DEM core's final frame (RUN_DIR/dump.atoms, core
@@ -18,7 +18,7 @@ from __future__ import annotations
 from pathlib import Path
 
 # The stiffness law fitted to the membrane vacuum sweep (`jamrod calibrate
-# runs/3d_membrane_sweep/sweep.csv -o docs/membrane_law.json`): the default for membrane cases.
+# runs/3d_membrane_sweep/sweep.csv -o results/membrane_law.json`): the default for membrane cases.
 from ..paths import MEMBRANE_LAW
 
 

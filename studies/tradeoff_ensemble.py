@@ -1,9 +1,9 @@
 """How far apart two references are: the noise floor of the speed-accuracy study (docs/tradeoff.md). Not a test.
 
-    .venv/bin/python bench/tradeoff_ensemble.py [-j 2]      (part of `make bench-tradeoff`, ~1 min)
+    .venv/bin/python studies/tradeoff_ensemble.py [-j 2]      (part of `make bench-tradeoff`, ~1 min)
 
 A jammed sleeve is chaotic, so "within 1 % of the reference" needs the reference's own spread.
-For each scene of bench/tradeoff.py, at the reference setting (81 nodes, dt = 0.025 dt_crit,
+For each scene of studies/tradeoff.py, at the reference setting (81 nodes, dt = 0.025 dt_crit,
 rotation on, 21 rings):
 
 - the same experiment, time step changed by 4e-4 and 8e-4 of itself (round-off-size changes
@@ -13,7 +13,7 @@ rotation on, 21 rings):
   same-experiment ensemble.
 
 Errors as in tradeoff.py: distance of final tips over the reference's tip displacement.
-Runs in bench/out/tradeoff/<scene>/ens_*; prints one table per scene.
+Runs in runs/tradeoff_study/<scene>/ens_*; prints one table per scene.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Convergence of the membrane probe with the core's discretisation, the time step and the packing seed.
 
-    .venv/bin/python bench/membrane_convergence.py [-j 2] [--reuse] [--only TAG,...] [--list]
+    .venv/bin/python studies/membrane_convergence.py [-j 2] [--reuse] [--only TAG,...] [--list]
                                                    [--set KEY=VALUE ... --label NAME]
 
 The probe (cases/3d_membrane_unjammed.toml and 3d_membrane_jammed.toml) with beads on the core's
@@ -17,7 +17,7 @@ tangent stiffness, each with its twin load F + dF (4 runs):
 Points: n_core 21, 41, 81; dt, dt/2, dt/4 of the case's step (81 nodes: the largest step the
 chain's zig-zag mode allows, 0.25 of its critical step, and its half); packing seeds 1, 2, 3. The
 list is ordered by what it tells (n_core 21 vs 41, dt vs dt/2, two seeds first), so an
-interrupted study still answers the main questions. Results: docs/membrane_convergence.json
+interrupted study still answers the main questions. Results: results/membrane_convergence.json
 (every run's tip and the points' ratios), a table on stdout (the docs' table: docs/membrane.md,
 "Convergence").
 
@@ -42,7 +42,7 @@ from postproc import analysis  # noqa: E402
 from postproc.log import read_log  # noqa: E402
 
 OUT = ROOT / "runs" / "membrane_convergence"
-RESULTS = ROOT / "docs" / "membrane_convergence.json"
+RESULTS = ROOT / "results" / "membrane_convergence.json"
 LEVELS = {"jammed": "3d_membrane_jammed", "unjammed": "3d_membrane_unjammed"}
 SMOOTH = {"core_surface": "smooth", "contact_law": "hertz"}
 

@@ -5,11 +5,11 @@ through one displacement-controlled cycle (pusher travel 80 mm = 0.55 L at 4 mm/
 3.8 first-mode periods of the bare core) at membrane pressures 0 .. 1600 Pa, then the
 convergence checks at 800 Pa: dt halved, n_core doubled, two more packings, and every pressure
 again at half the rate (viscous drag adds c v to the load: a figure's value at rate 0 is
-2 x (half rate) - (rate)). Writes docs/loading_results.json, the initial-stiffness law for the
-Newton solver (docs/initial_stiffness_law.json, levels v = p / 800 Pa) and
+2 x (half rate) - (rate)). Writes results/loading_results.json, the initial-stiffness law for the
+Newton solver (results/initial_stiffness_law.json, levels v = p / 800 Pa) and
 docs/figures/loading/*.png; prints the table.
 
-    .venv/bin/python bench/loading_study.py [-j 2]      (~25 min on 2 cores; --keep runs only the missing points)
+    .venv/bin/python studies/loading_study.py [-j 2]      (~25 min on 2 cores; --keep runs only the missing points)
 """
 from __future__ import annotations
 
@@ -26,9 +26,9 @@ sys.path.insert(0, str(ROOT))
 from jamrod.case import cases  # noqa: E402
 from jamrod.run import runner  # noqa: E402
 
-OUT = ROOT / "bench" / "out" / "loading"
-RESULTS = ROOT / "docs" / "loading_results.json"
-LAW = ROOT / "docs" / "initial_stiffness_law.json"  # `jamrod newton CASE --law docs/initial_stiffness_law.json`
+OUT = ROOT / "runs" / "loading_study"
+RESULTS = ROOT / "results" / "loading_results.json"
+LAW = ROOT / "results" / "initial_stiffness_law.json"  # `jamrod newton CASE --law results/initial_stiffness_law.json`
 FIGURES = ROOT / "docs" / "figures" / "loading"
 PRESSURES = (0.0, 200.0, 400.0, 800.0, 1600.0)
 KEYS = ("initial_stiffness_N_per_m", "secant_stiffness_N_per_m", "secant_at_m", "yield_force_N",
@@ -134,8 +134,8 @@ def linear_range(label: str, k0: float, start: float, tolerance: float = 0.1) ->
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-j", type=int, default=2)
-    ap.add_argument("--analyse-only", action="store_true", help="re-read bench/out/loading, run nothing")
-    ap.add_argument("--keep", action="store_true", help="run only the points docs/loading_results.json lacks")
+    ap.add_argument("--analyse-only", action="store_true", help="re-read runs/loading_study, run nothing")
+    ap.add_argument("--keep", action="store_true", help="run only the points results/loading_results.json lacks")
     args = ap.parse_args(argv)
     OUT.mkdir(parents=True, exist_ok=True)
     jobs = [(f"p{int(p)}", protocol(p)) for p in PRESSURES]
@@ -178,7 +178,7 @@ def main(argv=None) -> int:
 
     fit = fit_law(pd.DataFrame(table), quantity="k_eff")
     law = {"law": fit.law.to_dict(), "k0_N_per_m": fit.scale, "rms_relative_error": fit.rms_relative_error,
-           "max_relative_error": fit.max_relative_error, "fitted_to": "initial stiffness, bench/loading_study.py"}
+           "max_relative_error": fit.max_relative_error, "fitted_to": "initial stiffness, studies/loading_study.py"}
     RESULTS.write_text(json.dumps({"rows": rows, "initial_stiffness_law": law,
                                    "tangent_bins_mm": list(TANGENT_BINS_MM)}, indent=2) + "\n")
     LAW.write_text(json.dumps(law, indent=2) + "\n")

@@ -4,9 +4,9 @@ Runs the probe 3d_bag_probe (60 mm of the device's cross-section, docs/bag.md) t
 controlled loading protocol at v = 0, 0.5, 1, repeats the jammed point with the time step halved, twice the
 core nodes, another packing seed and half the loading rate, and runs the radial-tube model 3d_tube_probe on the
 same packing at v = 0 and 1. Each run's summary (postproc/loading.py: initial and secant stiffness, yield, loop
-work, the quasi-static check) and its wall time per step go into docs/bag_probe_results.json; the table is printed.
+work, the quasi-static check) and its wall time per step go into results/bag_probe_results.json; the table is printed.
 
-    .venv/bin/python bench/bag_probe_study.py [-j 2] [--only NAME ...] [--analyse-only] [--keep DIR]
+    .venv/bin/python studies/bag_probe_study.py [-j 2] [--only NAME ...] [--analyse-only] [--keep DIR]
 
 The jammed points load at 7.5 mm/s (a 40 ms phase, about five periods of the jammed segment's first mode, ~8 ms)
 with --force: the case's own rate bound is set by the unjammed segment (58 ms), which a jammed one is far from.
@@ -31,7 +31,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-RESULTS = ROOT / "docs" / "bag_probe_results.json"
+RESULTS = ROOT / "results" / "bag_probe_results.json"
 FAST = {"load_rate": 7.5e-3}   # m/s: the jammed points' rate (module docstring)
 ROW_STEPS = 40                 # steps between thermo rows at most: 40 us at dt 1e-6 s, a fifth of the rattle's 0.21 ms
 ROWS_PER_RATTLE = 5            # rows per rattle period at least: the least-squares slopes average its phases

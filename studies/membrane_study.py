@@ -1,7 +1,7 @@
 """Membrane study (docs/membrane.md): runs the membrane probe scenes and writes the
 figures and numbers the docs quote.
 
-    .venv/bin/python bench/membrane_study.py [-j 2] [--reuse]
+    .venv/bin/python studies/membrane_study.py [-j 2] [--reuse]
 
 1. the membrane vacuum sweep (cases/3d_membrane_sweep.toml, k_eff twin runs) -> sweep.csv;
 2. the half-jammed scene (cases/3d_membrane_half_jammed.toml) -> curvature with boundary;
@@ -9,12 +9,12 @@ figures and numbers the docs quote.
    (pressure, contact and wall stiffness, core modulus, tip loads; damping x2, times /2: an
    exact similarity of m x'' = F(x, x'), see scaled()), run as its own simulations;
 4. the pressure scan at v = 1 beyond p_max (ratio against the pressure);
-5. the Newton law fitted to sweep.csv -> docs/membrane_law.json (used by `jamrod newton`
+5. the Newton law fitted to sweep.csv -> results/membrane_law.json (used by `jamrod newton`
    for membrane cases), and Newton predictions of the jammed and half-jammed scenes.
 
 21 runs, ~4 min on 2 workers.
 
-Outputs: runs/membrane_study/ (runs), docs/figures/membrane/*.png, docs/membrane_results.json.
+Outputs: runs/membrane_study/ (runs), docs/figures/membrane/*.png, results/membrane_results.json.
 --reuse skips runs whose folder already has a summary.json.
 """
 from __future__ import annotations
@@ -38,8 +38,8 @@ from jamrod.run import sweeps  # noqa: E402
 
 OUT = ROOT / "runs" / "membrane_study"
 FIG = ROOT / "docs" / "figures" / "membrane"
-RESULTS = ROOT / "docs" / "membrane_results.json"
-LAW = ROOT / "decks" / "membrane_law.json"
+RESULTS = ROOT / "results" / "membrane_results.json"
+LAW = ROOT / "results" / "membrane_law.json"  # read by `jamrod newton` (jamrod/paths.py)
 SCALE = 4.0
 
 
@@ -133,7 +133,7 @@ def main(argv=None) -> int:
     fit = fit_law(sweep_csv)  # tangent stiffness k_eff(v): the stiffening figure
     fit_y = fit_law(sweep_csv, quantity="tip_y")  # secant (tip deflection at the probe load): predicts the scenes
     law = dict(fit_y.to_dict(), k_eff_fit=fit.to_dict(), case="3d_membrane_unjammed", p_max_pa=p_max,
-               source="runs/membrane_study/sweep.csv (bench/membrane_study.py)",
+               source="runs/membrane_study/sweep.csv (studies/membrane_study.py)",
                note="law: fitted to the tip deflection at the probe load (secant), so `jamrod newton` reproduces "
                     "the membrane scenes' sag; k_eff_fit: the tangent stiffness k_eff(v) of the twin runs")
     LAW.write_text(json.dumps(law, indent=2) + "\n")

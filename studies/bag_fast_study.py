@@ -1,18 +1,18 @@
 """Speed-accuracy front of the sealed-bag stiffness probe (docs/tradeoff.md, "The bag probe").
 
-    .venv/bin/python bench/bag_fast_study.py [--only TAG TAG ...]      # one run at a time
-    .venv/bin/python bench/bag_fast_study.py --analyse-only             # tables from the run folders
-    .venv/bin/python bench/bag_fast_study.py --list
+    .venv/bin/python studies/bag_fast_study.py [--only TAG TAG ...]      # one run at a time
+    .venv/bin/python studies/bag_fast_study.py --analyse-only             # tables from the run folders
+    .venv/bin/python studies/bag_fast_study.py --list
 
-Every point is 3d_bag_probe at v = 1 and the jammed points' rate 7.5e-3 m/s (bench/bag_probe_study.py's
+Every point is 3d_bag_probe at v = 1 and the jammed points' rate 7.5e-3 m/s (studies/bag_probe_study.py's
 `bag_v1`), with one lever changed at a time, then combined, through jamrod.run.runner.run_case into
-bench/out/bag_fast/<tag>; results into docs/bag_fast_results.json. Each run stores its steps, LIGGGHTS'
+runs/bag_fast_study/<tag>; results into results/bag_fast_results.json. Each run stores its steps, LIGGGHTS'
 loop time, the CPU time of its processes (start-up included) and the machine's 1-minute load before
 and after it (/proc/loadavg: the machine has 2 cores shared with other jobs, so loop times of runs far
 apart are not comparable; steps are exact).
 
 Figures (postproc/loading.py): k0, k_sec, the yield force, and for runs that keep the release the
-residual deflection and the loop's work. Reference: `bag_v1` of docs/bag_probe_results.json (the
+residual deflection and the loop's work. Reference: `bag_v1` of results/bag_probe_results.json (the
 dynamic run, 98,000 steps); noise floor: its seed-2 and dt/2 twins there (per figure, the larger
 of the two moves). Errors are signed, (x - x_ref) / x_ref.
 
@@ -40,11 +40,11 @@ sys.path.insert(0, str(REPO))
 
 from jamrod.case import cases, stability  # noqa: E402
 
-OUT = REPO / "bench" / "out" / "bag_fast"
-RESULTS = REPO / "docs" / "bag_fast_results.json"
-REFERENCE = REPO / "docs" / "bag_probe_results.json"
+OUT = REPO / "runs" / "bag_fast_study"
+RESULTS = REPO / "results" / "bag_fast_results.json"
+REFERENCE = REPO / "results" / "bag_probe_results.json"
 CASE = "3d_bag_probe"
-BASE = {"vacuum_level": 1.0, "load_rate": 7.5e-3}   # bag_v1 (bench/bag_probe_study.py)
+BASE = {"vacuum_level": 1.0, "load_rate": 7.5e-3}   # bag_v1 (studies/bag_probe_study.py)
 SAMPLE_S = 8.0e-4                                   # s, bag_v1's thermo interval: 800 steps of 1e-6 s
 FIGURES = ("initial_stiffness_N_per_m", "secant_stiffness_N_per_m", "yield_force_N", "residual_deflection_m",
            "hysteresis_J")
@@ -175,7 +175,7 @@ def is_dense(tag: str) -> bool:
 
 
 def reference() -> tuple[dict, dict]:
-    """bag_v1 and the noise floor {figure: (seed-2 move, dt/2 move)} from docs/bag_probe_results.json."""
+    """bag_v1 and the noise floor {figure: (seed-2 move, dt/2 move)} from results/bag_probe_results.json."""
     runs = json.loads(REFERENCE.read_text())["runs"]
     ref = runs["bag_v1"]
     floor = {k: [runs[t][k] / ref[k] - 1.0 if runs[t].get(k) is not None and ref.get(k) else None

@@ -1,13 +1,13 @@
 """Speed-accuracy front of the smooth-surface membrane probe (docs/tradeoff.md, "The membrane probe").
 
-    .venv/bin/python bench/fast_preset_study.py [--only TAG,TAG] [--scene 3d_membrane_smooth_jammed]
-    .venv/bin/python bench/fast_preset_study.py --analyse-only      # tables from the run folders
-    .venv/bin/python bench/fast_preset_study.py --list
+    .venv/bin/python studies/fast_preset_study.py [--only TAG,TAG] [--scene 3d_membrane_smooth_jammed]
+    .venv/bin/python studies/fast_preset_study.py --analyse-only      # tables from the run folders
+    .venv/bin/python studies/fast_preset_study.py --list
 
 Runs one setting at a time (wall times are compared as ratios of LIGGGHTS' loop time, measured
 close together; the machine load from /proc/loadavg is stored with every run) through
-jamrod.run.runner.run_case with overrides of the case, into bench/out/fast_preset/<scene>/<tag>;
-results into docs/fast_preset_results.json.
+jamrod.run.runner.run_case with overrides of the case, into runs/fast_preset_study/<scene>/<tag>;
+results into results/fast_preset_results.json.
 
 Figure: the tip deflection under the probe load, delta = tip y before the load (mean of the dump
 frames in the 0.2 s before tip_force_start, or the last frame before it) minus tip y at the end:
@@ -35,8 +35,8 @@ from jamrod.case import cases, stability  # noqa: E402
 from jamrod.run import runner  # noqa: E402
 from postproc.analysis import analyze_run  # noqa: E402
 
-OUT = REPO / "bench" / "out" / "fast_preset"
-RESULTS = REPO / "docs" / "fast_preset_results.json"
+OUT = REPO / "runs" / "fast_preset_study"
+RESULTS = REPO / "results" / "fast_preset_results.json"
 SCENE = "3d_membrane_smooth_jammed"
 
 

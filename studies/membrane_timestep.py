@@ -1,13 +1,13 @@
 """Time step against accuracy for the membrane probe (docs/membrane.md, "Time step"). Not a test.
 
-    .venv/bin/python bench/membrane_timestep.py [-j 2] [--reuse]
+    .venv/bin/python studies/membrane_timestep.py [-j 2] [--reuse]
 
 Runs 3d_membrane_jammed (v = 1) and its F + dF twin at dt = f x dt_crit (dt_crit of the scene
 from jamrod.case.stability: the rolling tangential spring of a sticking bead pair, 2.4e-4 s) for
 f = 0.495 (the largest step jamrod accepts), 0.25, the case's own 0.106, 0.05 and the reference
 0.025. Prints, side by
 side, the tip deflection and k_eff of each against the reference, and the wall time.
-Runs in runs/membrane_timestep/.
+Runs in runs/membrane_timestep/; results in results/membrane_timestep.json.
 """
 from __future__ import annotations
 
@@ -27,6 +27,7 @@ from jamrod.run import runner  # noqa: E402
 from jamrod.case import stability  # noqa: E402
 
 OUT = ROOT / "runs" / "membrane_timestep"
+RESULTS = ROOT / "results" / "membrane_timestep.json"
 CASE = "3d_membrane_jammed"
 REFERENCE = 0.025
 
@@ -75,7 +76,7 @@ def main(argv=None) -> int:
         print(f"| {r['f']:g} | {r['dt']:.3g} | {1e3 * r['tip_y']:.4f} | {r['tip_y'] / ref['tip_y'] - 1:+.2%} | "
               f"{r['k_eff']:.5f} | {r['k_eff'] / ref['k_eff'] - 1:+.2%} | {r['wall_s']:.0f} | "
               f"{ref['wall_s'] / r['wall_s']:.1f}x |")
-    (OUT / "timestep.json").write_text(json.dumps({"dt_crit": dt_crit, "rows": rows}, indent=2) + "\n")
+    RESULTS.write_text(json.dumps({"dt_crit": dt_crit, "rows": rows}, indent=2) + "\n")
     return 0
 
 

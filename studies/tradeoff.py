@@ -1,7 +1,7 @@
 """Speed-accuracy trade-off of the DEM (docs/tradeoff.md): time step, core discretisation, particle
 rotation, 2-D vs 3-D, and the quasi-static Newton solver in place of dynamics.
 
-    .venv/bin/python bench/tradeoff.py [-j 2] [--scenes 3d_half_jammed,2d_jammed] [--quick]
+    .venv/bin/python studies/tradeoff.py [-j 2] [--scenes 3d_half_jammed,2d_jammed] [--quick]
     make bench-tradeoff
 
 For each scene (3d_half_jammed: tip on the ground; 2d_jammed: tip hangs free) it runs
@@ -19,9 +19,9 @@ final tip position and tip trajectory (RMS over the reference's times, the run's
 interpolated in time), both over the reference's tip displacement; core elastic energy at the
 end (relative); final curvature profile (RMS over arc length, interpolated, over the
 reference's RMS curvature). Cost: wall time of the run (start-up included) and particle-steps
-per second of LIGGGHTS' loop. Output: bench/out/tradeoff/tradeoff.csv (copied to
-bench/out/tradeoff.csv), bench/out/tradeoff_pareto.png, a markdown table on stdout and in
-bench/out/tradeoff.md.
+per second of LIGGGHTS' loop. Output: results/tradeoff.csv (every run; a copy beside the runs in
+runs/tradeoff_study/), the Pareto plot docs/figures/tradeoff_pareto.png, a markdown table on stdout
+and in results/tradeoff.md.
 """
 from __future__ import annotations
 
@@ -44,8 +44,9 @@ from jamrod.case import cases  # noqa: E402
 from jamrod.run import runner  # noqa: E402
 from jamrod.case import stability  # noqa: E402
 
-OUT = REPO / "bench" / "out"
-RUNS = OUT / "tradeoff"
+OUT = REPO / "results"
+FIGURE = REPO / "docs" / "figures" / "tradeoff_pareto.png"
+RUNS = REPO / "runs" / "tradeoff_study"
 SCENES = ("3d_half_jammed", "2d_jammed")
 FRACTIONS = (0.495, 0.25, 0.1, 0.05, 0.025)
 NODES = (11, 21, 41, 81)
@@ -311,10 +312,10 @@ def main(argv=None) -> int:
     ap.add_argument("--scenes", default=",".join(SCENES))
     ap.add_argument("--quick", action="store_true", help="fewer settings (smoke run)")
     ap.add_argument("--report-only", action="store_true",
-                    help="redraw the plot and table from bench/out/tradeoff/tradeoff.csv (no runs)")
+                    help="redraw the plot and table from results/tradeoff.csv (no runs)")
     args = ap.parse_args(argv)
     if args.report_only:
-        rows = read_rows(RUNS / "tradeoff.csv")
+        rows = read_rows(OUT / "tradeoff.csv")
         for sc in SCENES:  # tables without a 'scale' column
             ref = next((r for r in rows if r["scene"] == sc and r.get("is_reference")), None)
             if ref is not None and "scale" not in ref:
@@ -323,7 +324,7 @@ def main(argv=None) -> int:
                 for r in rows:
                     if r["scene"] == sc:
                         r["scale"] = scale
-        plot(rows, OUT / "tradeoff_pareto.png")
+        plot(rows, FIGURE)
         md = markdown(rows)
         (OUT / "tradeoff.md").write_text(md)
         print(md)
@@ -387,10 +388,10 @@ def main(argv=None) -> int:
             w.writeheader()
             for r in rows:
                 w.writerow({k: (json.dumps(v) if isinstance(v, list) else v) for k, v in r.items()})
-    plot(rows, OUT / "tradeoff_pareto.png")
+    plot(rows, FIGURE)
     md = markdown(rows)
     md += (f"\nStudy: {len(settings)} DEM runs in {study_s:.0f} s wall on {args.j} workers; "
-           f"plot: bench/out/tradeoff_pareto.png; table: bench/out/tradeoff.csv\n")
+           f"plot: docs/figures/tradeoff_pareto.png; table: results/tradeoff.csv\n")
     (OUT / "tradeoff.md").write_text(md)
     print(md)
     bad = [r for r in rows if r.get("status") not in ("ok",)]
