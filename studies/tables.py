@@ -199,7 +199,7 @@ def loading_pressure(res: dict) -> str:
                      f"{1e3 * r['residual_deflection_m']:.1f}", f"{1e3 * r['hysteresis_J']:.3f}", lin])
     return md(["p (Pa)", "k0 (N/m): rate / half rate / rate 0", "k0 at rate 0 / bare core",
                "yield (mN): rate / half / rate 0", "residual (mm)", "loop (mJ)",
-               "linear within 10 % up to (mm)"], rows)
+               "linear within 10 % up to (mm; at 0 Pa rate / half rate)"], rows)
 
 
 @table("loading-convergence", "loading_results.json")
