@@ -1,6 +1,6 @@
 """The docs' tables, built from the studies' results in results/.
 
-    .venv/bin/python studies/tables.py --write     # rewrite every table block in docs/*.md (= make tables)
+    .venv/bin/python studies/tables.py --write     # rewrite every table block of README.md and docs/*.md (= make tables)
     .venv/bin/python studies/tables.py --check     # exit 1 and name the blocks that differ
     .venv/bin/python studies/tables.py --show NAME # print one table
 
@@ -61,8 +61,8 @@ def sig(x, digits: int = 3) -> str:
 
 
 def sci(x: float) -> str:
-    """A small number as 7.5e-4."""
-    mantissa, exponent = f"{x:.2e}".split("e")
+    """A small number as 7.5e-4 (two significant figures)."""
+    mantissa, exponent = f"{x:.1e}".split("e")
     return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
 
 
@@ -392,6 +392,52 @@ def membrane_fast_case(res: dict) -> str:
     return md(["scene", "figure", "dynamic case", "fast case", "difference", "steps"], rows)
 
 
+# ----------------------------------------------------------------------------------------------- the report
+
+@table("report-comparison", "report_comparison.json")
+def report_comparison(res: dict) -> str:
+    runs, sweep = res["runs"], res["sweep"]
+
+    def each(model, key, fmt, unit, scenes=("3d_unjammed", "3d_jammed", "3d_half_jammed")):
+        """Unjammed, jammed, half jammed; one value when the three print alike."""
+        cells = [fmt(runs[s][model][key]) for s in scenes]
+        return f"{cells[0]} {unit} in all three" if len(set(cells)) == 1 else ", ".join(cells) + f" {unit}"
+
+    def two_d(model):
+        u, j = runs["2d_unjammed"][model], runs["2d_jammed"][model]
+        return f"jammed {j['tip_y_final_m']:.3f} m, unjammed {u['tip_y_final_m']:.3f} m"
+
+    def tip(model):
+        r = runs["2d_unjammed"][model]
+        return f"{r['tip_y_final_m']:.3f} m (lowest {r['tip_y_min_m']:.3f} m)"
+
+    def spread(model):
+        return (f"{runs['3d_jammed'][model]['bead_spread_mean_m']:.3f} m jammed, "
+                f"{runs['3d_unjammed'][model]['bead_spread_mean_m']:.3f} m unjammed")
+
+    ys = [r["tip_y_mean_last_m"] for r in sweep]
+    ks = [r["k_eff_N_per_m"] for r in sweep]
+    rows = [
+        ["2-D unjammed: the tip reaches about -0.2 m", tip("chain"), tip("rod"),
+         "-0.2 m is more than the core's length: the report's bonds stretched"],
+        ["2-D: jamming strongly reduces the deflection", two_d("chain"), two_d("rod"),
+         "nothing holds the discs: they fall off the core, so stiffer contacts act on nothing"],
+        ["3-D: every case sags to about -3e-2 m", each("chain", "tip_y_final_m", "{:.4f}".format, "m"),
+         each("rod", "tip_y_final_m", "{:.4f}".format, "m"), "the tip rests on the ground (-0.03 m + the core's radius)"],
+        ["unjammed curvature peaks above 200 1/m", each("chain", "curvature_max_per_m", "{:.0f}".format, "1/m"),
+         each("rod", "curvature_max_per_m", "{:.0f}".format, "1/m"),
+         "90-degree kinks at single nodes need a chain without bending"],
+        ["bond energy 2.5e-3, 0.55, 0.29 J", each("chain", "bond_energy_total_J", sci, "J"),
+         each("rod", "bond_energy_total_J", sci, "J"), "0.55 J is ~1 cm of stretch per bond: the report's chain blew apart"],
+        ["jammed beads form a more diffuse cloud", spread("chain"), spread("rod"),
+         "reproduced: nothing confines the beads"],
+        ["the vacuum sweep is flat, k_eff nearly constant", "-",
+         f"tip y {1e3 * min(ys):.3f} to {1e3 * max(ys):.3f} mm; k_eff {min(ks):.0f} to {max(ks):.0f} N/m, no trend",
+         "the tip lies on the ground: k_eff is ground contact and noise"],
+    ]
+    return md(["the report says", "pure chain (the report's model)", "real rod (the default)", "why"], rows)
+
+
 # ----------------------------------------------------------------------------------------------- the pages
 
 def build(name: str) -> str:
@@ -405,7 +451,9 @@ def blocks(text: str) -> list[tuple[str, str]]:
 
 
 def pages() -> dict[Path, str]:
-    return {p: p.read_text(encoding="utf-8") for p in sorted(DOCS.glob("*.md"))}
+    """The pages that may hold tables: README.md and docs/*.md."""
+    paths = [REPO / "README.md"] + sorted(DOCS.glob("*.md"))
+    return {p: p.read_text(encoding="utf-8") for p in paths}
 
 
 def render(text: str, where: str) -> str:
@@ -420,7 +468,7 @@ def render(text: str, where: str) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     what = ap.add_mutually_exclusive_group(required=True)
-    what.add_argument("--write", action="store_true", help="rewrite the table blocks of docs/*.md")
+    what.add_argument("--write", action="store_true", help="rewrite the table blocks of README.md and docs/*.md")
     what.add_argument("--check", action="store_true", help="exit 1 if a block differs from its table")
     what.add_argument("--show", metavar="NAME", choices=sorted(TABLES), help="print one table")
     args = ap.parse_args(argv)
