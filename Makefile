@@ -70,7 +70,7 @@ bench-peer-deps: $(PEER_VENV)/.installed
 
 # The studies (studies/): each writes its results into results/ (and figures into docs/figures/);
 # studies/tables.py then rebuilds the docs' tables from results/. Hours in all on 2 cores.
-STUDIES := membrane_study membrane_convergence membrane_timestep loading_study fast_preset_study \
+STUDIES := report_comparison membrane_study membrane_convergence membrane_timestep loading_study fast_preset_study \
            bag_probe_study bag_fast_study tradeoff tradeoff_ensemble
 studies: setup build
 	@for s in $(STUDIES); do echo "== studies/$$s.py"; $(PY) studies/$$s.py || exit 1; done

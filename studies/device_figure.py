@@ -3,8 +3,8 @@
     .venv/bin/jamrod run 3d_bag_probe --set vacuum_level=1 --set load_rate=0.0075 --set thermo_count=2450 --force -o runs/device
     .venv/bin/python studies/device_figure.py runs/device -o docs/figures/device.png
 
-Left: the last dump frame before the push (the evacuated segment at rest), in 3-D: the core's nodes, the
-beads, and the skin's nodes on the far half of the bag only, so that the packing shows through the cut.
+Left: the last dump frame before the push (the evacuated segment at rest), in 3-D, cut open along the
+plane of the core's axis: the core, and the beads and skin nodes of the far half of the bag.
 Right: the tip's force against its deflection (force_deflection.csv of the run's analysis), by phase,
 with the initial stiffness k0 and the yield force of summary.json marked. Everything drawn is read from
 the run folder; nothing is fitted here.
@@ -45,28 +45,32 @@ def draw(run_dir: Path, out: Path) -> None:
     k = frame_before_push(traj, params)
     x, types, radius = traj.positions[k], traj.types, traj["radius"][k]
 
-    fig = plt.figure(figsize=(11, 4.2), dpi=110)
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
-    skin = np.isin(types, [params["membrane_type"], params.get("cap_type", -1)]) & (x[:, 2] < 0.0)
-    beads = types == params["bead_type"]
+    fig = plt.figure(figsize=(12, 4.4), dpi=110)
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.35, 1.0))
+    ax = fig.add_subplot(grid[0], projection="3d")
+    far = x[:, 2] > 0.0  # the half behind the cut, seen from -z
+    skin = np.isin(types, [params["membrane_type"], params.get("cap_type", -1)]) & far
+    beads = (types == params["bead_type"]) & far
     core = types == params["core_type"]
-    scale = 2.0e6  # marker area per m^2 of radius at this figure size
-    ax.scatter(x[skin, 0], x[skin, 2], x[skin, 1], s=0.3, c="0.75", alpha=0.5, depthshade=False, label="skin (far half)")
-    ax.scatter(x[beads, 0], x[beads, 2], x[beads, 1], s=scale * radius[beads] ** 2, c=x[beads, 1], cmap="copper",
-               alpha=0.9, depthshade=True, label="beads")
-    ax.plot(x[core, 0], x[core, 2], x[core, 1], color="tab:blue", lw=3, label="core")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("z (m)")
-    ax.set_zlabel("y (m)")
-    ax.set_box_aspect((np.ptp(x[:, 0]), np.ptp(x[:, 2]), np.ptp(x[:, 1])))
-    ax.view_init(elev=18, azim=-62)
+    scale = 6.0e7  # marker area (pt^2) per m^2 of radius: a bead drawn about its own size at this figure size
+    ax.scatter(x[skin, 0], x[skin, 2], x[skin, 1], s=0.4, c="0.6", alpha=0.4, depthshade=False, label="skin")
+    ax.scatter(x[beads, 0], x[beads, 2], x[beads, 1], s=scale * radius[beads] ** 2, c="burlywood",
+               edgecolors="0.35", linewidths=0.2, depthshade=True, label="beads")
+    ax.plot(x[core, 0], x[core, 2], x[core, 1], color="tab:blue", lw=4, label="core", zorder=10)
+    ax.set_xlabel("x (mm)", labelpad=6)
+    ax.set_zlabel("y (mm)")
+    ax.set_yticks([])
+    ax.xaxis.set_major_formatter(lambda v, _: f"{1e3 * v:.0f}")
+    ax.zaxis.set_major_formatter(lambda v, _: f"{1e3 * v:.0f}")
+    ax.set_box_aspect((np.ptp(x[:, 0]), np.ptp(x[:, 2]), np.ptp(x[:, 1])), zoom=1.25)
+    ax.view_init(elev=12, azim=-80)
     pressure = params["parameters"]["membrane_pressure"] * params["vacuum"]["level"]
-    ax.set_title(f"{params['case']}: jammed at {pressure / 1e3:g} kPa, "
-                 f"t = {traj.steps[k] * params['dt'] * 1e3:.0f} ms", fontsize=9)
-    ax.legend(loc="upper left", fontsize=7, markerscale=4)
+    ax.set_title(f"{params['case']} jammed at {pressure / 1e3:g} kPa, cut open at t = "
+                 f"{traj.steps[k] * params['dt'] * 1e3:.0f} ms (before the push):\n"
+                 "core (blue), beads, skin nodes (grey) of the far half", fontsize=9)
 
     fd = pd.read_csv(run_dir / "force_deflection.csv")
-    bx = fig.add_subplot(1, 2, 2)
+    bx = fig.add_subplot(grid[1])
     for phase, colour in (("load", "tab:red"), ("unload", "tab:blue"), ("reload", "tab:purple")):
         part = fd[fd["phase"] == phase]
         if len(part):
