@@ -16,7 +16,7 @@ APT_PACKAGES := liggghts libliggghts-dev libopenmpi-dev openmpi-bin
 SOURCES := $(wildcard src/*.cpp)
 HEADERS := $(wildcard src/*.h)
 
-.PHONY: setup apt venv build decks run-case sweep test bench bench-peer-deps bench-tradeoff clean
+.PHONY: setup apt venv build kernel-tests decks run-case sweep test bench bench-peer-deps bench-tradeoff clean
 
 setup: apt venv
 
@@ -42,6 +42,18 @@ build: build/liggghts-jamrod
 build/liggghts-jamrod: $(SOURCES) $(HEADERS) | apt
 	@mkdir -p build
 	$(CXX) $(CXXFLAGS) -isystem $(LIGGGHTS_INC) -Isrc $(SOURCES) -o $@ -lliggghts
+
+# The pure kernels' test programs (tests/kernels/test_NAME.cpp -> build/test_NAME), plain g++ and no
+# LIGGGHTS: tests/test_skin_kernels.py builds and runs them.
+KERNEL_CXX ?= g++
+KERNEL_CXXFLAGS ?= -O2 -g -Wall -Wextra -std=c++11
+KERNEL_TESTS := $(patsubst tests/kernels/%.cpp,build/%,$(wildcard tests/kernels/test_*.cpp))
+
+kernel-tests: $(KERNEL_TESTS)
+
+build/test_%: tests/kernels/test_%.cpp tests/kernels/kernel_check.h $(HEADERS)
+	@mkdir -p build
+	$(KERNEL_CXX) $(KERNEL_CXXFLAGS) -Isrc -Itests/kernels $< -o $@
 
 decks: venv
 	$(VENV)/bin/jamrod render --all
