@@ -51,7 +51,7 @@ KERNEL_TESTS := $(patsubst tests/kernels/%.cpp,build/%,$(wildcard tests/kernels/
 
 kernel-tests: $(KERNEL_TESTS)
 
-build/test_%: tests/kernels/test_%.cpp tests/kernels/kernel_check.h $(HEADERS)
+build/test_%: tests/kernels/test_%.cpp $(wildcard tests/kernels/*.h) $(HEADERS)
 	@mkdir -p build
 	$(KERNEL_CXX) $(KERNEL_CXXFLAGS) -Isrc -Itests/kernels $< -o $@
 

@@ -129,6 +129,25 @@ inline Mesh staggered_sheet(int nx, int ny, double a, double dy) {
   return m;
 }
 
+// A flat rectangle of nx x ny nodes (a apart along x, b along y), each cell split along the same
+// diagonal, normals +z: straight edges whose nodes carry the boundary's tractions.
+inline Mesh rect_sheet(int nx, int ny, double a, double b) {
+  Mesh m;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      m.x.push_back(i * a);
+      m.x.push_back(j * b);
+      m.x.push_back(0.0);
+    }
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i) {
+      const int p = j * nx + i, q = p + 1, u = p + nx, v = u + 1;
+      const int t[6] = {p, q, v, p, v, u};
+      m.tri.insert(m.tri.end(), t, t + 6);
+    }
+  return m;
+}
+
 // Reference lumped area of each node: a third of every adjacent triangle.
 inline std::vector<double> lumped_areas(const Mesh &m) {
   std::vector<double> area(m.nodes(), 0.0);
