@@ -148,6 +148,39 @@ inline Mesh rect_sheet(int nx, int ny, double a, double b) {
   return m;
 }
 
+// The bag's pattern of cylinder (n nodes per ring, odd rings turned by half a step, bands of height
+// h, the triangles of jamrod/case/bag_mesh.py), radius R, along x; outward normals.
+inline Mesh bag_cylinder(int n, int rings, double R, double h) {
+  Mesh m;
+  for (int k = 0; k < rings; ++k)
+    for (int j = 0; j < n; ++j) {
+      const double a = 2.0 * 3.14159265358979323846 * (j + 0.5 * (k % 2)) / n;
+      m.x.push_back(k * h);
+      m.x.push_back(R * std::cos(a));
+      m.x.push_back(R * std::sin(a));
+    }
+  for (int k = 0; k + 1 < rings; ++k)
+    for (int j = 0; j < n; ++j) {
+      const int jn = (j + 1) % n, lo = k * n, hi = (k + 1) * n;
+      const int even[6] = {lo + j, lo + jn, hi + j, lo + jn, hi + jn, hi + j};
+      const int odd[6] = {lo + j, lo + jn, hi + jn, lo + j, hi + jn, hi + j};
+      m.tri.insert(m.tri.end(), k % 2 ? odd : even, (k % 2 ? odd : even) + 6);
+    }
+  for (int t = 0; t < m.triangles(); ++t) {
+    const double *p = m.at(m.tri[3 * t]), *q = m.at(m.tri[3 * t + 1]), *r = m.at(m.tri[3 * t + 2]);
+    double u[3], v[3], c[3];
+    for (int m = 0; m < 3; ++m) {
+      u[m] = q[m] - p[m];
+      v[m] = r[m] - p[m];
+    }
+    c[0] = u[1] * v[2] - u[2] * v[1];
+    c[1] = u[2] * v[0] - u[0] * v[2];
+    c[2] = u[0] * v[1] - u[1] * v[0];
+    if (c[1] * (p[1] + q[1] + r[1]) + c[2] * (p[2] + q[2] + r[2]) < 0.0) std::swap(m.tri[3 * t + 1], m.tri[3 * t + 2]);
+  }
+  return m;
+}
+
 // Reference lumped area of each node: a third of every adjacent triangle.
 inline std::vector<double> lumped_areas(const Mesh &m) {
   std::vector<double> area(m.nodes(), 0.0);

@@ -142,35 +142,6 @@ void check_tube_stresses() {
   kcheck::check("tube_pressure", std::fabs(p_kernel / p - 1.0), 1e-10);
 }
 
-// The bag's pattern of cylinder (n nodes per ring, odd rings turned by half a step, bands of height
-// h, the triangles of jamrod/case/bag_mesh.py), radius R, along x; outward normals.
-Mesh bag_cylinder(int n, int rings, double R, double h) {
-  Mesh m;
-  for (int k = 0; k < rings; ++k)
-    for (int j = 0; j < n; ++j) {
-      const double a = 2.0 * PI * (j + 0.5 * (k % 2)) / n;
-      m.x.push_back(k * h);
-      m.x.push_back(R * std::cos(a));
-      m.x.push_back(R * std::sin(a));
-    }
-  for (int k = 0; k + 1 < rings; ++k)
-    for (int j = 0; j < n; ++j) {
-      const int jn = (j + 1) % n, lo = k * n, hi = (k + 1) * n;
-      const int even[6] = {lo + j, lo + jn, hi + j, lo + jn, hi + jn, hi + j};
-      const int odd[6] = {lo + j, lo + jn, hi + jn, lo + j, hi + jn, hi + j};
-      m.tri.insert(m.tri.end(), k % 2 ? odd : even, (k % 2 ? odd : even) + 6);
-    }
-  for (int t = 0; t < m.triangles(); ++t) {
-    const double *p = m.at(m.tri[3 * t]), *q = m.at(m.tri[3 * t + 1]), *r = m.at(m.tri[3 * t + 2]);
-    double u[3], v[3], c[3];
-    sub3(q, p, u);
-    sub3(r, p, v);
-    cross3(u, v, c);
-    if (c[1] * (p[1] + q[1] + r[1]) + c[2] * (p[2] + q[2] + r[2]) < 0.0) std::swap(m.tri[3 * t + 1], m.tri[3 * t + 2]);
-  }
-  return m;
-}
-
 // The discrete tube of the bag's mesh (63 nodes a ring at R = 10 mm, bands sqrt(3)/2 of the node
 // spacing) scaled to the closed form's (lt, lz): the pressure that holds a middle node, -f . r / (A n / 3
 // summed over its triangles) . r, and the end ring's axial load over the pressure on the polygon's
@@ -181,7 +152,7 @@ void check_discrete_tube() {
   const double R = 0.01, spacing = 2.0 * R * std::sin(PI / n), h = spacing * std::sqrt(3.0) / 2.0, lt = 1.3;
   double lz, p;
   tube_closed_form(lt, lz, p);
-  const Mesh ref = bag_cylinder(n, rings, R, h);
+  const Mesh ref = kcheck::bag_cylinder(n, rings, R, h);
   Mesh cur = ref;
   for (int i = 0; i < ref.nodes(); ++i) {
     cur.x[3 * i] *= lz;
