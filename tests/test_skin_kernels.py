@@ -7,7 +7,8 @@ Each kernel has a C++ test program, tests/kernels/test_NAME.cpp, built with plai
 The references (central differences, closed forms, an independent second implementation,
 conservation laws, Lipschitz bounds) and the reason for each tolerance are in the programs'
 comments next to each check; here every expected check must be printed, once, and be within its
-bound. The hinge program also reads the bag's own cylinder mesh (jamrod/case/bag_mesh.py at the
+bound. test_skin_modes finds the fastest mode of the bag's cylinder with bending added (the time
+step). The hinge program also reads the bag's own cylinder mesh (jamrod/case/bag_mesh.py at the
 probe's and the device's sizes), unrolled into a flat strip. The last test compares the St
 Venant-Kirchhoff kernel with fix membrane/bag itself: its energy and forces from `run 0`.
 """
@@ -53,6 +54,8 @@ CONTACT_CHECKS = [
     "contact_bag_roughness_order", "contact_force_balance", "contact_moment_balance", "contact_power",
     "contact_normal_rate", "contact_rates_every_kind",
 ]
+MODES_CHECKS = [f"modes_{kind}_{a}" for a in ("1mm", "0.5mm", "0.25mm")
+                for kind in ("membrane", "bending", "weyl_lower", "weyl_upper")]
 
 
 def build(name: str) -> Path:
@@ -127,6 +130,11 @@ def contact():
     return run("skin_contact")
 
 
+@pytest.fixture(scope="module")
+def modes():
+    return run("skin_modes")
+
+
 def assert_check(out: Output, name: str):
     assert name in out.checks, f"check {name} not printed:\n{out.text[-3000:]}"
     error, tolerance, ok = out.checks[name]
@@ -174,6 +182,17 @@ def test_skin_contact(contact, name):
 
 def test_skin_contact_program_complete(contact):
     assert_complete(contact, CONTACT_CHECKS)
+
+
+@pytest.mark.parametrize("name", MODES_CHECKS)
+def test_skin_fastest_mode(modes, name):
+    """The bag's cylinder with membrane and hinges: its fastest mode is the flat lattice's membrane or
+    bending mode, whichever is faster (docs/skin.md, "Time step")."""
+    assert_check(modes, name)
+
+
+def test_skin_modes_program_complete(modes):
+    assert_complete(modes, MODES_CHECKS)
 
 
 def test_output_parser_sees_failures():

@@ -28,6 +28,12 @@ inline void check(const char *name, double error, double tolerance) {
   std::printf("check %s %.6e %.6e %s\n", name, error, tolerance, ok ? "ok" : "FAIL");
 }
 
+// The larger of a and b, NaN if either is (std::max(a, NaN) returns a: a NaN error would pass).
+inline double worst(double a, double b) { return (a > b || a != a) ? a : b; }
+
+// x if positive or NaN, else 0.
+inline double positive_part(double x) { return x > 0.0 || x != x ? x : 0.0; }
+
 inline void value(const char *name, double v) { std::printf("value %s %.10g\n", name, v); }
 
 inline int exit_status() { return std::min(failures, 100); }

@@ -45,8 +45,8 @@ double fd_error(const HingeRest &rest, double p[4][3], double size) {
       p[i][m] = keep - h;
       const double em = hinge_energy(rest, p, fp);
       p[i][m] = keep;
-      err = std::max(err, std::fabs(f[i][m] + (ep - em) / (2.0 * h)));
-      fmax = std::max(fmax, std::fabs(f[i][m]));
+      err = kcheck::worst(err, std::fabs(f[i][m] + (ep - em) / (2.0 * h)));
+      fmax = kcheck::worst(fmax, std::fabs(f[i][m]));
     }
   return err / fmax;
 }
@@ -61,7 +61,7 @@ void balance_errors(const double p[4][3], const double f[4][3], double size, dou
       F[m] += f[i][m];
       M[m] += c[m];
     }
-    fmax = std::max(fmax, kcheck::norm3(f[i]));
+    fmax = kcheck::worst(fmax, kcheck::norm3(f[i]));
   }
   ferr = kcheck::norm3(F) / fmax;
   merr = kcheck::norm3(M) / (fmax * size);
@@ -85,12 +85,12 @@ void check_gradient(kcheck::Random &rnd) {
     random_hinge(rnd, cur);
     HingeRest rest;
     if (!hinge_rest(ref[0], ref[1], ref[2], ref[3], D, rest)) continue;
-    fd = std::max(fd, fd_error(rest, cur, 1e-3));
+    fd = kcheck::worst(fd, fd_error(rest, cur, 1e-3));
     hinge_energy(rest, cur, f);
     double a, b;
     balance_errors(cur, f, 1e-3, a, b);
-    fbal = std::max(fbal, a);
-    mbal = std::max(mbal, b);
+    fbal = kcheck::worst(fbal, a);
+    mbal = kcheck::worst(mbal, b);
   }
   // rest 3.0 rad, current -3.0 rad: wrap(theta - theta0) = 0.283 rad, not -6.0
   const double fold_ref[4][3] = {{0, 0, 0}, {1e-3, 0, 0}, {0.3e-3, 1e-3, 0},
@@ -101,12 +101,12 @@ void check_gradient(kcheck::Random &rnd) {
   hinge_rest(fold_ref[0], fold_ref[1], fold_ref[2], fold_ref[3], D, rest);
   const double th = dihedral_angle(fold_cur[0], fold_cur[1], fold_cur[2], fold_cur[3]);
   kcheck::check("hinge_fold_wraps", std::fabs(wrap_angle(th - rest.theta0) - (2.0 * PI - 6.0)), 1e-12);
-  fd = std::max(fd, fd_error(rest, fold_cur, 1e-3));
+  fd = kcheck::worst(fd, fd_error(rest, fold_cur, 1e-3));
   double rim[4][3] = {{0, 0, 0}, {1e-3, 0, 0}, {0.5e-3, 0.9e-3, 0}, {0.5e-3, 0, -0.9e-3}};
   hinge_rest(rim[0], rim[1], rim[2], rim[3], D, rest);
   kcheck::check("hinge_right_angle_rest", std::fabs(rest.theta0 - 0.5 * PI), 1e-14);
   rim[3][1] = -0.2e-3;
-  fd = std::max(fd, fd_error(rest, rim, 1e-3));
+  fd = kcheck::worst(fd, fd_error(rest, rim, 1e-3));
   kcheck::check("hinge_forces_fd", fd, 1e-6);
   kcheck::check("hinge_force_balance", fbal, 1e-12);
   kcheck::check("hinge_moment_balance", mbal, 1e-12);
@@ -121,7 +121,7 @@ void check_angle() {
   for (double beta : betas) {
     const double a[3] = {0, 0, 0}, b[3] = {2e-3, 0, 0}, c[3] = {0.7e-3, 1e-3, 0};
     const double d[3] = {1.1e-3, -std::cos(beta) * 1.3e-3, -std::sin(beta) * 1.3e-3};
-    err = std::max(err, std::fabs(wrap_angle(dihedral_angle(a, b, c, d) - beta)));
+    err = kcheck::worst(err, std::fabs(wrap_angle(dihedral_angle(a, b, c, d) - beta)));
   }
   kcheck::check("hinge_angle_exact", err, 1e-14);
 }
@@ -144,7 +144,7 @@ void check_rigid(kcheck::Random &rnd) {
   hinge_rest(ref[0], ref[1], ref[2], ref[3], D, rest);
   const double e_rigid = hinge_energy(rest, moved, f);
   double fmax = 0.0;
-  for (int i = 0; i < 4; ++i) fmax = std::max(fmax, kcheck::norm3(f[i]));
+  for (int i = 0; i < 4; ++i) fmax = kcheck::worst(fmax, kcheck::norm3(f[i]));
   kcheck::check("hinge_rigid_energy", e_rigid / (0.5 * rest.stiffness), 1e-24);  // (dtheta)^2 < 1e-24
   kcheck::check("hinge_rigid_force", fmax / (rest.stiffness / 1e-3), 1e-12);   // k dtheta |g|, |g| ~ 1/size
   const double e_cur = hinge_energy(rest, cur, f);
@@ -157,8 +157,8 @@ void check_rigid(kcheck::Random &rnd) {
     const double zero[3] = {0, 0, 0};
     double qf[3];
     kcheck::apply(Q, zero, f[i], qf);
-    ferr = std::max(ferr, kcheck::dist3(qf, ft[i]));
-    fscale = std::max(fscale, kcheck::norm3(f[i]));
+    ferr = kcheck::worst(ferr, kcheck::dist3(qf, ft[i]));
+    fscale = kcheck::worst(fscale, kcheck::norm3(f[i]));
   }
   kcheck::check("hinge_rotated_energy", std::fabs(e_turned - e_cur) / e_cur, 1e-10);
   kcheck::check("hinge_rotated_forces", ferr / fscale, 1e-10);
@@ -244,7 +244,7 @@ void check_equilateral_cylinder() {
   const double psis[] = {0.0, 30.0, 45.0, 60.0, 90.0, 137.0};
   for (double deg : psis) {
     const double w = energy_density(mh, bent(flat, kappa, deg * PI / 180.0, origin));
-    err = std::max(err, std::fabs(w / (0.5 * D * kappa * kappa) - 1.0));
+    err = kcheck::worst(err, std::fabs(w / (0.5 * D * kappa * kappa) - 1.0));
   }
   kcheck::check("hinge_equilateral_cylinder", err, 1e-4);
 }
@@ -336,9 +336,9 @@ void check_bag_strip(const char *path) {
     const double ratio = energy_density(mh, bent(flat, 1.0 / R, psis[k] * PI / 180.0, origin)) / (0.5 * D / (R * R));
     kcheck::value((std::string("hinge_bag_strip_") + names[k]).c_str(), ratio);
     lo = std::min(lo, ratio);
-    hi = std::max(hi, ratio);
+    hi = kcheck::worst(hi, ratio);
   }
-  kcheck::check("hinge_bag_strip_cylinder", std::max(1.0 - lo, hi - 1.0), 0.02);
+  kcheck::check("hinge_bag_strip_cylinder", kcheck::worst(1.0 - lo, hi - 1.0), 0.02);
   // curved reference: the bag's own shape (hoop curvature 1/R), bent to 1/R +- 20 %
   const Mesh curved = bent(flat, 1.0 / R, 0.5 * PI, origin);
   const MeshHinges mc = mesh_hinges(curved, D);
@@ -347,7 +347,7 @@ void check_bag_strip(const char *path) {
   for (double dk : dks) {
     const double ratio = energy_density(mc, bent(flat, 1.0 / R + dk, 0.5 * PI, origin)) / (0.5 * D * dk * dk);
     kcheck::value(dk > 0 ? "hinge_bag_curved_tighter" : "hinge_bag_curved_looser", ratio);
-    err = std::max(err, std::fabs(ratio - 1.0));
+    err = kcheck::worst(err, std::fabs(ratio - 1.0));
   }
   kcheck::check("hinge_bag_curved_reference", err, 0.02);
 }

@@ -79,14 +79,14 @@ void check_closest_point(kcheck::Random &rnd) {
     closest_point_on_triangle(x, a, b, c, cp);
     double q[3] = {0, 0, 0};
     nearest_independent(x, a, b, c, q);
-    err = std::max(err, kcheck::dist3(q, cp.q) / A);
+    err = kcheck::worst(err, kcheck::dist3(q, cp.q) / A);
     double s = 0.0, back[3];
     for (int m = 0; m < 3; ++m) back[m] = cp.w[0] * a[m] + cp.w[1] * b[m] + cp.w[2] * c[m];
     for (int k = 0; k < 3; ++k) {
       s += cp.w[k];
-      werr = std::max(werr, std::max(-cp.w[k], cp.w[k] - 1.0));
+      werr = kcheck::worst(werr, kcheck::worst(-cp.w[k], cp.w[k] - 1.0));
     }
-    werr = std::max(werr, std::max(std::fabs(s - 1.0), kcheck::dist3(back, cp.q) / A));
+    werr = kcheck::worst(werr, kcheck::worst(std::fabs(s - 1.0), kcheck::dist3(back, cp.q) / A));
     features[cp.feature] += 1;
   }
   kcheck::check("contact_nearest_point_independent", err, 1e-12);
@@ -141,9 +141,9 @@ void check_flat_sites() {
     sites[k][2] = z;
     int facet;
     const SkinContact sc = s.contact(sites[k], BEAD, facet);
-    derr = std::max(derr, std::fabs(sc.overlap - delta0) / BEAD);
+    derr = kcheck::worst(derr, std::fabs(sc.overlap - delta0) / BEAD);
     const double up[3] = {0, 0, 1};
-    nerr = std::max(nerr, kcheck::dist3(sc.normal, up));
+    nerr = kcheck::worst(nerr, kcheck::dist3(sc.normal, up));
   }
   kcheck::check("contact_flat_same_overlap", derr, 1e-12);
   kcheck::check("contact_flat_normal", nerr, 1e-12);
@@ -169,9 +169,9 @@ Drag drag(const Surface &s, const double *p0, const double *p1, int n) {
     d.seen[sc.feature] += 1;
     d.min_dist = std::min(d.min_dist, BEAD + HALF_T - sc.overlap);
     if (k > 0) {
-      d.ddelta = std::max(d.ddelta, std::fabs(sc.overlap - prev.overlap));
-      d.dnormal = std::max(d.dnormal, kcheck::dist3(sc.normal, prev.normal));
-      for (size_t i = 0; i < w.size(); ++i) d.dweight = std::max(d.dweight, std::fabs(w[i] - wprev[i]));
+      d.ddelta = kcheck::worst(d.ddelta, std::fabs(sc.overlap - prev.overlap));
+      d.dnormal = kcheck::worst(d.dnormal, kcheck::dist3(sc.normal, prev.normal));
+      for (size_t i = 0; i < w.size(); ++i) d.dweight = kcheck::worst(d.dweight, std::fabs(w[i] - wprev[i]));
     }
     prev = sc;
     wprev = w;
@@ -196,9 +196,9 @@ void check_flat_drag() {
   const double q0[3] = {v[0], v[1], z}, q1[3] = {u[0], u[1], z};
   const Drag along = drag(s, q0, q1, 1000);  // along the edge v-u
   const double inv_height = 2.0 / (std::sqrt(3.0) * A);
-  kcheck::check("contact_drag_overlap", std::max(across.ddelta, along.ddelta) * A / BEAD, 1e-9);
-  kcheck::check("contact_drag_normal", std::max(across.dnormal, along.dnormal) * A, 1e-9);
-  kcheck::check("contact_drag_weights", std::max(across.dweight, along.dweight) / inv_height, 1.0 + 1e-9);
+  kcheck::check("contact_drag_overlap", kcheck::worst(across.ddelta, along.ddelta) * A / BEAD, 1e-9);
+  kcheck::check("contact_drag_normal", kcheck::worst(across.dnormal, along.dnormal) * A, 1e-9);
+  kcheck::check("contact_drag_weights", kcheck::worst(across.dweight, along.dweight) / inv_height, 1.0 + 1e-9);
   const int edges = across.seen[FACET_EDGE_AB] + across.seen[FACET_EDGE_BC] + across.seen[FACET_EDGE_CA] +
                     along.seen[FACET_EDGE_AB] + along.seen[FACET_EDGE_BC] + along.seen[FACET_EDGE_CA];
   const int vertices = across.seen[FACET_VERTEX_A] + across.seen[FACET_VERTEX_B] + across.seen[FACET_VERTEX_C];

@@ -59,7 +59,7 @@ double wall_roughness(const Surface &s, int n, double h, double rho, int ns, int
       int facet;
       const SkinContact sc = s.contact(p, BEAD, facet);
       lo = std::min(lo, sc.overlap);
-      hi = std::max(hi, sc.overlap);
+      hi = kcheck::worst(hi, sc.overlap);
     }
   return hi - lo;
 }
@@ -90,7 +90,7 @@ void check_polygon_roughness() {
       }
     const Surface s(m);
     const double r = wall_roughness(s, n, h, rho, 2, 0, 4);
-    err = std::max(err, std::fabs(r / (rho * (1.0 - std::cos(PI / n))) - 1.0));
+    err = kcheck::worst(err, std::fabs(r / (rho * (1.0 - std::cos(PI / n))) - 1.0));
     if (q > 0) kcheck::value(n == 64 ? "contact_prism_roughness_ratio_32_64" : "contact_prism_roughness_ratio_64_128", prev / r);
     prev = r;
   }
@@ -161,9 +161,9 @@ void check_balance(kcheck::Random &rnd) {
       power += dot3(f[i], s.v[i]);
     }
     const double fs = kcheck::norm3(s.F), lever = kcheck::norm3(s.c);
-    ferr = std::max(ferr, kcheck::norm3(sumf) / fs);
-    merr = std::max(merr, kcheck::norm3(mom) / (fs * lever));
-    perr = std::max(perr, std::fabs(power - dot3(s.F, sc.v_rel)) / (scale_p + fs * 100.0 * A));
+    ferr = kcheck::worst(ferr, kcheck::norm3(sumf) / fs);
+    merr = kcheck::worst(merr, kcheck::norm3(mom) / (fs * lever));
+    perr = kcheck::worst(perr, std::fabs(power - dot3(s.F, sc.v_rel)) / (scale_p + fs * 100.0 * A));
   }
   kcheck::check("contact_force_balance", ferr, 1e-12);
   kcheck::check("contact_moment_balance", merr, 1e-12);
@@ -200,7 +200,7 @@ void check_rates(kcheck::Random &rnd) {
     skin_contact_velocity(sc, s.vb, s.omega, s.v[0], s.v[1], s.v[2]);
     features[sc.feature] += 1;
     const double rate = (deltas[0] - deltas[1]) / (2.0 * dt);
-    err = std::max(err, std::fabs(rate + dot3(sc.normal, sc.v_rel)) / 0.3);
+    err = kcheck::worst(err, std::fabs(rate + dot3(sc.normal, sc.v_rel)) / 0.3);
   }
   kcheck::check("contact_normal_rate", err, 1e-6);
   int face = features[FACET_FACE] > 0, edge = features[FACET_EDGE_AB] + features[FACET_EDGE_BC] + features[FACET_EDGE_CA] > 0;

@@ -140,13 +140,13 @@ void check_svk_textbook(kcheck::Random &rnd) {
       const double e = svk_triangle(forms[t], cur.at(v[0]), cur.at(v[1]), cur.at(v[2]), fk[0], fk[1], fk[2]);
       const double w = svk_textbook(ref.at(v[0]), ref.at(v[1]), ref.at(v[2]), cur.at(v[0]), cur.at(v[1]),
                                     cur.at(v[2]), lam, mu, THICK, ft);
-      ew = std::max(ew, std::fabs(e - w) / w);
+      ew = kcheck::worst(ew, std::fabs(e - w) / w);
       double scale = 0.0, diff = 0.0;
       for (int i = 0; i < 3; ++i) {
-        scale = std::max(scale, kcheck::norm3(ft[i]));
-        diff = std::max(diff, kcheck::dist3(fk[i], ft[i]));
+        scale = kcheck::worst(scale, kcheck::norm3(ft[i]));
+        diff = kcheck::worst(diff, kcheck::dist3(fk[i], ft[i]));
       }
-      fw = std::max(fw, diff / scale);
+      fw = kcheck::worst(fw, diff / scale);
     }
   }
   // the Gram form and F S are the same algebra in another order: round-off, ~1e-15
@@ -170,8 +170,8 @@ double fd_error(const std::vector<Form> &forms, Mesh cur, double size,
     cur.x[k] = keep - h;
     const double em = mesh_energy(forms, cur, g, law);
     cur.x[k] = keep;
-    err = std::max(err, std::fabs(f[k] + (ep - em) / (2.0 * h)));
-    scale = std::max(scale, std::fabs(f[k]));
+    err = kcheck::worst(err, std::fabs(f[k] + (ep - em) / (2.0 * h)));
+    scale = kcheck::worst(scale, std::fabs(f[k]));
   }
   return err / scale;
 }
@@ -181,8 +181,8 @@ void check_gradients(kcheck::Random &rnd) {
   for (int trial = 0; trial < 10; ++trial) {
     const Mesh ref = random_patch(rnd, 1e-3);
     const Mesh cur = perturbed(ref, rnd, 2e-4);
-    svk = std::max(svk, fd_error(svk_forms(ref, YOUNGS, POISSON, THICK), cur, 1e-3, svk_triangle));
-    nh = std::max(nh, fd_error(nh_forms(ref, YOUNGS, THICK), cur, 1e-3, neo_hookean_triangle));
+    svk = kcheck::worst(svk, fd_error(svk_forms(ref, YOUNGS, POISSON, THICK), cur, 1e-3, svk_triangle));
+    nh = kcheck::worst(nh, fd_error(nh_forms(ref, YOUNGS, THICK), cur, 1e-3, neo_hookean_triangle));
   }
   kcheck::check("svk_forces_fd", svk, 1e-6);
   kcheck::check("neo_hookean_forces_fd", nh, 1e-6);
@@ -206,19 +206,19 @@ void check_rigid_law(const char *name, const std::vector<Form> &forms, const Mes
   std::vector<double> f, ft;
   const double scale_e = YOUNGS * THICK * 1e-6, scale_f = YOUNGS * THICK * 1e-3;
   double e0 = std::fabs(mesh_energy(forms, ref, f, law)), fmax = 0.0;
-  for (double v : f) fmax = std::max(fmax, std::fabs(v));
+  for (double v : f) fmax = kcheck::worst(fmax, std::fabs(v));
   const double e1 = std::fabs(mesh_energy(forms, moved, f, law));
-  for (double v : f) fmax = std::max(fmax, std::fabs(v));
+  for (double v : f) fmax = kcheck::worst(fmax, std::fabs(v));
   const std::string n(name);
-  kcheck::check((n + "_rigid_energy").c_str(), std::max(e0, e1) / scale_e, 1e-24);
+  kcheck::check((n + "_rigid_energy").c_str(), kcheck::worst(e0, e1) / scale_e, 1e-24);
   kcheck::check((n + "_rigid_force").c_str(), fmax / scale_f, 1e-12);
   const double ec = mesh_energy(forms, cur, f, law), et = mesh_energy(forms, turned, ft, law);
   double ferr = 0.0, fs = 0.0;
   for (int i = 0; i < cur.nodes(); ++i) {
     double qf[3];
     kcheck::apply(Q, zero, &f[3 * i], qf);
-    ferr = std::max(ferr, kcheck::dist3(qf, &ft[3 * i]));
-    fs = std::max(fs, kcheck::norm3(&f[3 * i]));
+    ferr = kcheck::worst(ferr, kcheck::dist3(qf, &ft[3 * i]));
+    fs = kcheck::worst(fs, kcheck::norm3(&f[3 * i]));
   }
   kcheck::check((n + "_rotated_energy").c_str(), std::fabs(et - ec) / ec, 1e-10);
   kcheck::check((n + "_rotated_forces").c_str(), ferr / fs, 1e-10);

@@ -117,7 +117,7 @@ void check_tube_stresses() {
   const double j = lt * lz, st = mu * (lt * lt - 1.0 / (j * j)), sz = mu * (lz * lz - 1.0 / (j * j));
   double s1, s2;
   virtual_work_stresses(flat, forms, lt, lz, Q, s1, s2);
-  kcheck::check("tube_stresses_virtual_work", std::max(std::fabs(s1 / st - 1.0), std::fabs(s2 / sz - 1.0)), 1e-10);
+  kcheck::check("tube_stresses_virtual_work", kcheck::worst(std::fabs(s1 / st - 1.0), std::fabs(s2 / sz - 1.0)), 1e-10);
   const Mesh cur = stretched(flat, lt, lz, Q);
   double e1[3], e2[3], sigma[3][3], c1 = 0.0, c2 = 0.0;
   sub3(cur.at(cur.tri[1]), cur.at(cur.tri[0]), e1);
@@ -128,7 +128,7 @@ void check_tube_stresses() {
       c1 += Q[a][0] * sigma[a][b] * Q[b][0];
       c2 += Q[a][1] * sigma[a][b] * Q[b][1];
     }
-  kcheck::check("tube_stresses_cauchy", std::max(std::fabs(c1 / st - 1.0), std::fabs(c2 / sz - 1.0)), 1e-12);
+  kcheck::check("tube_stresses_cauchy", kcheck::worst(std::fabs(c1 / st - 1.0), std::fabs(c2 / sz - 1.0)), 1e-12);
   double lo = 0.5, hi = 3.0;
   for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
     const double mid = 0.5 * (lo + hi);
@@ -210,8 +210,8 @@ void check_small_strain(kcheck::Random &rnd) {
     const double wn = mesh_energy(nh, cur, fn, neo_hookean_triangle), wl = mesh_energy(lin, cur, fl, svk_triangle);
     double diff = 0.0, scale = 0.0;
     for (size_t k = 0; k < fn.size(); ++k) {
-      diff = std::max(diff, std::fabs(fn[k] - fl[k]));
-      scale = std::max(scale, std::fabs(fl[k]));
+      diff = kcheck::worst(diff, std::fabs(fn[k] - fl[k]));
+      scale = kcheck::worst(scale, std::fabs(fl[k]));
     }
     de[s] = std::fabs(wn / wl - 1.0);
     df[s] = diff / scale;
