@@ -33,39 +33,59 @@ double edge_load(const Mesh &flat, const std::vector<double> &f, int k, const do
   return load;
 }
 
-// Uniaxial stretch of a neo-Hookean sheet to 1.5, its free sides unloaded: the lateral stretch found
-// by bisection on the kernel's side load against l^(-1/2), the end load per reference width against
-// mu t0 (l - 1/l^2), the thickness against t0 l^(-1/2). Constant-strain triangles carry a homogeneous
-// deformation exactly, so the kernel meets the closed forms to round-off and the bisection's
-// 1e-15: tolerance 1e-10 (inside the 1 % a convergence study would need).
-void check_uniaxial() {
-  const double l = 1.5, a = 2e-3, b = 1.5e-3, mu = neo_hookean_shear_modulus(YOUNGS);
-  const Mesh flat = kcheck::rect_sheet(5, 4, a, b);
-  const double width = 3 * b;
-  const std::vector<NeoHookeanForm> forms = nh_forms(flat, YOUNGS, THICK);
+// The lateral stretch that unloads the free sides (bisection on the kernel's side load to 1e-15) and the
+// end load per reference width of a sheet stretched by l along x.
+template <class Form>
+void uniaxial(const Mesh &flat, const std::vector<Form> &forms, double l,
+              double (*law)(const Form &, const double *, const double *, const double *, double *, double *, double *),
+              double &l2, double &per_width) {
   double Q[3][3];
   placement(Q);
   std::vector<double> f;
   double lo = 0.3, hi = 1.0;
   for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
     const double mid = 0.5 * (lo + hi);
-    mesh_energy(forms, stretched(flat, l, mid, Q), f, neo_hookean_triangle);
+    mesh_energy(forms, stretched(flat, l, mid, Q), f, law);
     (edge_load(flat, f, 1, Q) > 0.0 ? hi : lo) = mid;
   }
-  const double l2 = 0.5 * (lo + hi);
-  mesh_energy(forms, stretched(flat, l, l2, Q), f, neo_hookean_triangle);
-  const double per_width = edge_load(flat, f, 0, Q) / width;
-  const double want = mu * THICK * (l - 1.0 / (l * l));
+  l2 = 0.5 * (lo + hi);
+  mesh_energy(forms, stretched(flat, l, l2, Q), f, law);
+  double top = 0.0;
+  for (int i = 0; i < flat.nodes(); ++i) top = std::max(top, flat.x[3 * i + 1]);
+  per_width = edge_load(flat, f, 0, Q) / top;
+}
+
+// Uniaxial stretch to 1.5, the free sides unloaded. Neo-Hookean: lateral stretch l^(-1/2), end load per
+// reference width mu t0 (l - 1/l^2), thickness t0 l^(-1/2). St Venant-Kirchhoff (plane stress, S22 = 0):
+// E22 = -nu E11, so l2 = sqrt(1 - nu (l^2 - 1)) and the load t0 E l (l^2 - 1)/2. Constant-strain
+// triangles carry a homogeneous deformation exactly, so the kernels meet the closed forms to round-off
+// and the bisection's 1e-15: tolerance 1e-10 (inside the 1 % a convergence study would need). Also the
+// two laws' loads at the device's largest stretch, 1.233 (Green strain 0.26).
+void check_uniaxial() {
+  const double l = 1.5, mu = neo_hookean_shear_modulus(YOUNGS);
+  const Mesh flat = kcheck::rect_sheet(5, 4, 2e-3, 1.5e-3);
+  const std::vector<NeoHookeanForm> nh = nh_forms(flat, YOUNGS, THICK);
+  const std::vector<SvkForm> svk = svk_forms(flat, YOUNGS, POISSON, THICK);
+  double l2, per_width, s2, s_width;
+  uniaxial(flat, nh, l, neo_hookean_triangle, l2, per_width);
+  uniaxial(flat, svk, l, svk_triangle, s2, s_width);
   kcheck::value("neo_hookean_uniaxial_load_per_width", per_width);
   kcheck::check("neo_hookean_uniaxial_lateral", std::fabs(l2 - 1.0 / std::sqrt(l)), 1e-10);
-  kcheck::check("neo_hookean_uniaxial_load", std::fabs(per_width / want - 1.0), 1e-10);
-  const Mesh cur = stretched(flat, l, l2, Q);
+  kcheck::check("neo_hookean_uniaxial_load", std::fabs(per_width / (mu * THICK * (l - 1.0 / (l * l))) - 1.0), 1e-10);
+  kcheck::check("svk_uniaxial_lateral", std::fabs(s2 - std::sqrt(1.0 - POISSON * (l * l - 1.0))), 1e-10);
+  kcheck::check("svk_uniaxial_load", std::fabs(s_width / (THICK * YOUNGS * l * (l * l - 1.0) / 2.0) - 1.0), 1e-10);
+  uniaxial(flat, nh, 1.233, neo_hookean_triangle, l2, per_width);
+  uniaxial(flat, svk, 1.233, svk_triangle, s2, s_width);
+  kcheck::value("svk_over_neo_hookean_uniaxial_1.233", s_width / per_width);
+  double Q[3][3];
+  placement(Q);
+  const Mesh cur = stretched(flat, l, 1.0 / std::sqrt(l), Q);
   double e1[3], e2[3], g[3];
   sub3(cur.at(cur.tri[1]), cur.at(cur.tri[0]), e1);
   sub3(cur.at(cur.tri[2]), cur.at(cur.tri[0]), e2);
   gram_entries(e1, e2, g);
   kcheck::check("neo_hookean_thickness",
-                std::fabs(neo_hookean_thickness(forms[0], THICK, g) / (THICK / std::sqrt(l)) - 1.0), 1e-12);
+                std::fabs(neo_hookean_thickness(nh[0], THICK, g) / (THICK / std::sqrt(l)) - 1.0), 1e-12);
 }
 
 // Cauchy stresses of a neo-Hookean sheet stretched by (l1, l2), by virtual work from the kernel's
