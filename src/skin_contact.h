@@ -32,7 +32,7 @@ struct ClosestPoint {
   int feature;      // FacetFeature
 };
 
-inline void set_closest(const double *p, const double *a, const double *b, const double *c, double wa, double wb,
+inline void closest_from_weights(const double *p, const double *a, const double *b, const double *c, double wa, double wb,
                         double wc, int feature, ClosestPoint &cp) {
   cp.w[0] = wa;
   cp.w[1] = wb;
@@ -54,31 +54,31 @@ inline void closest_point_on_triangle(const double *p, const double *a, const do
   sub3(c, a, ac);
   sub3(p, a, ap);
   const double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
-  if (d1 <= 0.0 && d2 <= 0.0) return set_closest(p, a, b, c, 1.0, 0.0, 0.0, FACET_VERTEX_A, cp);
+  if (d1 <= 0.0 && d2 <= 0.0) return closest_from_weights(p, a, b, c, 1.0, 0.0, 0.0, FACET_VERTEX_A, cp);
   sub3(p, b, bp);
   const double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
-  if (d3 >= 0.0 && d4 <= d3) return set_closest(p, a, b, c, 0.0, 1.0, 0.0, FACET_VERTEX_B, cp);
+  if (d3 >= 0.0 && d4 <= d3) return closest_from_weights(p, a, b, c, 0.0, 1.0, 0.0, FACET_VERTEX_B, cp);
   const double vc = d1 * d4 - d3 * d2;
   if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
     const double v = d1 / (d1 - d3);
-    return set_closest(p, a, b, c, 1.0 - v, v, 0.0, FACET_EDGE_AB, cp);
+    return closest_from_weights(p, a, b, c, 1.0 - v, v, 0.0, FACET_EDGE_AB, cp);
   }
   sub3(p, c, cpv);
   const double d5 = dot3(ab, cpv), d6 = dot3(ac, cpv);
-  if (d6 >= 0.0 && d5 <= d6) return set_closest(p, a, b, c, 0.0, 0.0, 1.0, FACET_VERTEX_C, cp);
+  if (d6 >= 0.0 && d5 <= d6) return closest_from_weights(p, a, b, c, 0.0, 0.0, 1.0, FACET_VERTEX_C, cp);
   const double vb = d5 * d2 - d1 * d6;
   if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
     const double w = d2 / (d2 - d6);
-    return set_closest(p, a, b, c, 1.0 - w, 0.0, w, FACET_EDGE_CA, cp);
+    return closest_from_weights(p, a, b, c, 1.0 - w, 0.0, w, FACET_EDGE_CA, cp);
   }
   const double va = d3 * d6 - d5 * d4;
   if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
     const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return set_closest(p, a, b, c, 0.0, 1.0 - w, w, FACET_EDGE_BC, cp);
+    return closest_from_weights(p, a, b, c, 0.0, 1.0 - w, w, FACET_EDGE_BC, cp);
   }
   const double denom = 1.0 / (va + vb + vc);
   const double v = vb * denom, w = vc * denom;
-  set_closest(p, a, b, c, 1.0 - v - w, v, w, FACET_FACE, cp);
+  closest_from_weights(p, a, b, c, 1.0 - v - w, v, w, FACET_FACE, cp);
 }
 
 // The one contact of a bead centred at p with the skin: the nearest of n candidate facets, facet k's
@@ -153,6 +153,15 @@ inline void skin_contact_velocity(SkinContact &sc, const double *v_bead, const d
   cross3(omega_bead, sc.arm, spin);
   const double *w = sc.weight;
   for (int m = 0; m < 3; ++m) sc.v_rel[m] = v_bead[m] + spin[m] - (w[0] * va[m] + w[1] * vb[m] + w[2] * vc[m]);
+}
+
+// Effective mass (kg) of the contact, for a law's dashpots: the bead against the skin's point q.
+// A force f at q spread by the weights accelerates q by sum_i w_i (w_i f / m_i), so q's inverse mass
+// is sum_i w_i^2 / m_i (a node's mass at a vertex, three times it at an equal-mass face's centre:
+// continuous across edges as the weights are), and m* = 1 / (1/m_b + sum_i w_i^2 / m_i).
+inline double skin_contact_mass(const SkinContact &sc, double m_bead, double ma, double mb, double mc) {
+  const double *w = sc.weight;
+  return 1.0 / (1.0 / m_bead + w[0] * w[0] / ma + w[1] * w[1] / mb + w[2] * w[2] / mc);
 }
 
 // The contact force F on the bead (from the law) acting at q: the bead's torque arm x F added to

@@ -52,7 +52,7 @@ CONTACT_CHECKS = [
     "contact_off_edge_normal", "contact_ridge_normal_continuous", "contact_ridge_overlap_continuous",
     "contact_valley_overlap_continuous", "contact_valley_normal_jump", "contact_spans_many_facets",
     "contact_one_overlap_exact", "contact_order_independent", "contact_prism_roughness",
-    "contact_bag_roughness_order", "contact_force_balance", "contact_moment_balance", "contact_power",
+    "contact_bag_roughness_order", "contact_force_balance", "contact_moment_balance", "contact_power", "contact_effective_mass",
     "contact_normal_rate", "contact_rates_every_kind",
 ]
 MODES_CHECKS = [f"modes_{kind}_{a}" for a in ("1mm", "0.5mm", "0.25mm")

@@ -138,7 +138,7 @@ Scene random_scene(kcheck::Random &rnd) {
 }
 
 void check_balance(kcheck::Random &rnd) {
-  double ferr = 0.0, merr = 0.0, perr = 0.0;
+  double ferr = 0.0, merr = 0.0, perr = 0.0, mass_err = 0.0;
   for (int trial = 0; trial < 2000; ++trial) {
     const Scene s = random_scene(rnd);
     ClosestPoint cp;
@@ -164,10 +164,19 @@ void check_balance(kcheck::Random &rnd) {
     ferr = kcheck::worst(ferr, kcheck::norm3(sumf) / fs);
     merr = kcheck::worst(merr, kcheck::norm3(mom) / (fs * lever));
     perr = kcheck::worst(perr, std::fabs(power - dot3(s.F, sc.v_rel)) / (scale_p + fs * 100.0 * A));
+    // the effective mass: the relative acceleration of the bead and the skin's point q under the
+    // pair of forces, F on the bead and the spread reaction on nodes of masses 1, 2, 3 x 1e-5 kg
+    const double mb = 4e-6, m[3] = {1e-5, 2e-5, 3e-5};
+    double arel[3];
+    for (int k = 0; k < 3; ++k)
+      arel[k] = s.F[k] / mb - (sc.weight[0] * f[0][k] / m[0] + sc.weight[1] * f[1][k] / m[1] + sc.weight[2] * f[2][k] / m[2]);
+    const double mstar = skin_contact_mass(sc, mb, m[0], m[1], m[2]);
+    mass_err = kcheck::worst(mass_err, std::fabs(mstar * kcheck::norm3(arel) / fs - 1.0));
   }
   kcheck::check("contact_force_balance", ferr, 1e-12);
   kcheck::check("contact_moment_balance", merr, 1e-12);
   kcheck::check("contact_power", perr, 1e-12);
+  kcheck::check("contact_effective_mass", mass_err, 1e-12);
 }
 
 // The normal relative velocity is minus the overlap's rate: delta(t) with every point moved by its
