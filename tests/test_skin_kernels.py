@@ -40,6 +40,7 @@ LAW_CHECKS = [
     "svk_rigid_force", "svk_rotated_energy", "svk_rotated_forces", "neo_hookean_rigid_energy",
     "neo_hookean_rigid_force", "neo_hookean_rotated_energy", "neo_hookean_rotated_forces",
     "neo_hookean_uniaxial_lateral", "neo_hookean_uniaxial_load", "svk_uniaxial_lateral", "svk_uniaxial_load",
+    "svk_cauchy_uniaxial",
     "neo_hookean_thickness",
     "tube_stresses_virtual_work", "tube_stresses_cauchy", "tube_axial_stretch_free", "tube_pressure",
     "discrete_tube_pressure", "discrete_tube_closed_end", "small_strain_energy_order", "small_strain_force_order",

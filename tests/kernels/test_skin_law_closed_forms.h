@@ -55,6 +55,31 @@ void uniaxial(const Mesh &flat, const std::vector<Form> &forms, double l,
   per_width = edge_load(flat, f, 0, Q) / top;
 }
 
+// svk_cauchy in uniaxial stretch (l, l2 the free lateral stretch): sigma_11 = l E E11 / (l2 l3) with
+// E11 = (l^2 - 1)/2 and the thickness stretch l3 = sqrt(1 - 2 nu E11) = l2 (E33 = E22 = -nu E11);
+// sigma_22 = 0 and nothing along the normal. Round-off: 1e-12 of sigma_11.
+void check_svk_cauchy(const Mesh &flat, double l, double l2) {
+  double Q[3][3], lam, mu;
+  placement(Q);
+  svk_plane_stress_lame(YOUNGS, POISSON, lam, mu);
+  const Mesh cur = stretched(flat, l, l2, Q);
+  const std::vector<CstShape> shapes = shapes_of(flat);
+  double e1[3], e2[3], sigma[3][3], c[3] = {0, 0, 0};
+  sub3(cur.at(cur.tri[1]), cur.at(cur.tri[0]), e1);
+  sub3(cur.at(cur.tri[2]), cur.at(cur.tri[0]), e2);
+  svk_cauchy(shapes[0], lam, mu, e1, e2, sigma);
+  double n[3];
+  cross3(e1, e2, n);
+  const double ln = kcheck::norm3(n), axis[3][3] = {{Q[0][0], Q[1][0], Q[2][0]}, {Q[0][1], Q[1][1], Q[2][1]},
+                                                    {n[0] / ln, n[1] / ln, n[2] / ln}};
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) c[k] += axis[k][a] * sigma[a][b] * axis[k][b];
+  const double E11 = 0.5 * (l * l - 1.0), want = l * YOUNGS * E11 / (l2 * std::sqrt(1.0 - 2.0 * POISSON * E11));
+  const double err = kcheck::worst(std::fabs(c[0] / want - 1.0), kcheck::worst(std::fabs(c[1]), std::fabs(c[2])) / want);
+  kcheck::check("svk_cauchy_uniaxial", err, 1e-12);
+}
+
 // Uniaxial stretch to 1.5, the free sides unloaded. Neo-Hookean: lateral stretch l^(-1/2), end load per
 // reference width mu t0 (l - 1/l^2), thickness t0 l^(-1/2). St Venant-Kirchhoff (plane stress, S22 = 0):
 // E22 = -nu E11, so l2 = sqrt(1 - nu (l^2 - 1)) and the load t0 E l (l^2 - 1)/2. Constant-strain
@@ -74,6 +99,7 @@ void check_uniaxial() {
   kcheck::check("neo_hookean_uniaxial_load", std::fabs(per_width / (mu * THICK * (l - 1.0 / (l * l))) - 1.0), 1e-10);
   kcheck::check("svk_uniaxial_lateral", std::fabs(s2 - std::sqrt(1.0 - POISSON * (l * l - 1.0))), 1e-10);
   kcheck::check("svk_uniaxial_load", std::fabs(s_width / (THICK * YOUNGS * l * (l * l - 1.0) / 2.0) - 1.0), 1e-10);
+  check_svk_cauchy(flat, l, s2);
   uniaxial(flat, nh, 1.233, neo_hookean_triangle, l2, per_width);
   uniaxial(flat, svk, 1.233, svk_triangle, s2, s_width);
   kcheck::value("svk_over_neo_hookean_uniaxial_1.233", s_width / per_width);
