@@ -2,12 +2,20 @@
 
 One place that knows where the launcher is and how to call it (serial or
 under mpirun), used by `jamrod run`, the sweeps, the tests and the benchmarks.
+
+Every launch gets its own Open MPI session directory (``mpi_session_dir``), and a launch that
+dies before LIGGGHTS started (``launch_failed``: Open MPI's start-up, not the deck) is tried once
+more by ``run_liggghts``; ``jamrod.run.runner`` does the same for ``start_liggghts``.
 """
 from __future__ import annotations
 
 import os
+import re
 import shutil
+import signal
 import subprocess
+import tempfile
+import weakref
 from pathlib import Path
 
 from postproc.errors import UserError
@@ -50,9 +58,10 @@ def _is_openmpi(mpirun: str) -> bool:
     return "Open MPI" in out or "OpenRTE" in out
 
 
-def launch_environment(np: int = 1) -> dict:
+def launch_environment(np: int = 1, session_dir: Path | str | None = None) -> dict:
     """The environment of a LIGGGHTS process: Open MPI settings that cut its start-up and share cores.
 
+    ``session_dir``: the Open MPI session directory base of this launch alone (``mpi_session_dir``).
     Settings of your own (already in the environment) win. Other MPI libraries ignore them.
     """
     env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_ALLOW_RUN_AS_ROOT="1",
@@ -67,7 +76,72 @@ def launch_environment(np: int = 1) -> dict:
     # A rank waiting at a synchronisation yields its core: on a machine shared with other jobs a
     # spinning rank otherwise holds the core its partner needs (docs/runs.md, "Two ranks").
     env.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")
+    if session_dir is not None:
+        # Open MPI 4 (ORTE: Debian bookworm's 4.1) keeps a session directory <base>/ompi.<host>.<uid>/jf.<job
+        # family>/; every isolated singleton has job family 0, so concurrent one-rank runs share jf.0 and
+        # one's clean-up at MPI_Finalize removes it while another creates it ("A call to mkdir was unable to
+        # create the desired directory", then "Local abort before MPI_INIT completed"). A base of its own
+        # per launch shares nothing. orte_tmpdir_base is ORTE's name (Open MPI 5's PRRTE ignores it).
+        env.setdefault("OMPI_MCA_orte_tmpdir_base", str(session_dir))
     return env
+
+
+def mpi_session_dir() -> Path:
+    """A new, empty folder for one launch's Open MPI session directory (in the system's temp folder:
+    short paths, since Open MPI puts sockets there); remove it with ``remove_session_dir``."""
+    return Path(tempfile.mkdtemp(prefix="jamrod-mpi-"))
+
+
+def remove_session_dir(path: Path | str) -> None:
+    shutil.rmtree(path, ignore_errors=True)
+
+
+# What Open MPI prints when a process dies in MPI_Init: help blocks, each between two dashed lines
+# (orte/util/show_help.c), then "*** An error occurred in MPI_Init ..." lines (ompi/runtime/ompi_mpi_init.c).
+_DASHES = re.compile(r"^\s*-{20,}\s*$")
+# Signals that stop a run from outside (Ctrl-C, kill, a scheduler, a closed terminal): never a launch failure.
+_OUTSIDE_STOPS = (signal.SIGINT, signal.SIGKILL, signal.SIGTERM, signal.SIGHUP)
+
+
+def launch_failed(returncode: int | None, output: str, started: bool) -> bool:
+    """True for a launch that died before LIGGGHTS started: a non-zero exit, not by a signal that stops
+    runs from outside, nothing written to the log or dump (``started`` False) and no LIGGGHTS ERROR line."""
+    if not returncode or started or -returncode in _OUTSIDE_STOPS:
+        return False
+    return not any(line.startswith("ERROR") for line in (output or "").splitlines())
+
+
+def launch_message(output: str, returncode: int | None) -> str:
+    """One line naming why a launch failed: Open MPI's first help block (its sentence and details),
+    else its '***' lines, else the output's last lines."""
+    lines = (output or "").splitlines()
+    blocks, current, inside = [], [], False
+    for line in lines:
+        if _DASHES.match(line):
+            if inside:
+                blocks.append(current)
+            current, inside = [], not inside
+        elif inside:
+            current.append(line.strip())
+    blocks = [b for b in blocks if any(b)]
+    if blocks:
+        text = re.sub(r"\s+", " ", " ".join(blocks[0])).strip()
+        text = re.split(r" Please check| There are many reasons", text)[0]  # Open MPI's generic advice
+        return f"Open MPI could not start: {text}"[:400]
+    stars = [ln.strip("* ").strip() for ln in lines if ln.startswith("***")]
+    if stars:
+        return f"Open MPI could not start: {'; '.join(stars)}"[:400]
+    tail = [ln.strip() for ln in lines if ln.strip()][-3:]
+    return " | ".join(tail) if tail else f"exit code {returncode} before LIGGGHTS started (no output)"
+
+
+def files_state(cwd: Path | str, names) -> tuple:
+    """Sizes of a run's output files (None when absent): unchanged after a launch = it never started."""
+    out = []
+    for name in names:
+        path = Path(cwd) / name
+        out.append(path.stat().st_size if path.is_file() else None)
+    return tuple(out)
 
 
 def run_liggghts(deck: Path | str, cwd: Path | str, np: int = 1, variables: dict | None = None,
@@ -76,14 +150,32 @@ def run_liggghts(deck: Path | str, cwd: Path | str, np: int = 1, variables: dict
     """Run a deck in `cwd`; returns the CompletedProcess (stdout/stderr captured unless `stdout` given).
 
     The deck path is taken relative to `cwd` if relative. LIGGGHTS errors give a
-    non-zero return code; the message is the last 'ERROR' line of the log or stdout.
+    non-zero return code; the message is the last 'ERROR' line of the log or stdout. A launch that
+    dies before LIGGGHTS starts (``launch_failed``) is tried once more; the CompletedProcess then
+    has ``launch_retry`` (the first attempt's ``launch_message``).
     """
     cmd = liggghts_command(deck, np=np, variables=variables, log=log, screen=stdout is not None)
-    env = launch_environment(np)
-    if stdout is not None:
-        return subprocess.run(cmd, cwd=cwd, env=env, stdout=stdout, stderr=subprocess.STDOUT,
-                              text=True, timeout=timeout)
-    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    watched = [name for name in (log, "dump.atoms") if name]
+    retry = None
+    for attempt in (1, 2):
+        before = files_state(cwd, watched)
+        session = mpi_session_dir()
+        try:
+            env = launch_environment(np, session)
+            if stdout is not None:
+                proc = subprocess.run(cmd, cwd=cwd, env=env, stdout=stdout, stderr=subprocess.STDOUT,
+                                      text=True, timeout=timeout)
+            else:
+                proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+        finally:
+            remove_session_dir(session)
+        output = (proc.stdout or "") + (proc.stderr or "")
+        started = files_state(cwd, watched) != before
+        if attempt == 2 or not launch_failed(proc.returncode, output, started):
+            break
+        retry = launch_message(output, proc.returncode)
+    proc.launch_retry = retry
+    return proc
 
 
 def start_liggghts(deck: Path | str, cwd: Path | str, output: Path | str, np: int = 1,
@@ -92,18 +184,24 @@ def start_liggghts(deck: Path | str, cwd: Path | str, output: Path | str, np: in
 
     The process stays in the caller's process group (a Ctrl-C or a kill of the group reaches
     it) and gets SIGTERM when the calling process dies (Linux), so no run outlives its jamrod.
+    Its Open MPI session directory is its own (``mpi_session_dir``), removed when the Popen object is.
     """
     cmd = liggghts_command(deck, np=np, variables=variables, log=log, screen=False)
-    env = launch_environment(np)
-    with open(output, "w") as out:
-        return subprocess.Popen(cmd, cwd=cwd, env=env, stdout=out, stderr=subprocess.STDOUT, text=True,
-                                preexec_fn=_die_with_parent)
+    session = mpi_session_dir()
+    env = launch_environment(np, session)
+    try:
+        with open(output, "w") as out:
+            proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=out, stderr=subprocess.STDOUT, text=True,
+                                    preexec_fn=_die_with_parent)
+    except BaseException:
+        remove_session_dir(session)
+        raise
+    weakref.finalize(proc, remove_session_dir, session)
+    return proc
 
 
 def _die_with_parent() -> None:
     """In the child before exec: SIGTERM when the parent dies; Ctrl-C stops it even where the parent ignores it."""
-    import signal
-
     signal.signal(signal.SIGINT, signal.SIG_DFL)
     try:
         import ctypes

@@ -253,6 +253,24 @@ def _supervise(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, p
             "interrupted": interrupted}
 
 
+def _supervise_retrying(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, progress, info,
+                        say) -> dict:
+    """_supervise, and once more when the launch died before LIGGGHTS started (engine.launch_failed:
+    Open MPI's start-up failed); a second such failure is a failed run whose message is Open MPI's."""
+    for attempt in (1, 2):
+        before = engine.files_state(run_dir, (LOG, resuming.DUMP))
+        result = _supervise(deck, run_dir, np, variables, log_arg, timeout, progress, info)
+        proc = result.get("proc")
+        if proc is None or result.get("interrupted") or not engine.launch_failed(
+                proc.returncode, proc.stdout, engine.files_state(run_dir, (LOG, resuming.DUMP)) != before):
+            return result
+        why = engine.launch_message(proc.stdout, proc.returncode)
+        if attempt == 2:
+            return {"error": RuntimeError(f"LIGGGHTS did not start, twice: {why}")}
+        info["launch_retry"] = why
+        say(f"{info['case']}: the launch failed before LIGGGHTS started ({why}); trying once more")
+
+
 def _record_progress(run_dir: Path, info: dict) -> None:
     """run.json: the step reached and the newest restart file (the folder tells how far it got)."""
     try:
@@ -323,7 +341,8 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
         say(f"{p['case']}: resuming {run_dir} from {start['restart'].name} (step {step0}; {kept} dump frames kept)")
     t0 = time.time()
     progress = None if quiet else _Progress(run_dir / LOG, dict(p, steps=info["steps"], start_step=step0), p["case"])
-    result = _supervise(deck.name, run_dir, np, variables, None if step0 > 0 else LOG, timeout, progress, info)
+    result = _supervise_retrying(deck.name, run_dir, np, variables, None if step0 > 0 else LOG, timeout, progress,
+                                 info, say)
     info["wall_s"] = time.time() - t0
     if "error" in result:
         exc = result["error"]
