@@ -24,6 +24,14 @@ static void silence_error_jokes(LAMMPS_NS::LAMMPS &lmp) {
     for (int i = 0; i < 6; ++i) tag[i] = (char)(tag[i] - 'A' + 'a');
 }
 
+// LIGGGHTS' Error::one (e.g. read_data's "Cannot open file") prints its message and calls MPI_Abort,
+// which ends the process without flushing stdio: the message and the log's last lines were lost.
+// This MPI_Abort (the MPI profiling interface: the library's calls resolve to it) flushes them first.
+extern "C" int MPI_Abort(MPI_Comm comm, int errorcode) {
+  std::fflush(NULL);
+  return PMPI_Abort(comm, errorcode);
+}
+
 int main(int argc, char **argv) {
   MPI_Init(&argc, &argv);
   {

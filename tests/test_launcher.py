@@ -88,3 +88,31 @@ def test_control_plain_liggghts_shows_the_joke_output_under_the_shim(shims, tmp_
         pytest.skip("no plain liggghts binary: the control needs Debian's liggghts package")
     tail = error_tail(run_with_shim(plain, shims[draw], DECKS["liggghts_error"], tmp_path / "plain"))
     assert tail.count(b"\n") > 1, tail  # the generator appended a second line (garbage or text)
+
+
+MISSING_DATA_DECK = ("units si\natom_style sphere\natom_modify map array\nboundary f f f\n"
+                     "read_data bag.data\n")
+
+
+def run_screen(binary, cwd) -> str:
+    """A deck that reads a missing data file, run as a user runs it: its screen on a pipe."""
+    cwd.mkdir()
+    (cwd / "in.deck").write_text(MISSING_DATA_DECK)
+    proc = subprocess.run([str(binary), "-in", "in.deck"], cwd=cwd, capture_output=True, text=True, timeout=60)
+    assert proc.returncode != 0
+    return proc.stdout + proc.stderr
+
+
+def test_a_missing_data_file_names_itself_on_screen(launcher, tmp_path):
+    """read_data's error->one prints, then MPI_Abort ends the process without flushing stdout: the
+    launcher's MPI_Abort flushes first (src/main.cpp), so LIGGGHTS' own line reaches the screen."""
+    out = run_screen(launcher, tmp_path / "jamrod")
+    assert "ERROR on proc 0: Cannot open file bag.data" in out, out
+
+
+def test_control_plain_liggghts_loses_the_missing_file_message(tmp_path):
+    plain = shutil.which("liggghts")
+    if plain is None:
+        pytest.skip("no plain liggghts binary: the control needs Debian's liggghts package")
+    out = run_screen(plain, tmp_path / "plain")
+    assert "Cannot open file" not in out, out  # Open MPI prints its MPI_ABORT notice (or fails to)
