@@ -22,9 +22,11 @@ Definitions used throughout (see docs/postproc.md):
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -209,7 +211,8 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
             _write_json(run_dir / SUMMARY_NAME, summary)
         return summary
 
-    traj = read_dump(dump_path, dt=summary["dt"])
+    with _warnings_into(summary["notes"]):
+        traj = read_dump(dump_path, dt=summary["dt"])
     core, beads = _split_bodies(traj, params, dump_path, summary["notes"])
     steps = traj.steps
     times = traj.times if traj.times is not None else steps.astype(float)
@@ -238,7 +241,8 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
     if summary["status"] != "ok" and not np.isfinite(core.positions[-1]).all():
         summary["notes"].append("non-finite core positions in the last frame (the run blew up)")
     if _vacuum_model(params) == "bag":
-        summary.update(_bag_figures(run_dir, summary))
+        with _warnings_into(summary["notes"]):
+            summary.update(_bag_figures(run_dir, summary))
 
     if write:
         _write_tables(run_dir, steps, times, tip, energy, contact, kappa, s_int, core.positions, s_nodes)
@@ -248,6 +252,20 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
             summary["files"].append(FORCE_DEFLECTION)
         _write_json(run_dir / SUMMARY_NAME, summary)
     return summary
+
+
+@contextlib.contextmanager
+def _warnings_into(notes: list):
+    """The readers' warnings (a truncated last frame dropped, atoms missing from frames) as summary notes,
+    and still as warnings: a dump cut mid-frame is analysed without its last frame, and says so."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    for w in caught:
+        text = str(w.message)
+        if text not in notes:
+            notes.append(text)
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def _vacuum_model(params: dict):

@@ -11,7 +11,8 @@ every frame. Throughput ~175 MB/s on 2 cores, ~120 MB/s on one (bench/bench_post
 Frames whose atom count or id set changes (atoms lost from the box, inserted
 later) are supported: the trajectory holds the union of all ids and an atom
 absent from a frame is NaN there (a warning says so). A final frame cut short
-(a run killed while writing) is dropped with a warning; any other malformed
+(a run killed while writing: in its header, between lines or inside its last line) is dropped
+with a warning; any other malformed
 line is a `UserError` naming the file and the line.
 """
 from __future__ import annotations
@@ -78,6 +79,9 @@ def _scan_frames(buf: bytes, path: Path) -> list[_Frame]:
         p, ln = pos, line_no
         while True:
             if p >= size:
+                if frames:  # the writer stopped inside the last frame's header
+                    warnings.warn(f"{path}: last frame is truncated (the file ends inside its header): dropped")
+                    return frames
                 bad(ln, "file ends inside a frame header")
             line, p2 = next_line(p)
             if not line.startswith(b"ITEM:"):
@@ -117,11 +121,13 @@ def _scan_frames(buf: bytes, path: Path) -> list[_Frame]:
         end = size if nxt < 0 else nxt + 1
         fr.end = end
         n_lines = buf.count(b"\n", p, end)
-        if end > p and buf[end - 1:end] != b"\n":
-            n_lines += 1  # last line without newline
-        if n_lines != fr.n:
-            if nxt < 0 and n_lines < fr.n:
-                warnings.warn(f"{path}: last frame (step {fr.step}) is truncated ({n_lines} of {fr.n} atom lines): dropped")
+        cut_line = end > p and buf[end - 1:end] != b"\n"  # the last line has no newline: cut while written
+        if cut_line:
+            n_lines += 1
+        if n_lines != fr.n or nxt < 0 and cut_line:
+            if nxt < 0 and n_lines <= fr.n:
+                whole = n_lines - cut_line
+                warnings.warn(f"{path}: last frame (step {fr.step}) is truncated ({whole} of {fr.n} atom lines): dropped")
                 break
             bad(ln, f"frame at step {fr.step} declares {fr.n} atoms but has {n_lines} atom lines")
         frames.append(fr)

@@ -166,3 +166,27 @@ def test_helpers():
     pts = np.array([[0.5, 0.2, 0], [2, 0.5, 0], [-1, 0, 0], [1.5, 1.5, 0]])
     np.testing.assert_allclose(distance_to_polyline(pts, nodes), [0.2, 1.0, 1.0, np.sqrt(0.5)], rtol=1e-12)
     np.testing.assert_array_equal(last_quarter_mask(np.arange(9) * 10), [0] * 6 + [1] * 3)
+
+
+@pytest.mark.parametrize("cut", ["between_lines", "inside_a_line", "inside_the_header"])
+def test_a_dump_cut_mid_frame_is_analysed_without_that_frame_and_says_so(tmp_path, cut):
+    """A run killed while LIGGGHTS wrote its last frame: the frame is dropped, the summary keeps its status
+    and has a note naming the dump and the step. Reference: the uncut run's first four frames."""
+    whole = write_run(tmp_path / "whole")
+    d = write_run(tmp_path / "cut")
+    text = (d / "dump.atoms").read_text()
+    last = text.rfind("ITEM: TIMESTEP")
+    at = {"between_lines": text.rfind("\n", 0, len(text) - 40) + 1, "inside_a_line": len(text) - 7,
+          "inside_the_header": last + len("ITEM: TIMESTEP\n400\n")}[cut]
+    (d / "dump.atoms").write_text(text[:at])
+    (whole / "dump.atoms").write_text(text[:last])  # the reference: the same run with four frames
+    with pytest.warns(UserWarning, match="truncated"):
+        s = analyze_run(d)
+    ref = analyze_run(whole)
+    assert s["status"] == "ok" and s["n_frames"] == 4
+    assert s["tip_final"] == ref["tip_final"] and s["tip_y_mean_last"] == ref["tip_y_mean_last"]
+    notes = [n for n in s["notes"] if "truncated" in n]
+    assert len(notes) == 1 and str(d / "dump.atoms") in notes[0], s["notes"]
+    if cut != "inside_the_header":
+        assert "step 400" in notes[0]
+    assert json.loads((d / "summary.json").read_text())["notes"] == s["notes"]
