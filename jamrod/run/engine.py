@@ -15,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import tempfile
+import time
 import weakref
 from pathlib import Path
 
@@ -198,6 +199,69 @@ def start_liggghts(deck: Path | str, cwd: Path | str, output: Path | str, np: in
         raise
     weakref.finalize(proc, remove_session_dir, session)
     return proc
+
+
+def stop_run(proc: subprocess.Popen, signalled: bool, grace: float = 15.0) -> None:
+    """Stop a started run and everything it started, and return only once all of it has ended.
+
+    ``signalled``: a Ctrl-C at the terminal already reached the process (its whole foreground group),
+    so it gets time to end before SIGTERM: mpirun, given a second signal while it stops its ranks,
+    exits at once and leaves them running (Open MPI's "forcibly terminate"), and they would go on
+    writing the dump and the log after the run was read as stopped. mpirun's ranks are in process
+    groups of their own: they are waited for (and SIGTERM, then SIGKILL, after ``grace``) by their pids.
+    """
+    ranks = _descendants(proc.pid)
+    if proc.poll() is None and not (signalled and _wait_exit(proc, min(5.0, grace))):
+        proc.terminate()
+    if not _wait_exit(proc, grace):
+        proc.kill()
+        proc.wait()
+    for sig in (None, signal.SIGTERM, signal.SIGKILL):
+        alive = [pid for pid in ranks if _alive(pid)]
+        if not alive:
+            return
+        for pid in alive if sig is not None else ():
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.time() + grace
+        while time.time() < deadline and any(_alive(pid) for pid in alive):
+            time.sleep(0.05)
+
+
+def _wait_exit(proc: subprocess.Popen, timeout: float) -> bool:
+    try:
+        proc.wait(timeout)
+        return True
+    except subprocess.TimeoutExpired:
+        return False
+
+
+def _descendants(pid: int) -> list[int]:
+    """Pids of every process below `pid` (Linux /proc; none elsewhere)."""
+    parents = {}
+    for entry in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = entry.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        parents.setdefault(int(fields[1]), []).append(int(entry.parent.name))
+    out, todo = [], [pid]
+    while todo:
+        kids = parents.get(todo.pop(), [])
+        out += kids
+        todo += kids
+    return out
+
+
+def _alive(pid: int) -> bool:
+    """The process exists and is not a zombie (an orphan's zombie is reaped by init)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
 
 
 def _die_with_parent() -> None:

@@ -232,15 +232,10 @@ def _supervise(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, p
                 if progress:
                     progress.poll()
                 next_poll = time.time() + (progress.every if progress and progress.tty else 10.0)
-    except (KeyboardInterrupt, _Stop):
+    except (KeyboardInterrupt, _Stop) as stop:
         interrupted = True
-        if proc.poll() is None:  # a Ctrl-C at the terminal has reached LIGGGHTS already; SIGTERM did not
-            proc.terminate()
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        # a Ctrl-C at the terminal has reached LIGGGHTS (or mpirun) already; SIGTERM to jamrod did not
+        engine.stop_run(proc, signalled=isinstance(stop, KeyboardInterrupt))
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
@@ -288,8 +283,9 @@ def _interrupted_message(run_dir: Path, p, info: dict) -> str:
     where = f"restart file of step {found[0]}" if found else "no whole restart file yet: it starts again"
     step = info.get("step_reached")
     at = f"at step {step} of {info['steps']}" if step is not None and step >= 0 else "before its first step"
+    ranks = f" --np {info['np']}" if info.get("np", 1) > 1 else ""
     return (f"stopped {at} ({where}); "
-            f"continue with: jamrod run {p['case']} --resume {run_dir}")
+            f"continue with: jamrod run {p['case']}{ranks} --resume {run_dir}")
 
 
 def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int = 1, force: bool = False,
