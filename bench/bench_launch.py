@@ -51,7 +51,7 @@ def streams(n_streams: int, launches: int, shared: bool = False) -> dict:
     """{"launches", "lost", "retried", "messages"} of `launches` launches on `n_streams` threads."""
     from jamrod.run import engine
 
-    lost, retried, messages = [], [], []
+    done, lost, retried, messages = [], [], [], []
     lock = threading.Lock()
     per = [launches // n_streams + (k < launches % n_streams) for k in range(n_streams)]
 
@@ -59,8 +59,12 @@ def streams(n_streams: int, launches: int, shared: bool = False) -> dict:
         for i in range(per[k]):
             folder = root / f"s{k}_{i}"
             folder.mkdir()
-            ok, retry, output = launch(folder, shared)
+            try:
+                ok, retry, output = launch(folder, shared)
+            except OSError as exc:  # the launcher itself unusable (rebuilt meanwhile): lost, and said why
+                ok, retry, output = False, None, f"{type(exc).__name__}: {exc}"
             with lock:
+                done.append(folder.name)
                 if not ok:
                     lost.append(folder.name)
                     messages.append(engine.launch_message(output, None))
@@ -74,7 +78,7 @@ def streams(n_streams: int, launches: int, shared: bool = False) -> dict:
             t.start()
         for t in threads:
             t.join()
-    return {"launches": sum(per), "lost": len(lost), "retried": len(retried), "messages": messages}
+    return {"launches": len(done), "lost": len(lost), "retried": len(retried), "messages": messages}
 
 
 def main(argv=None) -> int:
