@@ -152,6 +152,19 @@ def read_frame(path, step: int | None = None) -> tuple[int, list[str], np.ndarra
     return pick.step, pick.columns, _parse_chunk(buf, [pick], len(pick.columns), path, r"\s+")
 
 
+def read_frames(path) -> dict[int, tuple[list[str], np.ndarray]]:
+    """{step: (columns, values (n, ncol))} of every frame of a custom or ``dump local`` file, the file
+    scanned once (a resumed run's repeated step: its last frame). UserError as ``read_frame``."""
+    path = Path(path)
+    buf = _read_bytes(path)
+    out = {}
+    for fr in _scan_frames(buf, path):
+        values = np.zeros((0, len(fr.columns))) if fr.n == 0 else \
+            _parse_chunk(buf, [fr], len(fr.columns), path, r"\s+")
+        out[fr.step] = (fr.columns, values)
+    return out
+
+
 def _locate_bad_line(buf: bytes, frames, ncol: int):
     """Error path only: the first atom line that does not hold `ncol` numbers, as (line, text)."""
     for fr in frames:

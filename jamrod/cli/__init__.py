@@ -23,6 +23,8 @@ SUBCOMMANDS = [
     ("compare", "jamrod.cli.compare"),
     ("newton", "jamrod.cli.newton"),
     ("calibrate", "jamrod.cli.calibrate"),
+    ("export", "jamrod.cli.export"),
+    ("list", "jamrod.cli.listing"),
 ]
 
 # One-line help for --help without importing every module.
@@ -35,12 +37,26 @@ HELP = {
     "compare": "tabulate and overlay several run folders",
     "newton": "solve a case's core quasi-statically with the Newton solver",
     "calibrate": "fit the effective-stiffness law of the Newton solver to sweep results",
+    "export": "write a run folder's dump as ParaView files (VTK, .pvd time series)",
+    "list": "list the cases and sweeps with their descriptions",
 }
+
+
+def version() -> str:
+    """The installed package's version (its metadata, from pyproject.toml)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("jamrod")
+    except PackageNotFoundError:
+        return "unknown (not installed: pip install -e .)"
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="jamrod", description="jamrod: granular-jamming soft segments on LIGGGHTS")
     parser.add_argument("-T", "--traceback", action="store_true", help="show the full traceback on errors")
+    parser.add_argument("--version", action="version", version=f"jamrod {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, _module in SUBCOMMANDS:
         sub.add_parser(name, help=HELP[name], add_help=False)
