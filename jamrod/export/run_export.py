@@ -84,7 +84,9 @@ def export_run(run_dir, every: int = 1, out_dir=None, quiet: bool = True) -> dic
         raise UserError(f"{out}: cannot create the export folder ({exc.strerror})") from None
     first = bodies.Frame(traj, 0, p)
     skin = _skin(run_dir, first, p, notes)
-    contacts = _contacts(run_dir, notes)
+    if not len(first.bead_i):
+        notes.append("no beads in the dump: no beads file")
+    contacts = _contacts(run_dir, notes) if len(first.bead_i) else None
     width = len(str(int(traj.steps.max())))
     series: dict[str, list] = {body: [] for body in BODIES}
     written = []
@@ -95,7 +97,9 @@ def export_run(run_dir, every: int = 1, out_dir=None, quiet: bool = True) -> dic
         frame_contacts = contacts.get(fr.step) if contacts is not None else None
         if contacts is not None and frame_contacts is None:
             notes.append(f"{files.CONTACTS} has no frame at step {fr.step}: no force chains there")
-        sets = {"beads": bodies.beads_dataset(fr, first.x, p, time, frame_contacts), "core": bodies.core_dataset(fr, p)}
+        sets = {"core": bodies.core_dataset(fr, p)}
+        if len(first.bead_i):
+            sets["beads"] = bodies.beads_dataset(fr, first.x, p, time, frame_contacts)
         if skin is not None:
             sets["skin"] = skin.dataset(fr)
         if frame_contacts is not None:

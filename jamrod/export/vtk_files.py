@@ -25,7 +25,7 @@ def write_vtu(path: Path, dataset: dict) -> Path:
 
     kind, cells = dataset["cells"]
     mesh = meshio.Mesh(np.asarray(dataset["points"], dtype=float).reshape(-1, 3),
-                       [(kind, np.asarray(cells, dtype=np.int64).reshape(len(cells), -1))],
+                       [(kind, np.asarray(cells, dtype=np.int64))],
                        point_data={k: _flat(v) for k, v in dataset.get("point_data", {}).items()},
                        cell_data={k: [_flat(v)] for k, v in dataset.get("cell_data", {}).items()})
     meshio.write(path, mesh, file_format="vtu", binary=len(mesh.points) > 0 and len(cells) > 0)
