@@ -13,6 +13,7 @@ Each prints its own ratios measured side by side in one run:
   bench_lammps_peer.py    the same ~10,100-particle confined sleeve on jamrod and on LAMMPS (BPM core)
   bench_ranks.py          the same 10,155-bead bag scene on 1 and 2 MPI ranks (speed-up of the second rank)
   bench_fast_cases.py     each quasi-static fast case against its dynamic case (membrane probes; the bag probe's too in full)
+  bench_launch.py         one-rank launches in three concurrent streams: how many are lost or retried
 and finally the analysis of the default 3-D case against its LIGGGHTS run time.
 
     .venv/bin/python bench/run_all.py [--quick]   (--quick: a 100 MB dump, fewer repeats)
@@ -68,6 +69,7 @@ def main(argv=None) -> int:
     run("bench_lammps_peer.py", *(["--repeat", "1", "--isteps", "50"] if args.quick else []))
     run("bench_ranks.py", *(["--steps", "500", "--repeat", "1", "--isteps", "20"] if args.quick else []))
     run("bench_fast_cases.py", *(["--repeat", "1"] if args.quick else ["--bag"]))
+    run("bench_launch.py", *(["--launches", "300"] if args.quick else ["--launches", "3000"]))
     analysis_vs_simulation(BENCH / "out" / "analysis")
     return 0
 
