@@ -36,6 +36,7 @@ INLINE = re.compile(r"(`+)(.+?)\1")
 OPERATORS = {"&&", "||", ";", "|"}
 PLACEHOLDER = re.compile(r"^[A-Z][A-Z0-9_]*$|<[^>]*>|\[|\]|\.\.\.|^[^=]*\|")
 STEPS_RUN, STEPS_SWEEP = 20, 10
+COMPLETE = {"list"}  # subcommands that take no argument: `jamrod list` is an example, not a name
 
 # Commands whose cheap form is not the generic one: command -> ("run", replacement), ("skip", reason)
 # or ("fails", text): a page shows how it fails; it must exit 1 with that text in its output.
@@ -142,7 +143,9 @@ def plan_generic(cmd: str) -> tuple[str, object]:
         return "skip", "a synopsis (placeholders), not an example"
     if argv[0] == "make":
         return "run", (["make", "-n", *argv[1:]], {0}, "")
-    if len(argv) == 1 or len(argv) == 2 and not argv[1].startswith("-") or len(argv) > 2 and argv[2].startswith("-"):
+    whole = len(argv) == 2 and argv[1] in COMPLETE
+    if not whole and (len(argv) == 1 or len(argv) == 2 and not argv[1].startswith("-")
+                      or len(argv) > 2 and argv[2].startswith("-")):
         # `jamrod`, `jamrod run`, `jamrod run --resume`: a name or an option in prose, no example
         return "run", ([*argv[:2], "--help"], {0}, "")
     sub = argv[1] if len(argv) > 1 else None
