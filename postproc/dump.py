@@ -120,10 +120,7 @@ def _scan_frames(buf: bytes, path: Path) -> list[_Frame]:
         nxt = buf.find(b"\nITEM:", p - 1)
         end = size if nxt < 0 else nxt + 1
         fr.end = end
-        n_lines = buf.count(b"\n", p, end)
-        cut_line = end > p and buf[end - 1:end] != b"\n"  # the last line has no newline: cut while written
-        if cut_line:
-            n_lines += 1
+        n_lines, cut_line = _atom_lines(buf, p, end)
         if n_lines != fr.n or nxt < 0 and cut_line:
             if nxt < 0 and n_lines <= fr.n:
                 whole = n_lines - cut_line
@@ -133,6 +130,12 @@ def _scan_frames(buf: bytes, path: Path) -> list[_Frame]:
         frames.append(fr)
         pos, line_no = end, ln + n_lines
     return frames
+
+
+def _atom_lines(buf: bytes, start: int, end: int) -> tuple[int, bool]:
+    """(lines between start and end, whether the last has no newline: cut while it was written)."""
+    cut_line = end > start and buf[end - 1:end] != b"\n"
+    return buf.count(b"\n", start, end) + cut_line, cut_line
 
 
 def read_frame(path, step: int | None = None) -> tuple[int, list[str], np.ndarray]:
