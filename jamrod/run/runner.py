@@ -232,15 +232,10 @@ def _supervise(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, p
                 if progress:
                     progress.poll()
                 next_poll = time.time() + (progress.every if progress and progress.tty else 10.0)
-    except (KeyboardInterrupt, _Stop):
+    except (KeyboardInterrupt, _Stop) as stop:
         interrupted = True
-        if proc.poll() is None:  # a Ctrl-C at the terminal has reached LIGGGHTS already; SIGTERM did not
-            proc.terminate()
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        # a Ctrl-C at the terminal has reached LIGGGHTS (or mpirun) already; SIGTERM to jamrod did not
+        engine.stop_run(proc, signalled=isinstance(stop, KeyboardInterrupt))
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
@@ -251,6 +246,24 @@ def _supervise(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, p
     text = out_path.read_text(errors="replace") if out_path.is_file() else ""
     return {"proc": subprocess.CompletedProcess(deck, proc.returncode, stdout=text, stderr=""),
             "interrupted": interrupted}
+
+
+def _supervise_retrying(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, progress, info,
+                        say) -> dict:
+    """_supervise, and once more when the launch died before LIGGGHTS started (engine.launch_failed:
+    Open MPI's start-up failed); a second such failure is a failed run whose message is Open MPI's."""
+    for attempt in (1, 2):
+        before = engine.files_state(run_dir, (LOG, resuming.DUMP))
+        result = _supervise(deck, run_dir, np, variables, log_arg, timeout, progress, info)
+        proc = result.get("proc")
+        if proc is None or result.get("interrupted") or not engine.launch_failed(
+                proc.returncode, proc.stdout, engine.files_state(run_dir, (LOG, resuming.DUMP)) != before):
+            return result
+        why = engine.launch_message(proc.stdout, proc.returncode)
+        if attempt == 2:
+            return {"error": RuntimeError(f"LIGGGHTS did not start, twice: {why}")}
+        info["launch_retry"] = why
+        say(f"{info['case']}: the launch failed before LIGGGHTS started ({why}); trying once more")
 
 
 def _record_progress(run_dir: Path, info: dict) -> None:
@@ -270,8 +283,9 @@ def _interrupted_message(run_dir: Path, p, info: dict) -> str:
     where = f"restart file of step {found[0]}" if found else "no whole restart file yet: it starts again"
     step = info.get("step_reached")
     at = f"at step {step} of {info['steps']}" if step is not None and step >= 0 else "before its first step"
+    ranks = f" --np {info['np']}" if info.get("np", 1) > 1 else ""
     return (f"stopped {at} ({where}); "
-            f"continue with: jamrod run {p['case']} --resume {run_dir}")
+            f"continue with: jamrod run {p['case']}{ranks} --resume {run_dir}")
 
 
 def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int = 1, force: bool = False,
@@ -323,7 +337,8 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
         say(f"{p['case']}: resuming {run_dir} from {start['restart'].name} (step {step0}; {kept} dump frames kept)")
     t0 = time.time()
     progress = None if quiet else _Progress(run_dir / LOG, dict(p, steps=info["steps"], start_step=step0), p["case"])
-    result = _supervise(deck.name, run_dir, np, variables, None if step0 > 0 else LOG, timeout, progress, info)
+    result = _supervise_retrying(deck.name, run_dir, np, variables, None if step0 > 0 else LOG, timeout, progress,
+                                 info, say)
     info["wall_s"] = time.time() - t0
     if "error" in result:
         exc = result["error"]
