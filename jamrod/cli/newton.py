@@ -2,6 +2,7 @@
 
     jamrod newton CASE [--set key=value]... [--nodes N] [--law law.json] [--json]
                        [--run RUN_DIR] [-o OUT_DIR]
+    jamrod newton CASE --section-law LAW.json [--steps-per-phase N] [--set ...] [-o OUT_DIR]
 
 CASE is a case name (cases/<case>.toml) or a path. The core is the case's rod
 (same nodes and spacing as the DEM, clamp at the midpoint of the held first edge),
@@ -12,6 +13,10 @@ membrane sweep; `jamrod calibrate` fits one). Writes
 OUT_DIR/newton.json and OUT_DIR/newton.png (default OUT_DIR: RUN_DIR, else
 runs/<case>). With --run, the DEM core's final frame (RUN_DIR/dump.atoms, core
 atoms of type 1) is overlaid and compared node by node. See docs/newton.md.
+
+With --section-law the rod's bending follows a moment-curvature law with hysteresis
+(docs/section_law.md) through the case's loading protocol: OUT_DIR/force_deflection.csv
+and newton.json with the DEM summary's figures.
 """
 from __future__ import annotations
 
@@ -28,6 +33,11 @@ def add_arguments(parser):
                         help="override a case key (TOML value syntax), repeatable")
     parser.add_argument("--nodes", type=int, default=None, help="node count of the Newton rod (default: n_core)")
     parser.add_argument("--law", default=None, metavar="LAW_JSON", help="stiffness law from `jamrod calibrate -o`")
+    parser.add_argument("--section-law", default=None, metavar="LAW_JSON",
+                        help="moment-curvature section law (docs/section_law.md): solve the case's loading protocol "
+                             "with hysteresis; writes force_deflection.csv")
+    parser.add_argument("--steps-per-phase", type=int, default=None, metavar="N",
+                        help="with --section-law: equilibria per load or unload phase (default 80)")
     parser.add_argument("--no-sleeve-mass", action="store_true", help="do not load the core with the beads' weight")
     parser.add_argument("--json", action="store_true", help="print newton.json to stdout")
     parser.add_argument("--run", default=None, metavar="RUN_DIR", help="DEM run folder to overlay (dump.atoms)")
@@ -97,6 +107,8 @@ def run(args) -> int:
     from ..case.cases import parse_override
 
     params = load_case_params(args.case, dict(parse_override(t) for t in args.set))
+    if args.section_law:
+        return _run_section_law(args, params)
     law = None
     if args.law:
         try:
@@ -162,4 +174,46 @@ def run(args) -> int:
             extra = f", DEM tip {result['dem']['tip'][1]:.4g} m (distance {result['dem']['tip_distance']:.3g} m)"
         print(f"{case}: tip ({x[-1, 0]:.4g}, {x[-1, 1]:.4g}, {x[-1, 2]:.4g}) m, {sol.iterations} iterations, "
               f"residual {sol.residual:.2g}, energy {sol.energy:.4g} J{extra} -> {out}/newton.json")
+    return status
+
+
+def _run_section_law(args, params) -> int:
+    """``--section-law``: the case's protocol on the rod with the law (postproc.newton.section_report)."""
+    from postproc.errors import UserError
+    from postproc.jsonio import dumps
+    from postproc.newton import SectionLaw
+    from postproc.newton.case import section_problem_from_case
+    from postproc.newton.section_report import solve_and_report
+
+    if args.law:
+        raise UserError("--law and --section-law: give one (--law scales an elastic EI, --section-law replaces it)")
+    if args.run:
+        raise UserError("--run with --section-law: the DEM overlay compares a static shape; compare "
+                        "force_deflection.csv with the DEM run's instead")
+    if args.steps_per_phase is not None and args.steps_per_phase < 1:
+        raise UserError(f"--steps-per-phase {args.steps_per_phase}: give at least 1")
+    if args.nodes is not None and args.nodes < 4:
+        raise UserError(f"--nodes {args.nodes}: the rod needs at least 4 nodes")
+    law = SectionLaw.load(args.section_law)        # SectionLawError names the file and the key
+    try:
+        prob = section_problem_from_case(params, law, n_nodes=args.nodes, sleeve_mass=not args.no_sleeve_mass,
+                                         steps_per_phase=args.steps_per_phase)
+    except (KeyError, ValueError) as exc:
+        raise UserError(f"case {args.case}: cannot build the section-law rod: {exc}") from None
+    case = params.get("case", Path(args.case).stem)
+    out = Path(args.out) if args.out else Path("runs") / case
+    try:
+        result, status = solve_and_report(prob, law, out, case)
+    except ValueError as exc:
+        raise UserError(f"case {args.case} with --section-law {args.section_law}: {exc}") from None
+    if args.json:
+        print(dumps(result), end="")
+    elif status:
+        print(f"jamrod newton: {case}: not converged: {result['message']} -> {out}/newton.json")
+    else:
+        figures = " ".join(f"{k} {result[k]:.4g}" for k in ("initial_stiffness_N_per_m", "peak_force_N",
+                                                             "residual_deflection_m") if result.get(k) is not None)
+        print(f"{case} (section law {args.section_law}): tip ({result['tip'][0]:.4g}, {result['tip'][1]:.4g}) m, "
+              f"{result['n_samples']} equilibria, {result['iterations']} iterations"
+              + (f"; {figures}" if figures else "") + f" -> {out}/newton.json")
     return status

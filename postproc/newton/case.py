@@ -11,11 +11,14 @@ Case keys read (every one required: the resolved case holds them all, this modul
 no defaults of its own): n_core, core_length, core_radius, core_density,
 core_youngs_modulus, bend, dim, gravity, tip_force, ground, ground_y, ground_k, sleeve,
 bead_mass, beads_per_node, sleeve_ring_count, vacuum_model, vacuum_gain, vacuum_profile,
-vacuum_level, vacuum_level_proximal, vacuum_level_distal, vacuum_boundary_x.
+vacuum_level, vacuum_level_proximal, vacuum_level_distal, vacuum_boundary_x. With a section
+law (``section_problem_from_case``) also the protocol's: load_mode, load_max, load_cycles,
+load_rate, load_shape, load_direction, load_hold, load_end, load_initial_range(_m),
+load_secant_at, load_pusher_k, tip_force_start, and load_report_at when the case has it.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -25,12 +28,14 @@ from .stiffness_law import StiffnessLaw, half_jammed
 
 @dataclass
 class CaseProblem:
-    """A rod, the keyword arguments of ``solve`` and the shift into the DEM frame."""
+    """A rod, the keyword arguments of ``solve`` (``solve_protocol``: and its protocol) and the shift
+    into the DEM frame."""
 
     rod: Rod
     kwargs: dict
     offset: np.ndarray
     info: dict = field(default_factory=dict)
+    protocol: object = None    # the loading protocol (section-law problems)
 
 
 def problem_from_case(p: dict, law: StiffnessLaw | None = None, n_nodes: int | None = None,
@@ -79,3 +84,24 @@ def problem_from_case(p: dict, law: StiffnessLaw | None = None, n_nodes: int | N
             "sleeve_line_density": sleeve, "vacuum": v_desc, "law": law.to_dict(),
             "ground_y": ground_y}
     return CaseProblem(rod=rod, kwargs=kwargs, offset=offset, info=info)
+
+
+def section_problem_from_case(p: dict, law, n_nodes: int | None = None, sleeve_mass: bool = True,
+                              steps_per_phase: int | None = None) -> CaseProblem:
+    """The section-law problem of a resolved case: the rod and loads of ``problem_from_case``, the
+    case's loading protocol (``protocol.LoadProtocol.from_case``) and ``law`` (a ``SectionLaw``).
+
+    ``kwargs`` are those of ``section_solver.solve_protocol`` (gravity, v_profile, sleeve mass,
+    ground); ``info["protocol"]`` is the protocol, ``info["section_law"]`` the law's summary.
+    The law replaces the case's EI (and its stiffness law); EA stays the core's.
+    """
+    from .protocol import LoadProtocol
+
+    if not p["bend"]:
+        raise ValueError("key 'bend' = false: a pure chain has no bending for the section law to carry")
+    prob = problem_from_case(p, n_nodes=n_nodes, sleeve_mass=sleeve_mass)
+    protocol = LoadProtocol.from_case(p, steps_per_phase=steps_per_phase)
+    kwargs = {k: v for k, v in prob.kwargs.items() if k not in ("tip_force", "stiffness_law")}
+    info = {k: v for k, v in prob.info.items() if k not in ("law", "EI")}
+    info.update(section_law=law.describe(), protocol=asdict(protocol))
+    return CaseProblem(rod=prob.rod, kwargs=kwargs, offset=prob.offset, info=info, protocol=protocol)

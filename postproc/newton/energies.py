@@ -282,9 +282,7 @@ class RodKernel:
             gPb = b / ra[:, None]                              # dP/db = |a| t_b
             F[:-1] += fP[:, None] * gPa + fd[:, None] * b
             F[1:] += fP[:, None] * gPb + fd[:, None] * a
-        g = F[1:].copy()
-        g[:-1] -= F[2:]
-        g = g.reshape(-1)
+        g = self.node_gradient(F)
         if not with_hessian:
             return g, None
         tt = t[:, :, None] * t[:, None, :]
@@ -313,7 +311,20 @@ class RodKernel:
                 + fd[:, None, None] * self.eye
         else:
             Dp[:nE] = (tau - sigma)[:, None, None] * tt + sigma[:, None, None] * self.eye
-        N = nE + 1
+        return g, self.node_band()
+
+    # -- from edges to the free nodes ---------------------------------------------------
+    @staticmethod
+    def node_gradient(F: np.ndarray) -> np.ndarray:
+        """Free-DOF gradient ``(n,)`` from the edge forces F_j = dE/de_j ``(N-1, D)``: g_k = F_{k-1} - F_k."""
+        g = F[1:].copy()
+        g[:-1] -= F[2:]
+        return g.reshape(-1)
+
+    def node_band(self) -> np.ndarray:
+        """Upper band Hessian ``(u+1, n)`` from the edge blocks in ``_Dp`` (N-1 of them) and ``_Op`` (N-2)."""
+        Dp, Op, D = self._Dp, self._Op, self.dim
+        N = self.l0.shape[0] + 1
         O1 = Op[1:N - 1]
         blocks = np.empty((self.nf, 3, D, D))
         blocks[:, 0] = Dp[1:N - 1] + Dp[2:N] - O1 - O1.transpose(0, 2, 1)
@@ -321,4 +332,4 @@ class RodKernel:
         np.negative(Op[2:N], out=blocks[:, 2])
         ab = self._ab
         ab[self.band_index] = blocks.reshape(-1)
-        return g, ab[:-1].reshape(self.u + 1, self.n).copy()
+        return ab[:-1].reshape(self.u + 1, self.n).copy()

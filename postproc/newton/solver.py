@@ -260,10 +260,14 @@ class _System:
 
 
 def _newton(system: _System, q: np.ndarray, lam: float, tol: float, max_iter: int,
-            history: list, state: dict):
-    """Newton iterations at fixed lam. Returns (q, converged, iterations)."""
+            history: list, state: dict, force_scale: float | None = None):
+    """Newton iterations at fixed lam. Returns (q, converged, iterations).
+
+    Converged when ||grad Pi|| <= tol * scale, scale = ``force_scale`` (N) if given, else
+    lam ||f||; or at the round-off floor of the step (see the module docstring).
+    """
     f_norm = np.linalg.norm(system.f)
-    scale = lam * f_norm if f_norm > 0 else 1.0
+    scale = force_scale if force_scale else (lam * f_norm if f_norm > 0 else 1.0)
     step_tol = 1e-11 * system.rod.length
     max_step = 0.25 * system.rod.length
     X = system.nodes(q)
