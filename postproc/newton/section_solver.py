@@ -152,8 +152,9 @@ def section_of(rod: Rod, law, v_profile) -> IwanSection:
 def _check_planar(gravity, protocol: LoadProtocol):
     for name, vec in (("gravity", gravity), ("tip_force", protocol.tip_force),
                       ("load direction (load_direction)", protocol.unit_direction)):
-        if np.asarray(vec, dtype=float)[2] != 0.0:
-            raise ValueError(f"the section-law rod bends in the x-y plane: {name} = {list(vec)} has a z component")
+        vec = [float(c) for c in vec]
+        if vec[2] != 0.0:
+            raise ValueError(f"the section-law rod bends in the x-y plane: {name} = {vec} has a z component")
 
 
 def solve_protocol(rod: Rod, law, protocol: LoadProtocol, *, gravity=(0.0, -9.81, 0.0), v_profile=None,
@@ -258,14 +259,15 @@ class _Driver:
         step, n, phase, load, time = where
         unit = "" if step == 0 else (" N" if self.protocol.mode == "force" else " m")
         what = ("gravity and the tip force" if step == 0 else
-                f"load step {step} of {n} (phase {phase!r}, t = {time:.6g} s, load {load:.6g}{unit})")
-        msg = (f"section-law rod: no equilibrium reached at {what} after cutting the step {MAX_CUTS} times "
+                f"load step {step} of {n} (phase {str(phase)!r}, t = {time:.6g} s, load {load:.6g}{unit})")
+        msg = (f"section-law rod: {what}: no equilibrium reached after cutting the step {MAX_CUTS} times "
                f"(last equilibrium at load {done:.6g}{unit}; last residual "
-               f"{self.history[-1] if self.history else float('nan'):.3g}). A section past its strength "
-               "under force control has no equilibrium: use load_mode = 'displacement' or a smaller load_max")
+               f"{self.history[-1] if self.history else float('nan'):.3g}). The step may pass a limit point "
+               "(a softening section under force control): try load_mode = 'displacement', more steps per "
+               "phase or a smaller load_max")
         partial = self._result() if self.samples else None
         return ProtocolConvergenceError(msg, self.history, done, self.system.positions(q), step=step, n_steps=n,
-                                        phase=phase, load=load, time=time, partial=partial)
+                                        phase=str(phase), load=load, time=time, partial=partial)
 
     # -- the path --------------------------------------------------------------------------------
     def _record(self, q, t, load, phase):
