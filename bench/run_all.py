@@ -60,6 +60,7 @@ def main(argv=None) -> int:
     run("bench_postproc.py", *(["--size-mb", "100"] if args.quick else []))
     run("bench_newton.py", *quick)
     run("bench_newton_vs_dem.py", *quick)
+    run("bench_section_rod.py", *quick)
     run("bench_seed_set.py")
     run("bench_core_contact.py", *(["--steps", "2000", "--repeat", "2"] if args.quick else []))
     run("bench_restart.py", *(["--repeats", "2"] if args.quick else []))
