@@ -94,6 +94,16 @@ def _plot(path: Path, x_newton, x_dem, title: str, ground_y):
 
 
 def run(args) -> int:
+    from ..case.cases import parse_override
+
+    params = load_case_params(args.case, dict(parse_override(t) for t in args.set))
+    if args.section_law:
+        return _run_section_law(args, params)
+    return _run_elastic(args, params)
+
+
+def _run_elastic(args, params) -> int:
+    """The elastic rod (the stiffness law) under the case's static loads."""
     import time
 
     import numpy as np
@@ -104,11 +114,6 @@ def run(args) -> int:
     from postproc.newton import ConvergenceError, StiffnessLaw, solve
     from postproc.newton.case import problem_from_case
 
-    from ..case.cases import parse_override
-
-    params = load_case_params(args.case, dict(parse_override(t) for t in args.set))
-    if args.section_law:
-        return _run_section_law(args, params)
     law = None
     if args.law:
         try:
