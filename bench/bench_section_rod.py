@@ -15,7 +15,7 @@
 The law: three backbones (v = 0, 0.5, 1; 25 points each, M = M_p tanh(EI0 kappa / M_p)
 + 2 % EI0 kappa) of the device's order of magnitude (EI0 0.1 N m^2 jammed, the 60 mm
 probe's k0 L^3 / 3) until the bending cell makes the DEM's: the cost depends on the
-number of points (73 on the union grid: 72 Iwan elements a node), not on their values.
+number of points (73 on the union grid: 71 Iwan elements and a spring a node), not on their values.
 
 The DEM's time for the same point: the 150 mm device's force-deflection protocol
 (case 3d_bag_device_probe) has no run yet: pending. The nearest DEM figure, the 60 mm
