@@ -99,3 +99,18 @@ def test_section_law_cli_names_bad_input(tmp_path, capsys):
     assert "upper.json: the curves cover vacuum levels 0.5 .. 1; vacuum level 0 is outside them" in capsys.readouterr().err
     assert main(["newton", "core_only", "--section-law", str(good), "--law", str(good), "-o", str(tmp_path)]) == 1
     assert "--law and --section-law" in capsys.readouterr().err
+
+
+def test_without_a_protocol_a_linear_section_law_gives_the_elastic_command_s_tip(tmp_path):
+    """load_max = 0: gravity and the constant tip force only; with the core's EI as a linear law the
+    section-law solve is the elastic `jamrod newton` to round-off, and writes no force-deflection table."""
+    sets = ["--set", "n_core=21", "--set", "dim=2", "--set", "tip_force=[0.0, -0.002, 0.0]"]
+    assert main(["newton", "core_only", *sets, "-o", str(tmp_path / "elastic")]) == 0
+    elastic = json.loads((tmp_path / "elastic" / "newton.json").read_text())
+    law = SectionLaw.linear({1.0: elastic["model"]["EI"]}).write(tmp_path / "linear.json")
+    assert main(["newton", "core_only", "--section-law", str(law), *sets, "-o", str(tmp_path / "section")]) == 0
+    section = json.loads((tmp_path / "section" / "newton.json").read_text())
+    assert section["tip"] == pytest.approx(elastic["tip"], abs=1e-12 * 0.15)
+    assert section["tip_static"] == section["tip"]
+    assert not (tmp_path / "section" / "force_deflection.csv").exists()
+    assert section["peak_force_N"] is None and section["force_at_deflection_N"] == {}
