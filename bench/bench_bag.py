@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from bench_fixes import loop_instructions, loop_time  # noqa: E402
 from jamrod.case import cases  # noqa: E402
-from jamrod.deck import render as decks  # noqa: E402
+from jamrod.deck import scene as decks  # noqa: E402
 from postproc.dump import read_dump  # noqa: E402
 
 SMALL = {"core_length": 0.03, "n_core": 9, "vacuum_ramp_time": 0.001}

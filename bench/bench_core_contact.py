@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from jamrod.case import cases  # noqa: E402
-from jamrod.deck import render  # noqa: E402
+from jamrod.deck import scene as render  # noqa: E402
 from bench_fixes import loop_instructions, loop_time  # noqa: E402  (a deck's loop cost over repeats)
 
 HERTZ_PROPS = ("fix m_Y all property/global youngsModulus peratomtype 5e6 2.5e9 2.5e9\n"

@@ -34,7 +34,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from jamrod.case import cases  # noqa: E402
-from jamrod.deck import render as decks  # noqa: E402
+from jamrod.deck import scene as decks  # noqa: E402
 from jamrod.run import engine  # noqa: E402
 
 

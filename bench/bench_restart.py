@@ -48,7 +48,7 @@ def _loop(folder: Path, deck: str, steps: int) -> tuple[float, float]:
 
 def measure(name: str, overrides: dict, steps: int, every: int, repeats: int, out: Path) -> dict:
     from jamrod.case import cases
-    from jamrod.deck import render
+    from jamrod.deck import scene as render
 
     case = name.split(" ")[0]
     p = cases.load_case(case, overrides)

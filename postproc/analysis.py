@@ -14,7 +14,11 @@ wall_s, message); from LIGGGHTS, ``dump.atoms`` (or ``dump.atoms.gz``) and
 
 Definitions used throughout (see docs/postproc.md):
 
-- last quarter of the run: frames with step >= step_0 + 0.75 (step_last - step_0);
+- the run's last part: the frames with step >= step_0 + (1 - w) (step_last - step_0), w = the case's
+  ``keff_window`` (run.keff_window, 0.25 by default: the last quarter; a params.json without it: 0.25);
+  a run fix settle/stop ended: the frames of its passing checks. ``tip_y_mean_last`` and every other
+  ``*_mean_last`` figure average it, here and in a sweep's table, whether the run was analysed or not
+  (``last_part``);
 - bead spread: distance of each bead centre from the nearest segment of the core
   centreline (the polyline through the core nodes), m;
 - effective stiffness from two runs differing only in tip load:
@@ -29,13 +33,18 @@ from pathlib import Path
 
 import numpy as np
 
-from . import loading, names
-from .loading import Protocol
-from .errors import UserError
+from jamcommon import names
+from jamcommon.errors import UserError
+from jamcommon.run_folder import RunFolder
 
-DUMP_NAMES = ("dump.atoms", "dump.atoms.gz")
-LOG_NAME = "log.liggghts"
-SUMMARY_NAME = "summary.json"
+from . import loading
+from .loading import Protocol
+from .params import flat, has_feature, vacuum_summary
+
+DUMP_NAMES = RunFolder.DUMPS
+LOG_NAME = RunFolder.LOG
+SUMMARY_NAME = RunFolder.SUMMARY
+LAST_PART = 0.25  # the last part's fraction for a params.json without keff_window
 
 REQUIRED_SUMMARY_KEYS = ("case", "status", "n_particles", "dt", "steps", "wall_s", "tip_final", "tip_y_min",
                          "tip_y_mean_last", "bond_energy", "curvature_max", "bead_spread")
@@ -66,9 +75,10 @@ def _run_dir(run_dir) -> Path:
 
 
 def load_params(run_dir) -> dict:
-    """params.json of a run folder (required), with defaults for the optional keys."""
+    """params.json of a run folder (required) as one flat mapping (postproc.params), with defaults for the
+    optional keys."""
     run_dir = _run_dir(run_dir)
-    params = _read_json(run_dir / "params.json", required=True)
+    params = flat(_read_json(run_dir / RunFolder.PARAMS, required=True))
     params.setdefault("core_type", names.CORE_TYPE)
     params.setdefault("bead_type", names.BEAD_TYPE)
     params.setdefault("bend_EI", 0.0)
@@ -77,10 +87,7 @@ def load_params(run_dir) -> dict:
 
 
 def find_dump(run_dir) -> Path | None:
-    for name in DUMP_NAMES:
-        if (Path(run_dir) / name).is_file():
-            return Path(run_dir) / name
-    return None
+    return RunFolder(run_dir).dump
 
 
 # ---------------------------------------------------------------------------- geometry helpers
@@ -105,12 +112,22 @@ def distance_to_polyline(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
     return np.nanmin(d, axis=1) if d.size else np.zeros(len(points))
 
 
-def last_quarter_mask(steps: np.ndarray) -> np.ndarray:
-    """Frames of the last quarter of the run: step >= step_0 + 0.75 (step_last - step_0)."""
+def last_part_mask(steps: np.ndarray, fraction: float = LAST_PART, settled: tuple[int, int] | None = None) -> np.ndarray:
+    """Frames of the run's last part: step >= step_0 + (1 - fraction) (step_last - step_0); a run that fix
+    settle/stop ended (``settled``: its passing checks' first and last step) the frames of its passing checks
+    (its last part can still hold the approach to rest), or the last frame when none falls among them."""
     steps = np.asarray(steps, dtype=float)
     if steps.size == 0:
         return np.zeros(0, dtype=bool)
-    return steps >= steps[0] + 0.75 * (steps[-1] - steps[0])
+    if settled is not None:
+        window = (steps >= settled[0]) & (steps <= settled[1])
+        return window if window.any() else steps == steps[-1]
+    return steps >= steps[0] + (1.0 - fraction) * (steps[-1] - steps[0])
+
+
+def last_quarter_mask(steps: np.ndarray) -> np.ndarray:
+    """Frames of the last quarter of the run: step >= step_0 + 0.75 (step_last - step_0)."""
+    return last_part_mask(steps, 0.25)
 
 
 _SETTLED = re.compile(re.escape(names.STATUS_PREFIX) + r" settled at step (\d+) time \S+ \(criteria .*?; (\d+) passing checks "
@@ -180,10 +197,11 @@ def _on_steps(df, keyword: str, steps: np.ndarray) -> np.ndarray:
 
 # ---------------------------------------------------------------------------- the analysis
 SUMMARY_FIGURES = ("n_frames", "t_final", "n_core", "n_beads", "tip_initial", "tip_final", "tip_y_min",
-                   "tip_y_mean_last", "tip_y_std_last", "tip_mean_last", "bond_energy", "bond_energy_fix",
+                   "tip_y_mean_last", "tip_y_std_last", "tip_mean_last", "bond_energy_mean_last", "bond_energy",
+                   "bond_energy_fix",
                    "contact_energy_final", "curvature_max", "curvature_max_s", "curvature_max_all", "bead_spread")
-TABLES = ("tip.csv", "energy.csv", "curvature.csv", "centreline.csv")
-FORCE_DEFLECTION = "force_deflection.csv"
+TABLES = RunFolder.TABLES
+FORCE_DEFLECTION = RunFolder.FORCE_DEFLECTION
 FORCE_DEFLECTION_COLUMNS = ("time_s", "deflection_m", "force_N", "phase")
 
 
@@ -197,9 +215,7 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
 
     run_dir = _run_dir(run_dir)
     params = load_params(run_dir)
-    run = _read_json(run_dir / "run.json", required=False)
-    summary = _summary_header(params, run)
-
+    summary = _summary_header(params, RunFolder(run_dir).run_record())
     dump_path = find_dump(run_dir)
     if dump_path is None:
         if summary["status"] == "ok":
@@ -208,7 +224,6 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
         if write:
             _write_json(run_dir / SUMMARY_NAME, summary)
         return summary
-
     traj = read_dump(dump_path, dt=summary["dt"])
     core, beads = _split_bodies(traj, params, dump_path, summary["notes"])
     steps = traj.steps
@@ -221,25 +236,21 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
         summary["n_particles"] = traj.n_atoms
     summary.update(n_frames=traj.n_frames, t_final=_finite(times[-1]), n_core=core.n_atoms, n_beads=beads.n_atoms)
     tip = core.tip()
-    summary.update(_tip_figures(tip, steps, settled_window(run_dir / LOG_NAME)))
+    last = last_part_mask(steps, _last_part_fraction(params), settled_window(run_dir / LOG_NAME))
+    summary.update(_tip_figures(tip, last))
     energy = _core_energies(core, params, rest, summary)
     thermo = _thermo_figures(run_dir / LOG_NAME, summary)
+    summary["bond_energy_mean_last"] = _thermo_mean(thermo, names.fix_output(names.CHAIN_FIX), steps[last])
     contact = _on_steps(thermo, names.fix_output(names.CONTACT_FIX), steps)
     summary["contact_energy_final"] = _finite(contact[-1])
     kappa, s_int = _curvature_figures(core, rest, s_nodes, summary)
     if beads.n_atoms:
         summary["bead_spread"] = _bead_spread(beads, core.positions)
-    protocol = Protocol.from_params(params)
-    curve = _force_deflection(thermo, protocol) if protocol else None
-    if curve is not None:
-        summary.update(_protocol_figures(curve, protocol, params["load"], summary["notes"]))
-    elif protocol:
-        summary["notes"].append("the run ended before the load started: no force-deflection curve")
+    curve = _protocol_summary(thermo, params, summary)
     if summary["status"] != "ok" and not np.isfinite(core.positions[-1]).all():
         summary["notes"].append("non-finite core positions in the last frame (the run blew up)")
-    if _vacuum_model(params) == "bag":
+    if has_feature(params, "bag"):
         summary.update(_bag_figures(run_dir, summary))
-
     if write:
         _write_tables(run_dir, steps, times, tip, energy, contact, kappa, s_int, core.positions, s_nodes)
         summary["files"] = [SUMMARY_NAME, *TABLES]
@@ -250,11 +261,62 @@ def analyze_run(run_dir, *, write: bool = True) -> dict:
     return summary
 
 
-def _vacuum_model(params: dict):
-    """params.json's vacuum model: the resolved case's vacuum_model, else the vacuum block's model."""
-    vacuum = params.get("vacuum")
-    return (params.get("parameters") or {}).get("vacuum_model",
-                                                vacuum.get("model") if isinstance(vacuum, dict) else None)
+def _last_part_fraction(params: dict) -> float:
+    w = params.get("keff_window")
+    return float(w) if isinstance(w, (int, float)) and 0 < w <= 1 else LAST_PART
+
+
+def last_part(run_dir) -> dict:
+    """The run's last-part figures alone (module docstring): tip_y_mean_last, tip_y_std_last, tip_mean_last
+    from the dump's frames, bond_energy_mean_last from the thermo rows between the part's first and last
+    frame. What a run not analysed reports, the same numbers analyze_run writes; {} without a dump."""
+    from .dump import read_dump
+
+    run_dir = _run_dir(run_dir)
+    params = load_params(run_dir)
+    dump_path = find_dump(run_dir)
+    if dump_path is None:
+        return {}
+    traj = read_dump(dump_path)
+    if "type" not in traj or traj.n_frames == 0:
+        return {}
+    core = traj.select(type=int(params["core_type"]))
+    if core.n_atoms == 0:
+        return {}
+    steps = traj.steps
+    last = last_part_mask(steps, _last_part_fraction(params), settled_window(run_dir / LOG_NAME))
+    out = _tip_figures(core.tip(), last)
+    thermo = thermo_table(run_dir / LOG_NAME) if (run_dir / LOG_NAME).is_file() else None
+    out["bond_energy_mean_last"] = _thermo_mean(thermo, names.fix_output(names.CHAIN_FIX), steps[last])
+    return {k: out[k] for k in LAST_PART_FIGURES}
+
+
+LAST_PART_FIGURES = ("tip_y_mean_last", "tip_y_std_last", "tip_mean_last", "bond_energy_mean_last")
+
+
+def _thermo_mean(thermo, keyword: str, steps: np.ndarray):
+    """Mean of a thermo column over the rows from the first to the last of ``steps`` (None without rows)."""
+    from .log import column
+
+    if thermo is None or len(thermo) == 0 or "Step" not in thermo.columns or len(steps) == 0:
+        return None
+    col = column(thermo, keyword)
+    if col is None:
+        return None
+    s = thermo["Step"].to_numpy()
+    rows = (s >= steps[0]) & (s <= steps[-1])
+    return _nanstat(np.mean, col.to_numpy(dtype=float)[rows])
+
+
+def _protocol_summary(thermo, params: dict, summary: dict):
+    """The loading protocol's force-deflection curve (None without one) and its figures into the summary."""
+    protocol = Protocol.from_params(params)
+    curve = _force_deflection(thermo, protocol) if protocol else None
+    if curve is not None:
+        summary.update(_protocol_figures(curve, protocol, params, summary["notes"]))
+    elif protocol:
+        summary["notes"].append("the run ended before the load started: no force-deflection curve")
+    return curve
 
 
 def _bag_figures(run_dir: Path, summary: dict) -> dict:
@@ -292,17 +354,17 @@ def _force_deflection(thermo, protocol: Protocol):
     return table if len(table) else None  # the run ended before the load started
 
 
-def _protocol_figures(curve, protocol: Protocol, load: dict, notes: list) -> dict:
+def _protocol_figures(curve, protocol: Protocol, params: dict, notes: list) -> dict:
     """Stiffness, yield, residual, hysteresis and the quasi-static check of a protocol run (postproc.loading)."""
     resp = loading.analyse(curve["time_s"], curve["deflection_m"], curve["force_N"], curve["kinetic_energy_J"],
-                           protocol, initial_range=float(load.get("initial_range") or 0.0),
-                           secant_at=float(load.get("secant_at") or 0.0),
-                           ke_bound=float(load.get("ke_bound") or 0.01))
+                           protocol, initial_range=float(params.get("load_initial_range_m") or 0.0),
+                           secant_at=float(params.get("load_secant_at") or 0.0),
+                           ke_bound=float(params.get("load_ke_bound") or 0.01))
     if not resp.quasi_static:
         ratio = resp.ke_over_work_max
         notes.append("not quasi-static: kinetic energy reached "
                      + (f"{ratio:.3g}" if ratio is not None else "an unknown fraction")
-                     + f" of the load's work (bound {load.get('ke_bound')}): load more slowly (load_rate)")
+                     + f" of the load's work (bound {params.get('load_ke_bound')}): load more slowly (load_rate)")
     if curve["time_s"].iloc[-1] < protocol.end - 1e-6 * protocol.phase_time:
         notes.append("the run ended before the protocol did: the later phases are missing")
     return resp.as_dict()
@@ -319,7 +381,7 @@ def _summary_header(params: dict, run: dict) -> dict:
         "steps": run.get("steps", params.get("steps")),
         "wall_s": _finite(run.get("wall_s")),
         "tip_force": params.get("tip_force"),
-        "vacuum": params.get("vacuum"),
+        "vacuum": vacuum_summary(params),
         "dim": params.get("dim"),
         "notes": [],
     }
@@ -350,16 +412,8 @@ def _rest_lengths(core, params: dict) -> np.ndarray:
     return core.rest_lengths() if n_core >= 2 else np.zeros(0)
 
 
-def _tip_figures(tip: np.ndarray, steps: np.ndarray, settled: tuple[int, int] | None = None) -> dict:
-    """Tip position first, last, lowest and over the last quarter of the run (m).
-
-    A run stopped by fix settle/stop (``settled``: its passing checks' first and last step) averages the
-    frames of its passing checks instead: its last quarter can still hold the approach to rest.
-    """
-    last = last_quarter_mask(steps)
-    if settled is not None:
-        window = (steps >= settled[0]) & (steps <= settled[1])
-        last = window if window.any() else steps == steps[-1]
+def _tip_figures(tip: np.ndarray, last: np.ndarray) -> dict:
+    """Tip position first, last, lowest and over the run's last part (``last``: last_part_mask), m."""
     return {
         "tip_initial": _vec(tip[0]),
         "tip_final": _vec(tip[-1]),
@@ -448,7 +502,7 @@ def _write_tables(run_dir: Path, steps, times, tip, energy, contact, kappa, s_in
 
 
 def _write_json(path: Path, data: dict) -> None:
-    from .jsonio import write_json
+    from jamcommon.jsonio import write_json
 
     write_json(path, data)
 

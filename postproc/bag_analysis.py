@@ -13,9 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import hertz, names
+from jamcommon import names
+from jamcommon.run_folder import RunFolder
+
+from . import hertz
 from .dump import read_frame
-from .errors import UserError
+from jamcommon.errors import UserError
 from .packing_stats import pair_gaps
 
 # A bead with fewer contacts than this (of any kind) cannot be in force balance under normal forces that do
@@ -25,10 +28,10 @@ RATTLER_CONTACTS = 2
 
 # ---------------------------------------------------------------------------- inputs
 def case_params(params: dict) -> dict:
-    """params.json's keys with its ``parameters`` block (the resolved case) merged in over them."""
-    merged = {k: v for k, v in params.items() if k != "parameters"}
-    merged.update(params.get("parameters") or {})
-    return merged
+    """params.json as one flat mapping of the resolved case (postproc.params.flat)."""
+    from .params import flat
+
+    return flat(params)
 
 
 def read_local_dump(path, step: int | None = None) -> tuple[int, list[str], np.ndarray]:
@@ -155,23 +158,22 @@ class _Frame:
 
 def analyze_bag(run_dir) -> dict:
     """The bag figures of a run folder (see the module docstring); UserError naming a missing input."""
-    import json
-
     from .dump import read_dump
+    from .params import has_feature
 
-    run_dir = Path(run_dir)
-    p = case_params(json.loads((run_dir / "params.json").read_text()))
-    if p.get("vacuum_model") != "bag":
-        raise UserError(f"{run_dir / 'params.json'}: vacuum_model = {p.get('vacuum_model')!r}, not 'bag'")
-    dump_path = next((run_dir / f for f in ("dump.atoms", "dump.atoms.gz") if (run_dir / f).is_file()), None)
+    run = RunFolder(run_dir)
+    p = case_params(run.params())
+    if not has_feature(p, "bag"):
+        raise UserError(f"{run.path(run.PARAMS)}: vacuum_model = {p.get('vacuum_model')!r}, not 'bag'")
+    dump_path = run.dump
     if dump_path is None:
-        raise UserError(f"{run_dir}: no dump.atoms")
+        raise UserError(f"{run.dir}: no {run.DUMP}")
     fr = _Frame(read_dump(dump_path), p)
-    row = thermo_row(run_dir / "log.liggghts", fr.step)
+    row = thermo_row(run.path(run.LOG), fr.step)
     out = {"n_beads": int(len(fr.bead_i)), "n_membrane_nodes": int(len(fr.bag_i)), "bag_step": fr.step}
     out.update(_packing_figures(fr, p))
     out.update(_cap_figures(fr, p, row))
-    out.update(_stress_figures(fr, p, row, run_dir / names.CONTACT_DUMP_FILE, out["pressure_Pa"]))
+    out.update(_stress_figures(fr, p, row, run.path(run.CONTACTS), out["pressure_Pa"]))
     return out
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError
+from jamcommon.errors import UserError
 from .trajectory import Trajectory
 
 CHUNK_BYTES = 8e6  # at least this many bytes of atom lines per parser call (and thread)

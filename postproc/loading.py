@@ -53,11 +53,15 @@ class Protocol:
 
     @classmethod
     def from_params(cls, params: dict) -> "Protocol | None":
-        """The protocol of a run's params.json (its ``load`` block), None when the run has none."""
-        load = params.get("load") or {}
-        if not load.get("protocol"):
+        """The protocol of a run's params.json (load_protocol, tip_force_start, load_phase_time, load_cycles,
+        load_end), None when the run has none."""
+        from .params import flat
+
+        p = flat(params)
+        if not p.get("load_protocol"):
             return None
-        return cls(float(load["start"]), float(load["phase_time"]), int(load["cycles"]), load.get("end") == "peak")
+        return cls(float(p["tip_force_start"]), float(p["load_phase_time"]), int(p["load_cycles"]),
+                   p.get("load_end") == "peak")
 
     @property
     def end(self) -> float:

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError
+from jamcommon.errors import UserError
 
 
 def _numbers(fields, width):

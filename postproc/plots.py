@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError
+from jamcommon.errors import UserError
 
 
 def _pyplot():
@@ -123,17 +123,15 @@ def plot_centrelines(run, ax=None, n_snapshots=6):
 
 
 def _boundary_x(params):
-    vac = params.get("vacuum") or {}
-    if vac.get("profile") == "half" or vac.get("boundary_x") is not None:
-        return vac.get("boundary_x")
-    return None
+    """The half profile's proximal/distal boundary x (m), None with one level."""
+    return params.get("vacuum_boundary_x") if params.get("vacuum_profile") == "half" else None
 
 
 def plot_curvature(runs, ax=None):
     """Curvature (1/m) along the core at the final time vs the node's rest position x (m).
 
     Runs with a half-jammed vacuum profile get their soft/stiff boundary
-    (params.json vacuum.boundary_x) marked by a dashed vertical line.
+    (params.json vacuum_boundary_x) marked by a dashed vertical line.
     """
     ax = _new_ax(ax)
     marked = set()

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import geometry
-from .errors import UserError
+from jamcommon.errors import UserError
 
 
 @dataclass

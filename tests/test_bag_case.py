@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from jamrod.case import cases, stability
+from jamrod.case.features import bag as bag_feature
 from jamrod.case.bag_mesh import read_mesh
-from jamrod.deck import render as decks
+from jamrod.deck import scene as decks
 from jamrod.run import sweeps
 from postproc import names
 from postproc.errors import UserError
@@ -48,7 +49,7 @@ def test_skin_stiffness_factor_is_the_lattice_eigenvalue(nu):
                 dofs = [d for q in tri for d in (2 * index(*q), 2 * index(*q) + 1)]
                 K[np.ix_(dofs, dofs)] += k
     largest = np.linalg.eigvalsh(K).max()
-    assert largest == pytest.approx(stability.SKIN_STIFFNESS_FACTOR * E * t / (1.0 - nu ** 2), rel=1e-9)
+    assert largest == pytest.approx(bag_feature.SKIN_STIFFNESS_FACTOR * E * t / (1.0 - nu ** 2), rel=1e-9)
 
 
 def test_derived_counts_match_the_written_files(tmp_path):

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from jamrod.case import cases, stability
-from jamrod.deck import render as decks
+from jamrod.deck import scene as decks
 from postproc.errors import UserError
 from jamrod.run import engine, runner
 from postproc import loading

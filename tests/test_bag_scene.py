@@ -14,7 +14,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from jamrod.case import bag_mesh, cases
-from jamrod.deck import render as decks
+from jamrod.deck import scene as decks
 from jamrod.run import engine, runner
 from postproc import bag_analysis, names
 from postproc.dump import read_dump

@@ -7,8 +7,9 @@ import re
 import numpy as np
 import pytest
 
+from jamcommon import jsonio
 from jamrod.case import cases
-from jamrod.deck import render as decks
+from jamrod.deck import scene as decks
 from jamrod.run import engine
 from jamrod.cli import main as cli_main
 
@@ -16,10 +17,11 @@ SCENES = ["2d_unjammed", "2d_jammed", "3d_unjammed", "3d_jammed", "3d_half_jamme
 MEMBRANE_SCENES = ["3d_membrane_unjammed", "3d_membrane_jammed", "3d_membrane_half_jammed", "3d_membrane_load_cycle",
                    "3d_membrane_smooth_unjammed", "3d_membrane_smooth_jammed", "3d_membrane_smooth_unjammed_fast",
                    "3d_membrane_smooth_jammed_fast"]
-PARAMS_KEYS = {"case", "dim", "n_core", "core_type", "bead_type", "kbond", "bend_EI", "rest_length",
-               "core_length", "core_radius", "bead_radius", "dt", "steps", "dump_every", "tip_force", "vacuum",
-               "ground_y"}
-VACUUM_KEYS = {"model", "level", "profile", "level_proximal", "level_distal", "boundary_x"}
+# params.json: the case once, by flat names (postproc.params); the keys the analysis reads
+PARAMS_KEYS = {"case", "features", "dim", "n_core", "core_type", "bead_type", "kbond", "bend_EI", "rest_length",
+               "core_length", "core_radius", "bead_radius", "dt", "steps", "dump_every", "tip_force", "ground_y",
+               "keff_window", "vacuum_model", "vacuum_level", "vacuum_profile", "vacuum_level_proximal",
+               "vacuum_level_distal", "vacuum_boundary_x", "load_protocol", "tip_force_start"}
 
 
 def _launcher_or_skip():
@@ -41,7 +43,10 @@ def test_deck_structure(name):
     p = cases.load_case(name)
     text = decks.render_case(p)
     params = json.loads(decks.params_json_text(p))
-    assert PARAMS_KEYS <= set(params) and VACUUM_KEYS <= set(params["vacuum"])
+    assert PARAMS_KEYS <= set(params) and "parameters" not in params
+    # each value once: every input's resolved value and every derived one, as the resolved case gives them
+    types = {"core_type", "bead_type", "membrane_type", "cap_type"}  # the atom types, beside the case
+    assert {k: v for k, v in params.items() if k not in types} == json.loads(jsonio.dumps(dict(p.items())))
     assert text.count("create_atoms 1 single") == p["n_core"]
     assert text.count("create_atoms 2 single") == p["n_beads"]
     # inputs are index variables, nothing numeric hides in a fix line
@@ -73,7 +78,7 @@ def test_set_override_reaches_the_deck(tmp_path):
     assert re.search(r"^variable vacuum_level_distal index 0.7\s", text, re.M)
     assert re.search(r"^variable contact_k_base index 400\s", text, re.M)
     params = json.loads((tmp_path / "params.json").read_text())
-    assert params["vacuum"]["level_distal"] == 0.7
+    assert params["vacuum_level_distal"] == 0.7
 
 
 def test_vacuum_ramp_renders_a_variable_level():

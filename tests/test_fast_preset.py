@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from jamrod.case import cases, stability
-from jamrod.deck import render as decks
+from jamrod.deck import scene as decks
 from jamrod.run import runner
 
 REPO = Path(__file__).resolve().parent.parent

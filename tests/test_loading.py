@@ -108,7 +108,7 @@ def test_protocol_case_keys_resolve_and_render():
     assert p.load_protocol and p.load_phase_time == pytest.approx(20.0)
     assert p.duration == pytest.approx(0.2 + 2 * 20.0 + 3.0)          # the protocol sets the run's length
     assert p.load_pusher_k == pytest.approx(100 * 3 * p.bend_EI / _free_length(p) ** 3)
-    from jamrod.deck.render import render_case
+    from jamrod.deck.scene import render_case
     deck = render_case(p)
     assert "fix load tip load/cycle mode displacement max ${load_max} rate ${load_rate} cycles ${load_cycles}" in deck
     assert " f_load[1] f_load[2] f_load[3]" in deck
@@ -316,7 +316,7 @@ def test_one_and_two_ranks_give_the_same_protocol_run(run_deck, tmp_path, proces
     # position is reduced over ranks every step; the same trajectory to 1e-10 m.
     p = cases.load_case("core_only", _core_protocol(load_rate=0.01, tip_force_start=0.01, load_hold=0.0,
                                                     load_max=0.005, dump_interval=0.01))
-    from jamrod.deck.render import render_case
+    from jamrod.deck.scene import render_case
     deck = render_case(p)
     out = []
     for np_, procs in ((1, ""), (2, processors + "\n")):

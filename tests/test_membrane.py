@@ -17,7 +17,7 @@ import pytest
 from postproc import analysis, read_dump
 from jamrod import paths
 from jamrod.case import cases
-from jamrod.deck import render as decks
+from jamrod.deck import scene as decks
 from postproc.log import column, read_log
 
 from deckkit import atoms, bead_mass, header, materials, thermo

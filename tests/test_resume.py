@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from jamrod.case import cases
-from jamrod.deck import render
+from jamrod.deck import scene as render
 from jamrod.run import engine, resume, runner
 from postproc import dump, log
 from postproc.errors import UserError

@@ -15,7 +15,7 @@ import pytest
 
 from jamrod.case import stability
 from jamrod.case.cases import load_case
-from jamrod.deck.render import render_case
+from jamrod.deck.scene import render_case
 from jamrod.run import runner
 from postproc import read_dump
 from postproc.errors import UserError

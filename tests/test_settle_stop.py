@@ -306,7 +306,7 @@ def test_errors_name_the_culprit(run_deck, settle, run_style, message):
 
 def _render(name, **overrides):
     from jamrod.case import cases
-    from jamrod.deck import render
+    from jamrod.deck import scene as render
 
     p = cases.load_case(name, overrides)
     return p, render.render_case(p)

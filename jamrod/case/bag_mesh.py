@@ -317,9 +317,8 @@ def role_ranges(mesh: BagMesh, first_tag: int = 1) -> dict[str, tuple[int, int]]
     return out
 
 
-def write_mesh(path: Path | str, mesh: BagMesh, first_tag: int = 1, description: str | None = None) -> Path:
-    """Write the mesh file; node i (0-based) gets tag ``first_tag + i`` (its atom ID in the data file)."""
-    path = Path(path)
+def mesh_text(mesh: BagMesh, first_tag: int = 1, description: str | None = None) -> str:
+    """The mesh file's text; node i (0-based) gets tag ``first_tag + i`` (its atom ID in the data file)."""
     if description is None:
         description = (f"bag L {mesh.length:.6g} m, R {mesh.radius:.6g} m, spacing {mesh.spacing:.6g} m, "
                        f"{mesh.n_rings} rings of {mesh.n_theta}")
@@ -332,7 +331,13 @@ def write_mesh(path: Path | str, mesh: BagMesh, first_tag: int = 1, description:
     lines.append("Triangles")
     tt = (mesh.triangles + first_tag).tolist()
     lines += [f"{a} {b} {c} {k}" for (a, b, c), k in zip(tt, mesh.kinds.tolist())]
-    path.write_text("\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"
+
+
+def write_mesh(path: Path | str, mesh: BagMesh, first_tag: int = 1, description: str | None = None) -> Path:
+    """Write the mesh file (mesh_text) to ``path``."""
+    path = Path(path)
+    path.write_text(mesh_text(mesh, first_tag, description))
     return path
 
 

@@ -11,13 +11,14 @@ Numbers are written with 17 significant digits (a double read back is the same d
 """
 from __future__ import annotations
 
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from postproc import names
+from jamcommon import names
 
 
 @dataclass
@@ -74,11 +75,10 @@ def box_bounds(atoms: Atoms, margin: float | None = None) -> np.ndarray:
     return np.column_stack([lo - margin, hi + margin])
 
 
-def write_data(path: Path | str, atoms: Atoms, n_types: int = 4, margin: float | None = None,
-               box: np.ndarray | None = None, description: str = "jamrod") -> Path:
-    """Write `atoms` as a LIGGGHTS atom_style sphere data file; the box is ``box`` ((3, 2), m) or
+def data_text(atoms: Atoms, n_types: int = 4, margin: float | None = None, box: np.ndarray | None = None,
+              description: str = "jamrod") -> str:
+    """`atoms` as the text of a LIGGGHTS atom_style sphere data file; the box is ``box`` ((3, 2), m) or
     the atoms' extent plus ``margin`` (see box_bounds). ValueError naming the culprit atom."""
-    path = Path(path)
     bad = np.flatnonzero(~(atoms.diameters > 0) | ~(atoms.densities > 0))
     if len(bad):
         k = bad[0]
@@ -97,10 +97,18 @@ def write_data(path: Path | str, atoms: Atoms, n_types: int = 4, margin: float |
     header = (f"LIGGGHTS data file: {description}\n\n{len(atoms)} atoms\n{n_types} atom types\n\n"
               f"{box[0, 0]:.17g} {box[0, 1]:.17g} xlo xhi\n{box[1, 0]:.17g} {box[1, 1]:.17g} ylo yhi\n"
               f"{box[2, 0]:.17g} {box[2, 1]:.17g} zlo zhi\n\nAtoms\n\n")
-    with open(path, "w") as f:
-        f.write(header)
-        table = np.column_stack([atoms.ids, atoms.types, atoms.diameters, atoms.densities, atoms.positions])
-        np.savetxt(f, table, fmt=["%d", "%d"] + ["%.17g"] * 5)
+    out = io.StringIO()
+    out.write(header)
+    table = np.column_stack([atoms.ids, atoms.types, atoms.diameters, atoms.densities, atoms.positions])
+    np.savetxt(out, table, fmt=["%d", "%d"] + ["%.17g"] * 5)
+    return out.getvalue()
+
+
+def write_data(path: Path | str, atoms: Atoms, n_types: int = 4, margin: float | None = None,
+               box: np.ndarray | None = None, description: str = "jamrod") -> Path:
+    """Write `atoms` as a LIGGGHTS atom_style sphere data file (data_text) to ``path``."""
+    path = Path(path)
+    path.write_text(data_text(atoms, n_types, margin, box, description))
     return path
 
 
@@ -130,7 +138,7 @@ def bag_scene_atoms(core_positions, core_radius: float, core_density: float, bea
     beads = np.asarray(bead_positions, dtype=float).reshape(-1, 3)
     if len(beads):
         blocks.append(make_atoms(names.BEAD_TYPE, 2.0 * np.asarray(bead_radii, dtype=float), bead_density, beads))
-    if mesh is None:  # a sleeve without a bag (sleeve_packing = "random")
+    if mesh is None:  # a sleeve without a bag (bead layout "random")
         return concatenate(*blocks)
     d_node = 2.0 * mesh.node_radius
     blocks.append(make_atoms(names.MEMBRANE_TYPE, d_node,

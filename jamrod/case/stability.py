@@ -39,7 +39,7 @@ import math
 from dataclasses import asdict, dataclass
 
 from postproc import hertz
-from postproc.errors import UserError
+from jamcommon.errors import UserError
 
 
 class StabilityError(UserError):
@@ -62,14 +62,16 @@ def critical_step_of(omega: float, zeta: float) -> float:
     return 2.0 * (math.sqrt(1.0 + zeta * zeta) - zeta) / omega
 
 
-def _mode(name: str, k: float, m: float, c: float, detail: str) -> Mode:
+def mode(name: str, k: float, m: float, c: float, detail: str) -> Mode:
+    """A mode of stiffness k (N/m), mass m (kg) and dashpot c (N s/m)."""
     omega = math.sqrt(k / m)
     zeta = c / (2.0 * math.sqrt(k * m))
     return Mode(name, k, m, omega, zeta, critical_step_of(omega, zeta), detail)
 
 
-def modes(p: dict) -> list[Mode]:
-    """The scene's fastest modes (see module docstring), for a resolved case dict."""
+def modes(p) -> list[Mode]:
+    """The scene's fastest modes (see module docstring), for a resolved case; each feature that is on adds
+    its own (``modes`` of jamrod/case/features/: the membrane's wall, the bag's skin)."""
     out = []
     m_n = p["core_node_mass"]
     m_b = p["bead_mass"]
@@ -77,36 +79,35 @@ def modes(p: dict) -> list[Mode]:
     if p["sleeve"] and p["contact_law"] == "hertz":
         out.extend(hertz_modes(p))
     elif p["sleeve"]:
-        scaled = p["vacuum_model"] in ("contact", "both")
-        v = p["vacuum_level_max"] if scaled else 0.0
-        k = p["contact_k_base"] * (1.0 + (p["vacuum_gain"] * v if scaled else 0.0))
+        scaling = [f for f in p.active_modules() if hasattr(f, "contact_stiffness_factor")]  # fix vacuum/contact
+        k = p["contact_k_base"]
+        for f in scaling:
+            k *= f.contact_stiffness_factor(p)
+        v = p["vacuum_level_max"] if scaling else 0.0
         core = "bead-surface" if p["core_surface"] == "smooth" else "bead-core"  # fix core/contact: the same kn
         pairs = {"bead-bead": m_b / 2.0, core: m_b * m_n / (m_b + m_n)}
         pair, m_eff = min(pairs.items(), key=lambda kv: kv[1])
         c = p["contact_damping_normal"]
         if p["ground"]:
             c = max(c, p["ground_damping_normal"])
-        out.append(_mode("contact", k, m_eff, c, f"{pair} contact at v = {v:g}: k = {k:.4g} N/m, m* = {m_eff:.4g} kg"))
+        out.append(mode("contact", k, m_eff, c, f"{pair} contact at v = {v:g}: k = {k:.4g} N/m, m* = {m_eff:.4g} kg"))
         if p["contact_tangential"] == "history":
             out.append(_tangential_mode(p, k, m_b, m_n))
-    if p["vacuum_model"] == "bag":
-        out.extend(bag_modes(p))
-    if p["sleeve"] and p["vacuum_model"] in ("membrane", "both"):
-        m_eff = m_b * m_n / (m_b + m_n)  # the wall spring couples a bead to its segment's nodes
-        out.append(_mode("membrane", p["membrane_kwall"], m_eff, p["membrane_cwall"],
-                         f"membrane wall: k = {p['membrane_kwall']:.4g} N/m, m* = {m_eff:.4g} kg"))
+    for f in p.active_modules():
+        if hasattr(f, "modes") and p["sleeve"]:
+            out.extend(f.modes(p))
     if p["ground"] and p["contact_law"] == "hooke":
         m_min = min(m_n, m_b) if p["sleeve"] else m_n
-        out.append(_mode("ground", p["ground_k"], m_min, p["ground_damping_normal"],
-                         f"ground contact: k = {p['ground_k']:.4g} N/m, m = {m_min:.4g} kg"))
+        out.append(mode("ground", p["ground_k"], m_min, p["ground_damping_normal"],
+                        f"ground contact: k = {p['ground_k']:.4g} N/m, m = {m_min:.4g} kg"))
     k_chain = 4.0 * p["kbond"] + 16.0 * p["bend_EI"] / dx ** 3
     c_chain = 4.0 * p["bond_damping"] + (16.0 * p["bend_damping"] / dx ** 3 if p["bend"] else 0.0) \
         + p["viscous_damping"]
-    out.append(_mode("chain", k_chain, m_n, c_chain,
-                     f"core zig-zag: 4 k_bond + 16 EI/dx^3 = {k_chain:.4g} N/m on a node of {m_n:.4g} kg"))
+    out.append(mode("chain", k_chain, m_n, c_chain,
+                    f"core zig-zag: 4 k_bond + 16 EI/dx^3 = {k_chain:.4g} N/m on a node of {m_n:.4g} kg"))
     if p["load_pusher_k"]:
-        out.append(_mode("pusher", p["load_pusher_k"], m_n, 0.0,
-                         f"displacement-control pusher: k = {p['load_pusher_k']:.4g} N/m on the tip node of {m_n:.4g} kg"))
+        out.append(mode("pusher", p["load_pusher_k"], m_n, 0.0,
+                        f"displacement-control pusher: k = {p['load_pusher_k']:.4g} N/m on the tip node of {m_n:.4g} kg"))
     return out
 
 
@@ -130,10 +131,11 @@ def first_mode_period(p: dict) -> float:
     free_length = (p["n_core"] - 1.5) * p["rest_length"]
     mu = p["core_node_mass"] / p["rest_length"] + p["n_beads"] * p["bead_mass"] / p["core_length"]
     ei = p["bend_EI"]
-    if p["vacuum_model"] == "bag":
-        r, t = p["skin_radius"], p["skin_thickness"]
-        ei += p["skin_youngs_modulus"] * t * math.pi * r ** 3
-        mu += p["skin_density"] * t * 2.0 * math.pi * r
+    for f in p.active_modules():  # a bag's skin adds its own bending stiffness and mass
+        if hasattr(f, "extra_bending"):
+            d_ei, d_mu = f.extra_bending(p)
+            ei += d_ei
+            mu += d_mu
     omega = 1.8751 ** 2 * math.sqrt(ei / (mu * free_length ** 4))
     return 2.0 * math.pi / omega
 
@@ -188,41 +190,10 @@ def hertz_contact_force(p: dict) -> float:
     """
     loads = [p["bead_mass"] * math.sqrt(sum(c * c for c in p["gravity"])),
              math.sqrt(sum(c * c for c in p["tip_force"]))]
-    if p["vacuum_model"] in ("membrane", "both", "bag"):
-        loads.append(p["membrane_pressure"] * math.pi * p["bead_radius"] ** 2)
+    for f in p.active_modules():  # a confining pressure on a bead's pi r^2
+        if hasattr(f, "contact_loads"):
+            loads.extend(f.contact_loads(p))
     return p["contact_force_scale"] * max(max(loads), 1e-12)
-
-
-# Largest eigenvalue of the linear constant-strain-triangle stiffness of an equilateral lattice (any edge h):
-# (8 / sqrt(3)) E t / (1 - nu^2), exact for every nu (docs/bag.md, "Time step"); an interior node's mass is
-# rho t (sqrt(3) / 2) h^2, so the skin's fastest mode has omega = (4 / sqrt(3)) c / h, c the plate wave speed.
-SKIN_STIFFNESS_FACTOR = 8.0 / math.sqrt(3.0)
-
-
-def skin_node_mass(p: dict) -> float:
-    """Mass (kg) of an interior bag node: rho t times its hexagonal share (sqrt(3) / 2) h^2 of the skin."""
-    h = 2.0 * p["skin_node_radius"]
-    return p["skin_density"] * p["skin_thickness"] * math.sqrt(3.0) / 2.0 * h * h
-
-
-def bag_modes(p: dict) -> list:
-    """The skin's fastest in-plane mode and the Hertz contact of a bead on a bag node (vacuum_model = "bag")."""
-    m_s = skin_node_mass(p)
-    k_skin = SKIN_STIFFNESS_FACTOR * p["skin_youngs_modulus"] * p["skin_thickness"] / (1.0 - p["skin_poisson_ratio"] ** 2)
-    out = [_mode("skin", k_skin, m_s, 0.0, f"skin in-plane: (8/sqrt 3) E t / (1 - nu^2) = {k_skin:.4g} N/m on a "
-                 f"node of {m_s:.4g} kg")]
-    E, nu, e = p["material_youngs_modulus"], p["material_poisson_ratio"], p["material_restitution"]
-    bead, skin = 1, 3
-    rb, rn = p["bead_radius"], p["skin_node_radius"]
-    area = math.sqrt(3.0) / 2.0 * (2.0 * rn) ** 2
-    force = p["contact_force_scale"] * max(p["membrane_pressure"] * area, 1e-12)  # a node passes its pressure to a bead
-    sn, kt, delta = hertz_stiffness(force, E[bead], nu[bead], E[skin], nu[skin], rb * rn / (rb + rn))
-    m_eff = p["bead_mass"] * m_s / (p["bead_mass"] + m_s)
-    zeta = restitution_damping_ratio(e[bead][skin])
-    out.append(_mode("hertz bead-skin", sn, m_eff, 2.0 * zeta * math.sqrt(sn * m_eff),
-                     f"Hertz bead-skin contact at {force:.3g} N (overlap {delta:.3g} m): Sn = {sn:.4g} N/m, "
-                     f"m* = {m_eff:.4g} kg"))
-    return out
 
 
 def hertz_modes(p: dict) -> list:
@@ -253,7 +224,7 @@ def hertz_modes(p: dict) -> list:
         sn, kt, delta = hertz_stiffness(force, E[bead], nu[bead], E[other], nu[other], radius)
         zeta = restitution_damping_ratio(e[bead][other])
         c = 2.0 * zeta * math.sqrt(sn * m_eff)
-        out.append(_mode(f"hertz {name}", sn, m_eff, c,
+        out.append(mode(f"hertz {name}", sn, m_eff, c,
                          f"Hertz {name} contact at {force:.3g} N (overlap {delta:.3g} m): Sn = {sn:.4g} N/m, "
                          f"m* = {m_eff:.4g} kg"))
         if p["contact_tangential"] == "history":
@@ -261,7 +232,7 @@ def hertz_modes(p: dict) -> list:
             if name == "bead-core":
                 inv += core_rolling
             mt = 1.0 / inv
-            out.append(_mode(f"mindlin {name}", kt, mt, 2.0 * zeta * math.sqrt(kt * mt),
+            out.append(mode(f"mindlin {name}", kt, mt, 2.0 * zeta * math.sqrt(kt * mt),
                              f"Mindlin {name} tangential spring at {force:.3g} N (static friction, rolling "
                              f"included): kt = {kt:.4g} N/m, m* = {mt:.4g} kg"))
     return out
@@ -274,7 +245,7 @@ def _tangential_mode(p: dict, kt: float, m_b: float, m_n: float) -> Mode:
     inverse = {"bead-bead": 2.0 / m_b + 2.0 * rolling, "bead-core": 1.0 / m_b + 1.0 / m_n + rolling + core_rolling}
     pair, inv = max(inverse.items(), key=lambda kv: kv[1])
     m_eff = 1.0 / inv
-    return _mode("tangential", kt, m_eff, p["contact_damping_tangential"],
+    return mode("tangential", kt, m_eff, p["contact_damping_tangential"],
                  f"{pair} tangential spring (static friction, rolling included): kt = {kt:.4g} N/m, "
                  f"m* = {m_eff:.4g} kg")
 

@@ -6,7 +6,7 @@ imported only when their subcommand runs, so ``jamrod --help`` stays fast.
 
 ``main(argv=None)`` is callable from tests and returns the exit code.
 Errors the user can fix (bad input files, bad keys) are raised as
-``postproc.errors.UserError`` and printed as one line; ``-T`` shows the traceback.
+``jamcommon.errors.UserError`` and printed as one line; ``-T`` shows the traceback.
 """
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from postproc.errors import UserError
+    from jamcommon.errors import UserError
 
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()

@@ -23,8 +23,8 @@ def add_arguments(parser):
 def run(args) -> int:
     from pathlib import Path
 
-    from postproc.errors import UserError
-    from postproc.jsonio import write_json
+    from jamcommon.errors import UserError
+    from jamcommon.jsonio import write_json
     from postproc.newton.stiffness_law import fit_law
 
     path = Path(args.csv)

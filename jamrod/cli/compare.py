@@ -48,7 +48,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from postproc.analysis import effective_stiffness, load_summary
-    from postproc.errors import UserError
+    from jamcommon.errors import UserError
 
     summaries = [load_summary(d) for d in args.run_dirs]
     print(table(summaries))

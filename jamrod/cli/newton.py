@@ -43,7 +43,7 @@ def load_case_params(case: str, overrides: dict) -> dict:
 
 def _dem_core(run_dir: Path):
     """Final-frame DEM core positions ``(n, 3)`` and first-frame ones, or (None, None, message)."""
-    from postproc.errors import UserError
+    from jamcommon.errors import UserError
 
     dump = next((run_dir / n for n in ("dump.atoms", "dump.atoms.gz") if (run_dir / n).is_file()), None)
     if dump is None:
@@ -88,9 +88,9 @@ def run(args) -> int:
 
     import numpy as np
 
-    from postproc import jsonio
-    from postproc.errors import UserError
-    from postproc.jsonio import write_json
+    from jamcommon import jsonio
+    from jamcommon.errors import UserError
+    from jamcommon.jsonio import write_json
     from postproc.newton import ConvergenceError, StiffnessLaw, solve
     from postproc.newton.case import problem_from_case
 
@@ -103,7 +103,7 @@ def run(args) -> int:
             law = StiffnessLaw.load(args.law)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise UserError(f"--law {args.law}: not a stiffness-law JSON ({exc})") from None
-    elif params.get("vacuum_model") in ("membrane", "both") and MEMBRANE_LAW.is_file():
+    elif params.has("membrane") and MEMBRANE_LAW.is_file():
         # membrane scenes: the law fitted to the membrane sweep (docs/membrane.md)
         law = StiffnessLaw.load(MEMBRANE_LAW)
     if args.nodes is not None and args.nodes < 4:

@@ -1,7 +1,7 @@
 """Command-line values shared by the subcommands that run LIGGGHTS (run, sweep)."""
 from __future__ import annotations
 
-from postproc.errors import UserError
+from jamcommon.errors import UserError
 
 
 def parse_variables(items) -> dict:

@@ -22,10 +22,10 @@ def run(args) -> int:
     from pathlib import Path
 
     from ..case import cases
-    from ..deck import render as decks
+    from ..deck import scene as decks
     from ..run import sweeps
-    from postproc import names
-    from postproc.errors import UserError
+    from jamcommon.run_folder import RunFolder
+    from jamcommon.errors import UserError
 
     if args.all:
         if args.case or args.overrides or args.output:
@@ -49,8 +49,8 @@ def run(args) -> int:
         out = Path(p["case"])
     else:
         out = decks.checked_in_dir(p["case"])
-    deck = decks.write_case(p, out)
-    extra = [deck.parent / f for f in (names.BAG_DATA_FILE, names.BAG_MESH_FILE)] if p["vacuum_model"] == "bag" else \
-        [deck.parent / names.SLEEVE_DATA_FILE] if p["sleeve_packing"] == "random" else []
-    print(f"wrote {deck}, {deck.parent / 'params.json'}" + "".join(f", {f}" for f in extra))
+    folder = RunFolder(decks.write_case(p, out).parent)
+    written = folder.existing((RunFolder.DECK, RunFolder.PARAMS, RunFolder.BAG_DATA, RunFolder.BAG_MESH,
+                               RunFolder.SLEEVE_DATA))
+    print("wrote " + ", ".join(str(folder.path(name)) for name in written))
     return 0

@@ -32,7 +32,7 @@ def run(args) -> int:
     from ..case import cases
     from .options import parse_variables
     from ..run import runner
-    from postproc.errors import UserError
+    from jamcommon.errors import UserError
 
     if args.np < 1:
         raise UserError(f"--np {args.np}: need at least 1 rank")

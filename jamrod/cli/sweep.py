@@ -51,7 +51,7 @@ def run(args) -> int:
     from ..case import cases
     from .options import parse_variables
     from ..run import sweeps
-    from postproc.errors import UserError
+    from jamcommon.errors import UserError
 
     if args.jobs < 1:
         raise UserError(f"-j {args.jobs}: need at least 1")

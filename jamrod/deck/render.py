@@ -1,27 +1,25 @@
-"""Rendering case files into LIGGGHTS decks (templates/scene.j2 and its blocks).
+"""Rendering a LIGGGHTS deck from data: templates/scene.j2 and its blocks, filled with a resolved case.
 
-``render_case(p)`` turns a resolved case dict (``jamrod.case.cases.load_case``) into
-the deck text; ``write_case(p, out_dir)`` writes ``in.deck`` and ``params.json``
-there. The checked-in decks live in ``decks/<case>/`` and are re-made by
-``render_all()`` (``jamrod render --all``, ``make decks``); a test fails when one
-drifts from its template and case file.
+``render_deck(case, placement, outputs, resume=None)`` is the deck text; ``write_folder(folder, text,
+params, files)`` writes ``in.deck``, ``params.json`` and the data files a deck reads. Everything comes
+in as data: the resolved case (a read-only mapping), the atoms' placement (jamrod.case.atoms), the
+outputs and blocks the scene's features give (jamrod.deck.scene gathers them) and params.json's dict;
+nothing here asks the case package anything.
 
-Jinja is used for structure only (which blocks a scene has, atom loops); every
-number in a deck is a LIGGGHTS variable, and undefined template names are errors
-(``jinja2.StrictUndefined``).
+Jinja is used for structure only (which blocks a scene has, atom loops); every number in a deck is a
+LIGGGHTS variable, and undefined template names are errors (``jinja2.StrictUndefined``).
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
+from jamcommon import jsonio, names
+from jamcommon.run_folder import RunFolder
 
-from postproc import jsonio, names
-from postproc.errors import UserError
+from ..paths import TEMPLATES_DIR
 
-from ..case import cases, packing
-from ..paths import DECKS_DIR, TEMPLATES_DIR
 SCENE_TEMPLATE = "scene.j2"
+COMMENT_COLUMN = 56
 
 
 def fmt(x: float) -> str:
@@ -47,7 +45,7 @@ def _environment():
     )
 
 
-def box_extent(p: dict) -> dict:
+def box_extent(p) -> dict:
     """Initial simulation box (m) enclosing the straight core, the sleeve and the ground.
 
     The boundaries are shrink-wrapped (``m``), so the box grows with the particles;
@@ -58,31 +56,24 @@ def box_extent(p: dict) -> dict:
     if p["ground"]:
         ylo = min(ylo, p["ground_y"] - 0.01)
     zlo, zhi = (-reach, reach) if p["dim"] == 3 else (-0.5 * reach, 0.5 * reach)
-    return {"xlo": -reach, "xhi": p["core_length"] + reach, "ylo": ylo, "yhi": reach,
-            "zlo": zlo, "zhi": zhi}
+    return {"xlo": -reach, "xhi": p["core_length"] + reach, "ylo": ylo, "yhi": reach, "zlo": zlo, "zhi": zhi}
 
 
-def render_case(p: dict, resume: dict | None = None) -> str:
-    """Deck text for a resolved case dict; UserError if the beads do not fit.
+def render_deck(p, placement, outputs: dict, resume: dict | None = None) -> str:
+    """Deck text of a resolved case ``p`` with its atoms ``placement`` (core, beads, min_gap).
 
-    ``resume`` ({"restart": file, "step": S, "log": log file}) renders the deck that continues a
-    run from its restart file: ``read_restart`` instead of the box and the atoms, the same fixes,
-    the log and the dump appended to, ``run steps upto``.
+    ``outputs``: {"features": the feature modules that are on, "blocks": the confinement models' deck
+    blocks, "thermo": thermo keywords after the chain's, "dump": extra per-atom dump columns}.
+    ``resume`` ({"restart": file, "step": S, "log": log file}) renders the deck that continues a run from
+    its restart file: ``read_restart`` instead of the box and the atoms, the same fixes, the log and the
+    dump appended to, ``run steps upto``.
     """
-    if p["vacuum_model"] == "bag" or p["sleeve_packing"] == "random":  # the atoms are in a data file (write_case)
-        core, beads, min_gap = packing.core_positions(p["n_core"], p["core_length"]), np.zeros((0, 3)), 0.0
-    else:
-        try:
-            core, beads = packing.pack_case(p)
-            min_gap = packing.check_no_overlaps(core, p["core_radius"], beads, p["bead_radius"]) if len(beads) else 0.0
-        except packing.PackingError as exc:
-            raise UserError(f"{p['source']}: keys beads_per_node/bead_radius/sleeve_*: {exc}") from None
-    env = _environment()
-    template = env.get_template(SCENE_TEMPLATE)
+    template = _environment().get_template(SCENE_TEMPLATE)
     text = template.render(
-        p=p, n=names.as_dict(), core=core.tolist(), beads=beads.tolist(), f=fmt, box=box_extent(p),
-        skin=0.5 * p["bead_radius"] if p["sleeve"] else 0.5 * p["core_radius"], min_gap=min_gap,
-        resume=resume,
+        p=p, n=names.as_dict(), core=placement.core.tolist(), beads=placement.beads.tolist(), f=fmt,
+        box=box_extent(p), skin=0.5 * p["bead_radius"] if p["sleeve"] else 0.5 * p["core_radius"],
+        min_gap=placement.min_gap, resume=resume, features=set(outputs["features"]), blocks=outputs["blocks"],
+        thermo=outputs["thermo"], dump_columns=outputs["dump"],
     )
     # Blank-line hygiene: at most one empty line in a row.
     out, blank = [], False
@@ -97,9 +88,6 @@ def render_case(p: dict, resume: dict | None = None) -> str:
     return "\n".join(out).strip("\n") + "\n"
 
 
-COMMENT_COLUMN = 56
-
-
 def _align_comment(line: str) -> str:
     """Pad `variable ... # unit` lines so their comments start in one column."""
     if not line.startswith("variable ") or "  #" not in line:
@@ -108,35 +96,17 @@ def _align_comment(line: str) -> str:
     return f"{code.rstrip():<{COMMENT_COLUMN - 1}} #{comment.rstrip()}"
 
 
-def params_json_text(p: dict) -> str:
-    return jsonio.dumps(cases.resolved_params_json(p))
+def params_text(params: dict) -> str:
+    """params.json's text."""
+    return jsonio.dumps(params)
 
 
-def write_case(p: dict, out_dir: Path | str) -> Path:
-    """Write in.deck and params.json (and a bag scene's bag.data and bag.mesh, a random sleeve's sleeve.data) for
-    case dict `p` into out_dir; returns the deck path."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    deck = out / "in.deck"
-    deck.write_text(render_case(p))
-    (out / "params.json").write_text(params_json_text(p))
-    if p["vacuum_model"] == "bag":
-        from ..case import bag  # late: packing a bag needs scipy
-        bag.write_files(p, out)
-    elif p["sleeve_packing"] == "random":
-        from ..case import bag
-        bag.write_random_sleeve(p, out)
-    return deck
-
-
-def checked_in_dir(name: str) -> Path:
-    return DECKS_DIR / name
-
-
-def render_all(decks_dir: Path | None = None) -> list[Path]:
-    """Re-render every case file in decks/ into decks/<case>/; returns the deck paths."""
-    written = []
-    for name in cases.list_cases():
-        p = cases.load_case(name)
-        written.append(write_case(p, (decks_dir or DECKS_DIR) / name))
-    return written
+def write_folder(folder: Path | str, deck: str, params: dict, files: dict) -> Path:
+    """Write in.deck, params.json and the data files ({name: text}) into ``folder``; returns the deck's path."""
+    run = RunFolder(folder)
+    run.dir.mkdir(parents=True, exist_ok=True)
+    run.path(RunFolder.DECK).write_text(deck)
+    run.path(RunFolder.PARAMS).write_text(params_text(params))
+    for name, text in files.items():
+        run.path(name).write_text(text)
+    return run.path(RunFolder.DECK)

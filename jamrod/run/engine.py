@@ -10,7 +10,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from postproc.errors import UserError
+from jamcommon.errors import UserError
 
 from ..paths import LAUNCHER, REPO_ROOT
 

@@ -20,10 +20,10 @@ import json
 import re
 from pathlib import Path
 
-from postproc import jsonio, log
-from postproc.errors import UserError
+from jamcommon import jsonio
+from postproc import log
+from jamcommon.errors import UserError
 
-from ..case import cases
 
 RESTART_RE = re.compile(r"^restart\.(\d+)$")
 DUMP = "dump.atoms"
@@ -81,10 +81,11 @@ def newest_whole_restart(run_dir: Path, log_name: str) -> tuple[int, Path] | Non
 def changed_keys(run_dir: Path, p) -> list[str]:
     """Case keys whose resolved value differs between the run folder's params.json and `p`."""
     try:
-        old = json.loads((Path(run_dir) / "params.json").read_text())["parameters"]
-    except (OSError, ValueError, KeyError) as exc:
+        old = json.loads((Path(run_dir) / "params.json").read_text())
+    except (OSError, ValueError) as exc:
         raise UserError(f"{run_dir}: params.json unreadable ({exc}): not a jamrod run folder") from None
-    new = json.loads(jsonio.dumps(cases.resolved_params_json(p)))["parameters"]
+    old = old.get("parameters", old)  # params.json of an older jamrod: the resolved case in "parameters"
+    new = json.loads(jsonio.dumps(p.params_json()))
     ignore = {"overrides", "source"}  # how a value was given, not what it is
     out = []
     for key in sorted(set(old) | set(new)):

@@ -41,16 +41,18 @@ from pathlib import Path
 
 import numpy as np
 
-from postproc import log, names
-from postproc.errors import UserError
-from postproc.jsonio import write_json
+from jamcommon import names
+from jamcommon.jsonio import write_json
+from jamcommon.run_folder import RunFolder
+from postproc import log
 
 from ..case import cases, stability
-from ..deck import render as decks
+from ..deck import scene as decks
 from ..paths import RUNS_DIR
-from . import engine
+from . import engine, report
 from . import resume as resuming
-LOG = "log.liggghts"
+
+LOG = RunFolder.LOG
 
 
 def default_run_dir(p: dict) -> Path:
@@ -84,22 +86,18 @@ def _archive(run_dir: Path) -> Path | None:
     return target
 
 
-def thermo_figures(log_path: Path, p: dict) -> dict:
-    """Tip position and energies at the end of the run, and over its last keff_window."""
+def thermo_figures(log_path: Path) -> dict:
+    """The last thermo row's tip position and energies, and whether every row is finite: the run's blow-up
+    check (its reported figures are the analysis', postproc.analysis; the last part's: ``last_part``)."""
     table = log.thermo(log_path)
     if len(table) == 0 or "Time" not in table.columns:
         return {}
-    t = table["Time"].to_numpy()
-    t_end = float(t[-1])
-    last = t >= t_end - p["keff_window"] * p["duration"] - 1e-12
-    out = {"thermo_rows": len(table), "time_final": t_end}
+    out = {"thermo_rows": len(table), "time_final": float(table["Time"].iloc[-1])}
     for keyword, key in (("v_tip_y", "tip_y"), ("v_tip_x", "tip_x"), (names.fix_output(names.CHAIN_FIX), "bond_energy"),
                          ("KinEng", "kinetic_energy"), (names.fix_output(names.CONTACT_FIX), "contact_energy")):
         col = log.column(table, keyword)
         if col is not None:
-            v = col.to_numpy()
-            out[f"{key}_final"] = float(v[-1])
-            out[f"{key}_mean_last"] = float(v[last].mean())
+            out[f"{key}_final"] = float(col.iloc[-1])
     out["finite"] = bool(np.isfinite(table.to_numpy(dtype=float)).all())
     return out
 
@@ -170,7 +168,7 @@ def _resume_start(run_dir: Path, p, say) -> dict:
     """
     old = resuming.check_run_folder(run_dir, p)
     if old.get("status") == "ok":
-        if not (Path(run_dir) / "summary.json").is_file():  # stopped between the run and its analysis
+        if not RunFolder(run_dir).has(RunFolder.SUMMARY):  # stopped between the run and its analysis
             say(f"{p['case']}: {run_dir} ran to its end; analysing it")
             _finish(Path(run_dir), old, analyze=True, plot=False, say=say)
         else:
@@ -199,7 +197,7 @@ def _supervise(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, p
 
     Returns {"proc": CompletedProcess, "interrupted": bool} or {"error": exception}.
     """
-    out_path = run_dir / "liggghts.stdout"
+    out_path = run_dir / RunFolder.STDOUT
     previous = None
     if threading.current_thread() is threading.main_thread():
         def _term(signum, frame):
@@ -215,7 +213,7 @@ def _supervise(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, p
     t0 = time.time()
     info["status"] = "running"
     info["pid"] = proc.pid
-    write_json(run_dir / "run.json", info)
+    write_json(run_dir / RunFolder.RUN, info)
     next_poll = time.time() + 2.0
     try:
         while proc.poll() is None:
@@ -262,7 +260,7 @@ def _record_progress(run_dir: Path, info: dict) -> None:
     files = resuming.restart_files(run_dir)
     info["last_restart"] = max(files) if files else None
     resuming.prune_restarts(run_dir)
-    write_json(run_dir / "run.json", info)
+    write_json(run_dir / RunFolder.RUN, info)
 
 
 def _interrupted_message(run_dir: Path, p, info: dict) -> str:
@@ -317,7 +315,7 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
     step0 = (start or {}).get("step", 0)
     if step0 > 0:
         kept = resuming.prepare(run_dir, step0)
-        deck = run_dir / "in.resume"
+        deck = run_dir / RunFolder.RESUME_DECK
         deck.write_text(decks.render_case(p, resume={"restart": start["restart"].name, "step": step0, "log": LOG}))
         info["resumed_from"].append(step0)
         say(f"{p['case']}: resuming {run_dir} from {start['restart'].name} (step {step0}; {kept} dump frames kept)")
@@ -331,7 +329,7 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
     else:
         proc = result["proc"]
         info["returncode"] = proc.returncode
-        figures = thermo_figures(run_dir / LOG, p)
+        figures = thermo_figures(run_dir / LOG)
         info["figures"] = figures
         info["liggghts_loop_s"] = log.loop_time(run_dir / LOG)
         message = engine.error_message(run_dir, proc, LOG) if proc.returncode else ""
@@ -347,49 +345,59 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
 
 
 def _finish(run_dir: Path, info: dict, analyze: bool, plot: bool, say) -> None:
-    """Write run.json, then the analysis (or a fallback summary.json), then the figures."""
-    write_json(run_dir / "run.json", info)
-    summary_done = False
-    if analyze and info["status"] == "ok":
-        try:
-            from postproc import analysis
-        except ImportError as exc:
-            info["analysis"] = f"unavailable: {exc}"
-        else:
-            try:
-                analysis.analyze_run(run_dir)
-                summary_done = (run_dir / "summary.json").is_file()
-            except Exception as exc:  # the run's results stay; the failure is recorded
-                info["analysis"] = f"failed: {type(exc).__name__}: {exc}"
-    if not summary_done:
-        write_json(run_dir / "summary.json", info)
-    if "analysis" in info:
-        write_json(run_dir / "run.json", info)
-    figures_note = ""
-    if plot and info["status"] == "ok":
-        try:
-            from postproc import plots
-        except ImportError:
-            figures_note = f"figures: not drawn (postproc.plots missing); later: jamrod plot {run_dir}"
-        else:
-            try:
-                plots.plot_run(run_dir)
-                figures_note = f"figures: {run_dir}/*.png"
-            except Exception as exc:
-                figures_note = f"figures: plotting failed ({type(exc).__name__}: {exc}); retry: jamrod plot {run_dir}"
-    elif info["status"] == "ok":
-        figures_note = f"figures: jamrod plot {run_dir}"
-    fig = info.get("figures") or {}
-    line = f"{info['case']}: {info['status']}"
-    if info["status"] == "ok":
-        line += f" in {info['wall_s']:.1f} s"
-        if "tip_y_final" in fig:
-            line += f"; tip y = {fig['tip_y_final']:.5g} m (mean of last part {fig['tip_y_mean_last']:.5g} m)"
-        if "bond_energy_final" in fig:
-            line += f", core elastic energy {fig['bond_energy_final']:.4g} J"
-    else:
-        line += f": {info['message']}"
-    say(line)
-    say(f"  files: {run_dir}/ (in.deck, params.json, {LOG}, dump.atoms, run.json, summary.json)")
-    if figures_note:
-        say(f"  {figures_note}")
+    """Write run.json, then the analysis (or a fallback summary.json), then the figures; print the end lines."""
+    folder = RunFolder(run_dir)
+    write_json(folder.path(RunFolder.RUN), info)
+    summary = _analyse(folder, info) if analyze and info["status"] == "ok" else None
+    if summary is None:
+        write_json(folder.path(RunFolder.SUMMARY), info)
+    if info["status"] == "ok":  # the last part's figures, the analysis' definition whether it ran or not
+        info.setdefault("figures", {}).update(_last_part(folder, summary))
+    write_json(folder.path(RunFolder.RUN), info)
+    figures_note = _plot(folder, info, plot)
+    for line in report.end_lines(info, summary or {}, folder.dir, figures_note):
+        say(line)
+
+
+def _analyse(folder: RunFolder, info: dict) -> dict | None:
+    """summary.json from postproc.analysis, or None (the failure recorded in info["analysis"])."""
+    try:
+        from postproc import analysis
+    except ImportError as exc:
+        info["analysis"] = f"unavailable: {exc}"
+        return None
+    try:
+        summary = analysis.analyze_run(folder.dir)
+    except Exception as exc:  # the run's results stay; the failure is recorded
+        info["analysis"] = f"failed: {type(exc).__name__}: {exc}"
+        return None
+    return summary if folder.has(RunFolder.SUMMARY) else None
+
+
+def _last_part(folder: RunFolder, summary: dict | None) -> dict:
+    """tip_y_mean_last and the other last-part figures: summary.json's, or computed alike (no analysis)."""
+    from postproc import analysis
+
+    if summary is not None:
+        return {k: summary.get(k) for k in analysis.LAST_PART_FIGURES}
+    try:
+        return analysis.last_part(folder.dir)
+    except Exception as exc:  # an unreadable dump: the figures stay missing, the status says ok
+        return {"last_part": f"not computed: {type(exc).__name__}: {exc}"}
+
+
+def _plot(folder: RunFolder, info: dict, plot: bool) -> str:
+    """Draw the figures of an ok run; the line that says where they are (or how to draw them)."""
+    if info["status"] != "ok":
+        return ""
+    if not plot:
+        return f"figures: jamrod plot {folder.dir}"
+    try:
+        from postproc import plots
+    except ImportError:
+        return f"figures: not drawn (postproc.plots missing); later: jamrod plot {folder.dir}"
+    try:
+        plots.plot_run(folder.dir)
+    except Exception as exc:
+        return f"figures: plotting failed ({type(exc).__name__}: {exc}); retry: jamrod plot {folder.dir}"
+    return f"figures: {folder.dir}/*.png"

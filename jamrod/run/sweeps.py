@@ -2,7 +2,7 @@
 
 A sweep file (``cases/3d_vacuum_sweep.toml``)::
 
-    sweep = "vacuum_level"          # the swept case key
+    sweep = "vacuum.level"          # the swept case key (table.key, or its flat name)
     base = "3d_unjammed"            # the case every point starts from
     values = [0.0, 0.1, ..., 1.0]
     keff = true                     # also run each point at tip force F + dF
@@ -51,10 +51,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..case import cases
-from postproc import jsonio
-from postproc.errors import UserError
-from postproc.jsonio import write_json
+from ..case import cases, schema
+from jamcommon import jsonio
+from jamcommon.errors import UserError
+from jamcommon.jsonio import write_json
 
 DEFAULT_KEY = "vacuum_level"
 DEFAULT_VALUES = [round(0.1 * i, 10) for i in range(11)]
@@ -103,9 +103,10 @@ def load_sweep(name_or_path) -> dict:
     if unknown:
         raise UserError(f"{path}: unknown sweep key(s) {', '.join(sorted(unknown))} "
                         f"(allowed: {', '.join(sorted(SWEEP_KEYS))})")
-    key = data["sweep"]
-    if key not in cases.SCHEMA:
-        raise UserError(f"{path}: key 'sweep' = {key!r} is not a case key")
+    key = schema.lookup(data["sweep"]) if isinstance(data["sweep"], str) else None
+    if key is None:
+        raise UserError(f"{path}: key 'sweep' = {data['sweep']!r} is not a case key (give it as table.key, "
+                        f"e.g. \"vacuum.level\", or by its flat name)")
     values = data.get("values")
     if not isinstance(values, list) or not values:
         raise UserError(f"{path}: key 'values' must be a non-empty list")
@@ -267,7 +268,7 @@ def emit(name_or_path, kind: str, out_dir: Path | str, np: int = 1, overrides: d
     ``sweep.slurm``, a job array with one point per index and ``np`` MPI ranks per task.
     Returns the file to hand to the scheduler.
     """
-    from ..deck import render as decks
+    from ..deck import scene as decks
 
     if kind not in ("slurm", "commands"):
         raise UserError(f"--emit {kind!r}: expected slurm or commands")

@@ -1,0 +1,52 @@
+"""Where a case's atoms start: the core's nodes, the beads and the data files a deck reads, by the bead layout.
+
+``place(case, files=True) -> Placement`` is the one place that turns ``case.bead_layout`` into atoms:
+
+- ``rings`` (or no sleeve): the core and beads_per_node beads around each node (jamrod/case/packing.py),
+  written into the deck as ``create_atoms`` lines;
+- ``random``: the core and a random multi-layer packing in ``sleeve.data`` (jamrod/case/bag.py);
+- ``bag``: the same packing inside the bag, with the bag's nodes, in ``bag.data``, and the bag's
+  triangles in ``bag.mesh``.
+
+``files=False`` skips packing the data files (the deck's text does not depend on them).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from jamcommon.errors import UserError
+
+from . import packing
+
+
+@dataclass
+class Placement:
+    """core (n_core, 3) and beads (n, 3) positions (m) of create_atoms lines (beads empty when a data file holds
+    them), the smallest bead gap (m), the data files {name: text} and the packing's figures."""
+
+    core: np.ndarray
+    beads: np.ndarray
+    min_gap: float = 0.0
+    files: dict = field(default_factory=dict)
+    figures: dict = field(default_factory=dict)
+
+
+def place(case, files: bool = True) -> Placement:
+    """The case's atoms (module docstring); UserError when the beads do not fit."""
+    layout = case["bead_layout"]
+    core = packing.core_positions(case["n_core"], case["core_length"])
+    if layout in ("random", "bag"):
+        if not files:
+            return Placement(core, np.zeros((0, 3)))
+        from . import bag  # late: packing needs scipy
+
+        texts, figures = bag.bag_files(case) if layout == "bag" else bag.random_sleeve_files(case)
+        return Placement(core, np.zeros((0, 3)), files=texts, figures=figures)
+    try:
+        core, beads = packing.pack_case(case)
+        gap = packing.check_no_overlaps(core, case["core_radius"], beads, case["bead_radius"]) if len(beads) else 0.0
+    except packing.PackingError as exc:
+        raise UserError(f"{case['source']}: keys beads_per_node/bead_radius/sleeve_*: {exc}") from None
+    return Placement(core, beads, gap)
