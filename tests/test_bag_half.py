@@ -74,7 +74,7 @@ def test_septum_sits_on_the_core_node_at_the_boundary(half_run):
     run = half_run
     X0 = run["traj"].positions[0]
     assert run["K"] == 5
-    x_s = run["params"]["vacuum"]["boundary_x"]
+    x_s = run["params"]["vacuum_boundary_x"]
     assert x_s == pytest.approx(0.015, abs=1e-15)
     disc_x = X0[[run["where"][int(t)] for t in run["tags"][run["disc"]]], 0]
     assert np.abs(disc_x - x_s).max() < 1e-15
@@ -130,8 +130,7 @@ def test_septum_pressure_force_is_p_times_its_projected_area(half_run):
     sep = run["kinds"] == "septum"
     _, t = septum_plane(run, X)
     area = float((share[sep, None] * area_n[sep]).sum(axis=0) @ t)
-    vac = run["params"]["vacuum"]
-    dv = vac["level_distal"] - vac["level_proximal"]
+    dv = run["params"]["vacuum_level_distal"] - run["params"]["vacuum_level_proximal"]
     pressure = run["case"]["membrane_pressure"]
     row = thermo_at(run["dir"] / "log.liggghts", step)
     assert row["bag[8]"] == pytest.approx(pressure * dv * area, rel=1e-6)

@@ -58,18 +58,20 @@ def test_parse_override():
 
 
 @pytest.mark.parametrize("text, match", [
-    # an old flat file: the key as written, its table name beside it
     ('base = "defaults"\nvacum_level = 0.5\n', r"unknown key 'vacum_level'"),
-    ('base = "defaults"\nn_core = "many"\n', r"key 'n_core' \(core\.n_nodes\) must be an integer"),
-    ('base = "defaults"\ncore_length = -0.1\n', r"key 'core_length' \(core\.length\) = -0.1 out of range: must be > 0 \(m\)"),
-    ('base = "defaults"\nvacuum_profile = "quarter"\n', r"key 'vacuum_profile' \(vacuum\.profile\) must be one of"),
-    ('base = "defaults"\ngravity = [0, -9.81]\n', r"key 'gravity' \(scene\.gravity\) must be a list of 3 numbers"),
+    ('base = "defaults"\nn_core = "many"\n', r"key 'n_core' must be an integer"),
+    ('base = "defaults"\ncore_length = -0.1\n', r"key 'core_length' = -0.1 out of range"),
+    ('base = "defaults"\nvacuum_profile = "quarter"\n', r"key 'vacuum_profile' must be one of"),
+    ('base = "defaults"\ngravity = [0, -9.81]\n', r"key 'gravity' must be a list of 3 numbers"),
     ('base = "nosuchcase"\n', r"key 'base' names"),
-    ('base = "defaults"\nbend = 1\n', r"key 'bend' \(core\.bend\) must be true or false"),
-    ('base = "defaults"\nground_k = -900.0\n', r"key 'ground_k' \(ground\.k\) = -900.0 out of range"),
+    ('base = "defaults"\nbend = 1\n', r"key 'bend' must be true or false"),
+    ('base = "defaults"\nground_k = -900.0\n', r"key 'ground_k' = -900.0 out of range"),
     ('base = "defaults"\ncore_length = \n', r"not valid TOML"),
+    # a flat key's message ends with its table name
+    ('base = "defaults"\nvacuum_level = 1.5\n', r"key 'vacuum_level' = 1.5 out of range: must be <= 1 \(-\) "
+                                                  r"\(in the case tables: vacuum_level is vacuum\.level\)$"),
     # tables: the key by its table name
-    ('[vacuum]\nlevel = 1.5\n', r"key 'vacuum\.level' = 1.5 out of range: must be <= 1 \(-\)"),
+    ('[vacuum]\nlevel = 1.5\n', r"key 'vacuum\.level' = 1.5 out of range: must be <= 1 \(-\)$"),
     ('[core]\nn_nodes = "many"\n', r"key 'core\.n_nodes' must be an integer"),
     ('[core]\nlenght = 0.1\n', r"unknown key 'core\.lenght' \(similar keys: core\.n_nodes, core\.length"),
     ('[cor]\nlength = 0.1\n', r"unknown table \[cor\]"),

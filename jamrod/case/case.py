@@ -65,9 +65,9 @@ class View(Mapping):
         return self._path
 
     @property
-    def overrides(self) -> Mapping:
-        """The --set values (flat names)."""
-        return MappingProxyType(self._overrides)
+    def overrides(self) -> dict:
+        """The --set values (flat names), a copy."""
+        return dict(self._overrides)
 
     def label(self, flat: str) -> str:
         """How an error names key ``flat``: as the user wrote it, with its table name (jamrod.case.keys.label)."""
@@ -117,9 +117,9 @@ class Case(View):
             if name in self._features:
                 out.update(module.unused(self) if hasattr(module, "unused") else {})
                 continue
-            why = module.inactive_reason(self)
+            why, switches = module.inactive_reason(self), getattr(module, "SWITCHES", ())
             for table in module.TABLES:
-                out.update({flat: why for flat in schema.table_flats(table) if flat not in shared})
+                out.update({flat: why for flat in schema.table_flats(table) if flat not in shared | set(switches)})
         return out
 
     def params_json(self) -> dict:

@@ -3,12 +3,14 @@
 Every key lives in one table of a feature module (``jamrod/case/features/``) and has two names: its
 table name ``table.key`` (``vacuum.level``), which the case files use, and its flat name
 (``vacuum_level``), which older flat case files, ``--set`` and the resolved case's attributes use
-(``case.vacuum_level``). Errors name the key as the user wrote it, with its table name beside a
-flat one: ``key 'vacuum_level' (vacuum.level) = 1.5 out of range: must be <= 1 (-)``.
+(``case.vacuum_level``). Errors name the key as the user wrote it and end with the table name of
+every flat name they hold: ``--set: key 'vacuum_level' = 1.5 out of range: must be <= 1 (-) (in the
+case tables: vacuum_level is vacuum.level)``.
 """
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -45,10 +47,25 @@ class Key:
 
 
 def label(flat: str, dotted: str, spelled: str | None) -> str:
-    """How an error names a key: ``'table.key'``, or ``'flat' (table.key)`` when the user wrote the flat name."""
-    if spelled is None or spelled == dotted or flat == dotted:
-        return f"'{dotted}'"
-    return f"'{flat}' ({dotted})"
+    """How an error names a key: as the user wrote it (flat or table.key; table.key when not written)."""
+    return f"'{spelled or dotted}'"
+
+
+_QUOTED = re.compile(r"'([a-z][A-Za-z0-9_]*)'")
+_COMPOUND = re.compile(r"(?<![\w.'])([a-z][a-z0-9]*(?:_[A-Za-z0-9]+)+)(?![\w.'])")
+
+
+def with_table_names(message: str, keys: dict) -> str:
+    """``message`` with the table names of the flat key names it holds (quoted, or with an underscore) appended:
+    ``... (in the case tables: load_max is load.max)``. ``keys``: {flat name: Key}."""
+    found = []
+    for name in _QUOTED.findall(message) + _COMPOUND.findall(message):
+        key = keys.get(name)
+        if key is not None and key.dotted != name and key.dotted not in message and name not in found:
+            found.append(name)
+    if not found:
+        return message
+    return message + " (in the case tables: " + ", ".join(f"{n} is {keys[n].dotted}" for n in found) + ")"
 
 
 def check_value(where: str, spec: Key, value: Any) -> Any:

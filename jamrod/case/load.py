@@ -19,6 +19,7 @@ from jamcommon.errors import UserError
 from . import fidelity, files, schema
 from .case import Case, View
 from .features import FEATURES, is_active, name_of
+from .keys import with_table_names
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -41,6 +42,13 @@ def load_case(name_or_path: str | Path, overrides: dict | None = None, refuse_un
     type, a value out of range, an inconsistent combination or (refuse_unused) an override the scene
     does not use.
     """
+    try:
+        return _load(name_or_path, overrides, refuse_unused)
+    except UserError as exc:
+        raise UserError(with_table_names(str(exc), schema.KEYS)) from None
+
+
+def _load(name_or_path, overrides: dict | None, refuse_unused: bool) -> Case:
     path = files.case_path(name_or_path)
     values, spelled = files.load_chain(path)
     given = {}

@@ -8,8 +8,9 @@ A feature module has
   values of the modules before it (``c[name]``), raising UserError naming the keys of a bad
   combination. It never changes an input: a value the scene uses in place of an input (the membrane's
   radius when 0) is a DERIVED key with ``resolves=True``;
-- optionally ``active(c) -> bool`` (default: always on) with ``inactive_reason(c)``, and
-  ``unused(c) -> {flat key: why}``: the keys the scene does not use (a ``--set`` of one is refused);
+- optionally ``active(c) -> bool`` (default: always on) with ``inactive_reason(c)`` and ``SWITCHES`` (its
+  keys that turn it on, used whatever their value), and ``unused(c) -> {flat key: why}``: the keys the
+  scene does not use (a ``--set`` of one is refused, jamrod.case.load.check_used);
 - optionally hooks the rest of the pipeline gathers from the active features, so that nothing else
   tests which features a scene has: ``modes(c)`` (critical time step, jamrod.case.stability),
   ``contact_loads(c)`` and ``contact_stiffness_factor(c)`` (its contact estimates), ``work_bound(c)``

@@ -83,6 +83,9 @@ def derive(c) -> dict:
     out = {"bead_layout": layout, "sleeve_ring_count": c["sleeve_rings"] or c["n_core"],
            "bead_mass": c["bead_density"] * 4.0 / 3.0 * math.pi * rb ** 3}
     if layout == "none":
+        if c["core_surface"] == "smooth":
+            raise UserError(f"{c.path}: key {c.label('core_surface')} = 'smooth' needs a sleeve (sleeve = false): "
+                            f"there are no beads to touch the core")
         return dict(out, n_beads=0, sleeve_inner_radius=None, sleeve_outer_radius=None)
     inner, outer = rc + c["sleeve_gap"], rc + c["sleeve_outer_beads"] * rb
     if outer - inner < 2 * rb:

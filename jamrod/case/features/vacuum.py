@@ -36,6 +36,7 @@ DERIVED = {
                              "node nearest it)"),
 }
 
+SWITCHES = ("vacuum_model",)  # the key that turns the vacuum on is used whatever its value
 SHARED = ("vacuum_mix", "membrane_pressure")  # keys used only by the models that name them in SHARED_KEYS
 
 
