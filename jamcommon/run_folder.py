@@ -93,13 +93,13 @@ class RunFolder:
         return self.has(self.PARAMS) and self.has(self.DECK)
 
     def check(self, what: str = "run folder") -> "RunFolder":
-        """self; UserError when the folder is missing, not a folder, or has neither run.json nor summary.json
-        nor params.json (not a run folder at all)."""
+        """self; UserError when the folder is missing, not a folder, or holds none of params.json, run.json,
+        summary.json (not a run folder) nor a sweep's table or record (not a sweep folder either)."""
         if not self.dir.exists():
             raise UserError(f"{self.dir}: no such {what}")
         if not self.dir.is_dir():
             raise UserError(f"{self.dir}: not a folder")
-        if not any(self.has(n) for n in (self.PARAMS, self.RUN, self.SUMMARY)):
+        if not any(self.has(n) for n in (self.PARAMS, self.RUN, self.SUMMARY, self.SWEEP_TABLE, self.SWEEP_RECORD)):
             raise UserError(f"{self.dir}: not a run folder: it has none of {self.PARAMS}, {self.RUN}, "
                             f"{self.SUMMARY} (`jamrod run` writes them)")
         return self

@@ -66,12 +66,8 @@ def _read_json(path: Path, required: bool):
 
 
 def _run_dir(run_dir) -> Path:
-    run_dir = Path(run_dir)
-    if not run_dir.exists():
-        raise UserError(f"{run_dir}: no such run folder")
-    if not run_dir.is_dir():
-        raise UserError(f"{run_dir}: not a folder")
-    return run_dir
+    """The run folder's path; UserError when it is missing, not a folder, or no run folder (RunFolder.check)."""
+    return RunFolder(run_dir).check().dir
 
 
 def load_params(run_dir) -> dict:
@@ -380,6 +376,7 @@ def _summary_header(params: dict, run: dict) -> dict:
         "dt": _finite(run.get("dt", params.get("dt"))),
         "steps": run.get("steps", params.get("steps")),
         "wall_s": _finite(run.get("wall_s")),
+        "variables": run.get("variables") or {},
         "tip_force": params.get("tip_force"),
         "vacuum": vacuum_summary(params),
         "dim": params.get("dim"),
@@ -488,17 +485,17 @@ def _write_tables(run_dir: Path, steps, times, tip, energy, contact, kappa, s_in
 
     stretch, bend, total = energy
     pd.DataFrame({"time": times, "x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2], "step": steps}) \
-        .to_csv(run_dir / "tip.csv", index=False)
+        .to_csv(run_dir / RunFolder.TIP, index=False)
     pd.DataFrame({"time": times, "stretch": stretch, "bend": bend, "total": total, "contact": contact,
-                  "step": steps}).to_csv(run_dir / "energy.csv", index=False)
+                  "step": steps}).to_csv(run_dir / RunFolder.ENERGY, index=False)
     curv = pd.DataFrame(kappa, columns=[f"s_{s:.6g}" for s in s_int])
     curv.insert(0, "step", steps)
     curv.insert(0, "time", times)
-    curv.to_csv(run_dir / "curvature.csv", index=False)
+    curv.to_csv(run_dir / RunFolder.CURVATURE, index=False)
     F, n = x.shape[:2]
     pd.DataFrame({"step": np.repeat(steps, n), "time": np.repeat(times, n), "node": np.tile(np.arange(n), F),
                   "s": np.tile(s_nodes, F), "x": x[..., 0].ravel(), "y": x[..., 1].ravel(),
-                  "z": x[..., 2].ravel()}).to_csv(run_dir / "centreline.csv", index=False)
+                  "z": x[..., 2].ravel()}).to_csv(run_dir / RunFolder.CENTRELINE, index=False)
 
 
 def _write_json(path: Path, data: dict) -> None:
@@ -520,7 +517,7 @@ def final_curvature(run_dir) -> tuple[np.ndarray, np.ndarray]:
     """(s_i, kappa_i) of curvature.csv's last frame: rest arc position (m) and curvature (1/m)
     of every interior node (analyses the run first if the table is missing)."""
     run_dir = _run_dir(run_dir)
-    path = run_dir / "curvature.csv"
+    path = run_dir / RunFolder.CURVATURE
     if not path.is_file():
         analyze_run(run_dir)
     import pandas as pd

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from jamcommon.errors import UserError
+from jamcommon.run_folder import RunFolder
 
 
 def _pyplot():
@@ -89,7 +90,7 @@ def plot_tip_y(runs, ax=None):
     """Tip y (m) vs time (s), one line per run."""
     ax = _new_ax(ax)
     for r in _runs(runs):
-        tip = r.table("tip.csv")
+        tip = r.table(RunFolder.TIP)
         ax.plot(tip["time"], tip["y"], label=r.label)
     ground = _runs(runs)[0].params.get("ground_y")
     if ground is not None:
@@ -106,7 +107,7 @@ def plot_centrelines(run, ax=None, n_snapshots=6):
     plt = _pyplot()
     ax = _new_ax(ax)
     (r,) = _runs(run)
-    cl = r.table("centreline.csv")
+    cl = r.table(RunFolder.CENTRELINE)
     steps = np.unique(cl["step"].to_numpy())
     pick = steps[np.unique(np.linspace(0, len(steps) - 1, min(n_snapshots, len(steps))).round().astype(int))]
     cmap = plt.get_cmap("viridis")
@@ -136,11 +137,11 @@ def plot_curvature(runs, ax=None):
     ax = _new_ax(ax)
     marked = set()
     for r in _runs(runs):
-        cu = r.table("curvature.csv")
+        cu = r.table(RunFolder.CURVATURE)
         cols = [c for c in cu.columns if c.startswith("s_")]
         if not cols:
             continue
-        cl = r.table("centreline.csv")
+        cl = r.table(RunFolder.CENTRELINE)
         x0 = cl[cl["step"] == cl["step"].iloc[0]]["x"].to_numpy()[1:-1]
         (line,) = ax.plot(x0, cu[cols].iloc[-1].to_numpy(), "o-", ms=3, label=r.label)
         bx = _boundary_x(r.params)
@@ -159,7 +160,7 @@ def plot_energy_time(run, ax=None):
     """Bond energy (stretch, bend, total) and contact energy (J) vs time (s) of one run."""
     ax = _new_ax(ax)
     (r,) = _runs(run)
-    en = r.table("energy.csv")
+    en = r.table(RunFolder.ENERGY)
     for key in ("stretch", "bend", "total", "contact"):
         if np.isfinite(en[key]).any():
             ax.plot(en["time"], en[key], label=key, ls="--" if key == "contact" else "-")
@@ -261,7 +262,7 @@ def plot_force_deflection(runs, ax=None):
     ax = _new_ax(ax)
     styles = {"load": "-", "unload": "--", "reload": ":"}
     for i, r in enumerate(_runs(runs)):
-        path = r.dir / "force_deflection.csv"
+        path = r.dir / RunFolder.FORCE_DEFLECTION
         if not path.is_file():
             continue
         df = pd.read_csv(path)
@@ -298,9 +299,10 @@ def plot_run(run_dir, out_dir=None) -> list[Path]:
     out = Path(out_dir) if out_dir is not None else run_dir
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    if (run_dir / "sweep.csv").is_file():
-        _save(plot_sweep(run_dir / "sweep.csv"), out / "sweep.png", written)
-        if not (run_dir / "params.json").is_file():
+    folder = RunFolder(run_dir)
+    if folder.has(RunFolder.SWEEP_TABLE):
+        _save(plot_sweep(folder.path(RunFolder.SWEEP_TABLE)), out / RunFolder.SWEEP_FIGURE, written)
+        if not folder.has(RunFolder.PARAMS):
             return written
     r = _Run(run_dir)
     if not r.has_dump():
@@ -310,7 +312,7 @@ def plot_run(run_dir, out_dir=None) -> list[Path]:
                      ("curvature.png", plot_curvature), ("energy.png", plot_energy_time)):
         ax = fn(r)
         _save(ax.figure, out / name, written)
-    if (run_dir / "force_deflection.csv").is_file():
+    if folder.has(RunFolder.FORCE_DEFLECTION):
         _save(plot_force_deflection(r).figure, out / "force_deflection.png", written)
     return written
 

@@ -143,7 +143,7 @@ def test_missing_inputs_are_user_errors(tmp_path):
     with pytest.raises(UserError, match="no such run folder"):
         analyze_run(tmp_path / "nope")
     (tmp_path / "empty").mkdir()
-    with pytest.raises(UserError, match=r"params\.json: no such file"):
+    with pytest.raises(UserError, match=r"empty: not a run folder: it has none of params\.json, run\.json"):
         analyze_run(tmp_path / "empty")
     d = write_run(tmp_path / "nodump")
     (d / "dump.atoms").unlink()

@@ -45,6 +45,10 @@ def test_missing_folder(cmd, tmp_path, capsys):
 def test_folder_without_params(tmp_path, capsys):
     (tmp_path / "r").mkdir()
     assert main(["analyze", str(tmp_path / "r")]) == 1
+    assert one_line_error(capsys) == (f"jamrod analyze: error: {tmp_path / 'r'}: not a run folder: it has none of "
+                                      "params.json, run.json, summary.json (`jamrod run` writes them)")
+    (tmp_path / "r" / "run.json").write_text("{}")  # a run folder without its params.json: that file named
+    assert main(["analyze", str(tmp_path / "r")]) == 1
     assert one_line_error(capsys).endswith(f"{tmp_path / 'r' / 'params.json'}: no such file")
 
 

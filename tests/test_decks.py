@@ -1,14 +1,24 @@
-"""Rendered decks: every case renders, matches the checked-in deck, and runs in the launcher."""
+"""Rendered decks: every case renders, matches the checked-in deck and its data files, and runs from its folder.
+
+The reference of the drift checks is a fresh rendering of the case file (deck text, params.json and the
+data files a deck reads: a bag's bag.data and bag.mesh, a random sleeve's sleeve.data), compared byte by
+byte. Every checked-in deck then runs a few steps with the launcher from a copy of its folder, as a user
+would run it (`build/liggghts-jamrod -in in.deck` in decks/<case>/): LIGGGHTS' own end of run ("Loop
+time") is the reference that the deck and its data files are whole.
+"""
 from __future__ import annotations
 
 import json
 import re
+import shutil
 
 import numpy as np
 import pytest
 
 from jamcommon import jsonio
+from jamcommon.run_folder import RunFolder
 from jamrod.case import cases
+from jamrod.paths import DECKS_DIR
 from jamrod.deck import scene as decks
 from jamrod.run import engine
 from jamrod.cli import main as cli_main
@@ -29,13 +39,42 @@ def _launcher_or_skip():
     return engine.find_launcher()
 
 
-@pytest.mark.parametrize("name", SCENES + MEMBRANE_SCENES)
-def test_checked_in_deck_matches_template_and_case(name):
+CHECKED_IN = cases.list_cases()
+DATA_FILES = (RunFolder.BAG_DATA, RunFolder.BAG_MESH, RunFolder.SLEEVE_DATA)
+
+
+def test_every_case_has_its_checked_in_deck():
+    assert set(SCENES + MEMBRANE_SCENES) <= set(CHECKED_IN)
+    assert sorted(p.name for p in DECKS_DIR.iterdir() if p.is_dir()) == sorted(CHECKED_IN)
+
+
+@pytest.mark.parametrize("name", CHECKED_IN)
+def test_checked_in_deck_matches_template_and_case(name, tmp_path):
     p = cases.load_case(name)
     folder = decks.checked_in_dir(name)
     assert (folder / "in.deck").read_text() == decks.render_case(p), \
         f"decks/{name}/in.deck drifted from its case file/templates: run `make decks`"
     assert (folder / "params.json").read_text() == decks.params_json_text(p)
+    decks.write_case(p, tmp_path)
+    wanted = [f for f in DATA_FILES if (tmp_path / f).is_file()]
+    assert [f for f in DATA_FILES if (folder / f).is_file()] == wanted, f"decks/{name}: data files missing or extra"
+    for f in wanted:  # the deck reads them: they are checked in beside it
+        assert (folder / f).read_bytes() == (tmp_path / f).read_bytes(), \
+            f"decks/{name}/{f} drifted from its case file: run `make decks`"
+        assert f"read_data {f}" in (folder / "in.deck").read_text() or f"mesh {f}" in (folder / "in.deck").read_text()
+
+
+@pytest.mark.liggghts
+@pytest.mark.parametrize("name", CHECKED_IN)
+def test_checked_in_deck_runs_from_its_folder(name, tmp_path, launcher):
+    # A copy of decks/<name>/ run as a user runs it there: `build/liggghts-jamrod -in in.deck`, a few steps.
+    shutil.copytree(decks.checked_in_dir(name), tmp_path / name)
+    proc = engine.run_liggghts("in.deck", tmp_path / name, variables={"steps": 20}, timeout=600)
+    log = (tmp_path / name / "log.liggghts").read_text(errors="replace")
+    assert proc.returncode == 0, engine.error_message(tmp_path / name, proc)
+    from postproc.log import thermo
+
+    assert "Loop time" in log and int(thermo(tmp_path / name / "log.liggghts")["Step"].iloc[-1]) == 20
 
 
 @pytest.mark.parametrize("name", SCENES)

@@ -48,5 +48,22 @@ def place(case, files: bool = True) -> Placement:
         core, beads = packing.pack_case(case)
         gap = packing.check_no_overlaps(core, case["core_radius"], beads, case["bead_radius"]) if len(beads) else 0.0
     except packing.PackingError as exc:
-        raise UserError(f"{case['source']}: keys beads_per_node/bead_radius/sleeve_*: {exc}") from None
+        raise UserError(f"{case['source']}: keys beads_per_node/bead_radius/sleeve_*: {exc}{_rings_hint(case)}") \
+            from None
     return Placement(core, beads, gap)
+
+
+def _rings_hint(case) -> str:
+    """With one bead ring per core node (sleeve.rings = 0), the most rings that fit, as the --set that keeps them."""
+    if case["sleeve_rings"] != 0:
+        return ""
+    for rings in range(case["n_core"] - 1, 1, -1):
+        try:
+            packing.pack_sleeve(case["n_core"], case["core_length"], case["core_radius"], case["bead_radius"],
+                                case["beads_per_node"], case["sleeve_inner_radius"], case["sleeve_outer_radius"],
+                                dim=case["dim"], seed=case["packing_seed"], jitter=case["packing_jitter"], n_rings=rings)
+        except packing.PackingError:
+            continue
+        return (f". With sleeve.rings = 0 the sleeve has one ring of beads per core node ({case['n_core']} rings); "
+                f"at most {rings} fit: set the rings apart from the nodes, e.g. --set sleeve_rings={rings}")
+    return ""

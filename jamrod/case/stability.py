@@ -250,6 +250,12 @@ def _tangential_mode(p: dict, kt: float, m_b: float, m_n: float) -> Mode:
                  f"m* = {m_eff:.4g} kg")
 
 
+def suggested_dt(limit: float) -> float:
+    """A time step just below ``limit`` (s) with two significant digits, rounded down."""
+    exponent = math.floor(math.log10(limit)) - 1
+    return math.floor(limit / 10.0 ** exponent) * 10.0 ** exponent
+
+
 @dataclass
 class Report:
     dt: float
@@ -272,9 +278,11 @@ class Report:
                 "limiting": self.limiting.name, "modes": [asdict(m) for m in self.modes]}
 
     def message(self) -> str:
+        limit = self.safety * self.dt_crit
         return (f"time step {self.dt:.4g} s exceeds {self.safety:g} x the critical step "
-                f"{self.dt_crit:.4g} s (limit {self.safety * self.dt_crit:.4g} s) of the {self.limiting.detail}, "
-                f"damping ratio {self.limiting.zeta:.3g}: lower dt, or --force to run anyway")
+                f"{self.dt_crit:.4g} s (limit {limit:.4g} s) of the {self.limiting.detail}, "
+                f"damping ratio {self.limiting.zeta:.3g}: lower dt (--set dt={suggested_dt(limit):.2g}), or --force to run "
+                f"anyway")
 
 
 def assess(p: dict) -> Report:

@@ -6,7 +6,8 @@ imported only when their subcommand runs, so ``jamrod --help`` stays fast.
 
 ``main(argv=None)`` is callable from tests and returns the exit code.
 Errors the user can fix (bad input files, bad keys) are raised as
-``jamcommon.errors.UserError`` and printed as one line; ``-T`` shows the traceback.
+``jamcommon.errors.UserError`` and printed as one line, as is a file that cannot be written or read
+(OSError: its path and reason); ``-T`` shows the traceback.
 """
 from __future__ import annotations
 
@@ -66,4 +67,11 @@ def main(argv: list[str] | None = None) -> int:
         if top.traceback:
             raise
         print(f"jamrod {top.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:  # a folder that cannot be written or read: the file and the reason, not a traceback
+        if top.traceback:
+            raise
+        where = exc.filename or "a file"
+        print(f"jamrod {top.command}: error: {where}: {exc.strerror or exc} (a folder that cannot be written? "
+              f"choose another with -o)", file=sys.stderr)
         return 1

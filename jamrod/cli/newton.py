@@ -17,6 +17,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from jamcommon.run_folder import RunFolder
+
 # The stiffness law fitted to the membrane vacuum sweep (`jamrod calibrate
 # runs/3d_membrane_sweep/sweep.csv -o docs/membrane_law.json`): the default for membrane cases.
 from ..paths import MEMBRANE_LAW
@@ -45,7 +47,7 @@ def _dem_core(run_dir: Path):
     """Final-frame DEM core positions ``(n, 3)`` and first-frame ones, or (None, None, message)."""
     from jamcommon.errors import UserError
 
-    dump = next((run_dir / n for n in ("dump.atoms", "dump.atoms.gz") if (run_dir / n).is_file()), None)
+    dump = RunFolder(run_dir).dump
     if dump is None:
         return None, None, f"no dump.atoms in {run_dir}: overlay skipped"
     try:
@@ -140,7 +142,7 @@ def run(args) -> int:
             print(f"jamrod newton: {msg}")
             result["dem"] = {"overlay": msg}
         else:
-            dem = {"source": str(Path(args.run) / "dump.atoms"), "tip": x_dem[-1].tolist()}
+            dem = {"source": str(RunFolder(args.run).dump), "tip": x_dem[-1].tolist()}
             if len(x_dem) == len(x) and sol is not None:
                 d = np.linalg.norm(x_dem - x, axis=1)
                 dem.update(tip_distance=float(d[-1]), max_node_distance=float(d.max()),
@@ -149,9 +151,9 @@ def run(args) -> int:
                 dem["note"] = f"DEM core has {len(x_dem)} nodes, Newton rod {len(x)}: no node-by-node comparison"
             result["dem"] = dem
 
-    write_json(out / "newton.json", result)
+    write_json(out / RunFolder.NEWTON, result)
     title = f"{case}: Newton" + (" (NOT converged)" if status else f", tip y = {x[-1, 1]:.4g} m")
-    _plot(out / "newton.png", x, x_dem, title, prob.info["ground_y"])
+    _plot(out / RunFolder.NEWTON_FIGURE, x, x_dem, title, prob.info["ground_y"])
     if args.json:
         print(jsonio.dumps(result), end="")
     elif status:

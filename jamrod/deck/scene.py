@@ -11,6 +11,7 @@ fails when one drifts from its template and case file.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..case import atoms, cases
@@ -42,9 +43,7 @@ def params_json_text(case) -> str:
 def write_case(case, out_dir: Path | str) -> Path:
     """Write in.deck, params.json and the data files the deck reads (a bag's bag.data and bag.mesh, a random
     sleeve's sleeve.data) into out_dir; returns the deck's path."""
-    placement = atoms.place(case)
-    text = render.render_deck(case, placement, outputs(case))
-    return render.write_folder(out_dir, text, case.params_json(), placement.files)
+    return write(build(case), out_dir)
 
 
 def checked_in_dir(name: str) -> Path:
@@ -54,3 +53,23 @@ def checked_in_dir(name: str) -> Path:
 def render_all(decks_dir: Path | None = None) -> list[Path]:
     """Re-render every case file into decks/<case>/; returns the deck paths."""
     return [write_case(cases.load_case(name), (decks_dir or DECKS_DIR) / name) for name in cases.list_cases()]
+
+
+@dataclass
+class Deck:
+    """A rendered deck and what is written beside it: its text, params.json's dict, the data files {name: text}."""
+
+    text: str
+    params: dict
+    files: dict = field(default_factory=dict)
+
+
+def build(case) -> Deck:
+    """The case's deck, params.json and data files, nothing written yet."""
+    placement = atoms.place(case)
+    return Deck(render.render_deck(case, placement, outputs(case)), case.params_json(), placement.files)
+
+
+def write(deck: Deck, out_dir: Path | str) -> Path:
+    """Write a built deck into out_dir; returns the deck's path."""
+    return render.write_folder(out_dir, deck.text, deck.params, deck.files)

@@ -23,21 +23,16 @@ from pathlib import Path
 from jamcommon import jsonio
 from postproc import log
 from jamcommon.errors import UserError
+from jamcommon.run_folder import RunFolder
 
 
-RESTART_RE = re.compile(r"^restart\.(\d+)$")
-DUMP = "dump.atoms"
+DUMP = RunFolder.DUMP
 KEEP_RESTARTS = 2  # the newest may be cut short by a kill; the one before is whole
 
 
 def restart_files(run_dir: Path) -> dict[int, Path]:
     """{step: path} of the run folder's restart.<step> files."""
-    out = {}
-    for path in Path(run_dir).glob("restart.*"):
-        m = RESTART_RE.match(path.name)
-        if m and path.is_file():
-            out[int(m.group(1))] = path
-    return dict(sorted(out.items()))
+    return RunFolder(run_dir).restart_files()
 
 
 def prune_restarts(run_dir: Path, keep: int = KEEP_RESTARTS) -> None:
@@ -81,7 +76,7 @@ def newest_whole_restart(run_dir: Path, log_name: str) -> tuple[int, Path] | Non
 def changed_keys(run_dir: Path, p) -> list[str]:
     """Case keys whose resolved value differs between the run folder's params.json and `p`."""
     try:
-        old = json.loads((Path(run_dir) / "params.json").read_text())
+        old = json.loads(RunFolder(run_dir).path(RunFolder.PARAMS).read_text())
     except (OSError, ValueError) as exc:
         raise UserError(f"{run_dir}: params.json unreadable ({exc}): not a jamrod run folder") from None
     old = old.get("parameters", old)  # params.json of an older jamrod: the resolved case in "parameters"
@@ -98,7 +93,7 @@ def changed_keys(run_dir: Path, p) -> list[str]:
 
 def read_run_json(run_dir: Path) -> dict:
     try:
-        return json.loads((Path(run_dir) / "run.json").read_text())
+        return json.loads(RunFolder(run_dir).path(RunFolder.RUN).read_text())
     except (OSError, ValueError):
         return {}
 
@@ -108,7 +103,7 @@ def check_run_folder(run_dir: Path, p) -> dict:
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise UserError(f"--resume {run_dir}: no such run folder")
-    if not (run_dir / "params.json").is_file() or not (run_dir / "in.deck").is_file():
+    if not RunFolder(run_dir).is_run_folder():
         raise UserError(f"--resume {run_dir}: not a run folder (no params.json and in.deck; "
                         f"`jamrod run` or `jamrod sweep --emit` writes them)")
     info = read_run_json(run_dir)

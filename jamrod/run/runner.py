@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from jamcommon import names
+from jamcommon.errors import UserError
 from jamcommon.jsonio import write_json
 from jamcommon.run_folder import RunFolder
 from postproc import log
@@ -279,69 +280,110 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
     """Render, check, run and analyse one case; returns the run.json dict.
 
     ``case`` is a name/path (loaded with ``overrides``) or an already resolved
-    case (``cases.Case``). ``variables`` are passed to LIGGGHTS as ``-var NAME VALUE`` (recorded
-    in run.json). Raises UserError only for problems before a run folder exists
-    (a broken case file); everything after is reported through ``status``.
+    case (``cases.Case``). ``variables`` are passed to LIGGGHTS as ``-var NAME VALUE`` (checked against the
+    deck and the case: jamrod.run.variables; recorded in run.json). Raises UserError only for problems
+    before a run folder exists (a broken case file, a --var the deck refuses, an output folder that cannot
+    be written); everything after is reported through ``status``.
     """
     p = case if isinstance(case, Mapping) else cases.load_case(case, overrides)
     run_dir = Path(run_dir) if run_dir else default_run_dir(p)
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    deck = decks.build(p)
+    values, checked = _checked_variables(p, deck.text, variables)
     start = _resume_start(run_dir, p, say) if resume else None
     if start is not None and start.get("finished"):
         return start["info"]
+    writable(run_dir)
     archived = None if resume else _archive(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    deck = decks.write_case(p, run_dir)
+    deck_path = decks.write(deck, run_dir)
     if archived:
         say(f"{p['case']}: previous results kept in {archived}")
-    n_particles = p["n_core"] + p["n_beads"] + p["n_membrane_nodes"]
-    info = {"case": p["case"], "status": None, "n_particles": n_particles, "dt": p["dt"],
-            "steps": p["steps"], "wall_s": 0.0, "returncode": None, "message": "",
-            "np": np, "overrides": p["overrides"], "variables": dict(variables or {}),
-            "run_dir": str(run_dir), "forced": bool(force), "restart_every": p["restart_every"],
-            "resumed_from": list((start or {}).get("resumed_from", []))}
-    if variables and "steps" in variables:
-        info["steps"] = int(variables["steps"])
-    rep = stability.assess(p)
+    info = _record(p, run_dir, np, force, values, checked, start)
+    rep = stability.assess(checked)
     info["stability"] = rep.as_dict()
-    refusal = rep.message() if not rep.ok else stability.loading_rate_message(p)
+    refusal = rep.message() if not rep.ok else stability.loading_rate_message(checked)
     if refusal and not force:
         info.update(status="refused", message=refusal)
         _finish(run_dir, info, analyze=False, plot=False, say=say)
         return info
-    say(f"{p['case']}: {n_particles} particles, dt = {p['dt']:g} s "
+    say(f"{p['case']}: {info['n_particles']} particles, dt = {info['dt']:g} s "
         f"({rep.fraction:.2f} of dt_crit {rep.dt_crit:.3g} s, {rep.limiting.name}), {info['steps']} steps"
         + (f", {np} MPI ranks" if np > 1 else ""))
     step0 = (start or {}).get("step", 0)
     if step0 > 0:
         kept = resuming.prepare(run_dir, step0)
-        deck = run_dir / RunFolder.RESUME_DECK
-        deck.write_text(decks.render_case(p, resume={"restart": start["restart"].name, "step": step0, "log": LOG}))
+        deck_path = run_dir / RunFolder.RESUME_DECK
+        deck_path.write_text(decks.render_case(p, resume={"restart": start["restart"].name, "step": step0,
+                                                          "log": LOG}))
         info["resumed_from"].append(step0)
         say(f"{p['case']}: resuming {run_dir} from {start['restart'].name} (step {step0}; {kept} dump frames kept)")
     t0 = time.time()
     progress = None if quiet else _Progress(run_dir / LOG, dict(p, steps=info["steps"], start_step=step0), p["case"])
-    result = _supervise(deck.name, run_dir, np, variables, None if step0 > 0 else LOG, timeout, progress, info)
+    result = _supervise(deck_path.name, run_dir, np, variables, None if step0 > 0 else LOG, timeout, progress, info)
     info["wall_s"] = time.time() - t0
-    if "error" in result:
-        exc = result["error"]
-        info.update(status="failed", returncode=None, message=str(exc))
-    else:
-        proc = result["proc"]
-        info["returncode"] = proc.returncode
-        figures = thermo_figures(run_dir / LOG)
-        info["figures"] = figures
-        info["liggghts_loop_s"] = log.loop_time(run_dir / LOG)
-        message = engine.error_message(run_dir, proc, LOG) if proc.returncode else ""
-        status = "interrupted" if result.get("interrupted") or -proc.returncode in _STOP_SIGNALS else \
-            _classify(proc.returncode, message, figures, p)
-        if status == "interrupted":
-            message = _interrupted_message(run_dir, p, info)
-        if status == "unstable" and not message:
-            message = "thermo output has NaN/inf or the tip left the scene: the run blew up"
-        info.update(status=status, message=message)
+    _outcome(run_dir, p, info, result)
     _finish(run_dir, info, analyze=analyze, plot=plot, say=say)
     return info
+
+
+def writable(folder: Path) -> None:
+    """UserError naming the folder when it (or the nearest existing folder above it) cannot be written."""
+    import os
+
+    probe = Path(folder)
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise UserError(f"{folder}: {probe} is a file, not a folder: choose another output folder (-o)")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise UserError(f"{folder}: cannot write into {probe} (permission denied): choose another output folder "
+                        f"(-o DIR)")
+
+
+def _checked_variables(p, deck_text: str, variables: dict | None):
+    """(the --var values as numbers, the case as the run sees it: with the --var values of case keys applied, so
+    their checks and the stability check judge the values used); UserError for a --var the deck refuses."""
+    from . import variables as deck_vars
+
+    values, keyed = deck_vars.check(deck_text, variables or {})
+    if not keyed:
+        return values, p
+    try:
+        checked = cases.load_case(p["source"], {**p["overrides"], **keyed}, refuse_unused=False)
+    except UserError as exc:
+        raise UserError(f"--var {', '.join(f'{k}={v:g}' for k, v in keyed.items())}: {exc}") from None
+    return values, checked
+
+
+def _record(p, run_dir: Path, np: int, force: bool, values: dict, checked, start) -> dict:
+    """run.json's first state: the case, its size, the time step and steps the run uses, how it was started."""
+    n_particles = p["n_core"] + p["n_beads"] + p["n_membrane_nodes"]
+    return {"case": p["case"], "status": None, "n_particles": n_particles, "dt": checked["dt"],
+            "steps": int(values.get("steps", p["steps"])), "wall_s": 0.0, "returncode": None, "message": "",
+            "np": np, "overrides": p["overrides"], "variables": dict(values),
+            "run_dir": str(run_dir), "forced": bool(force), "restart_every": p["restart_every"],
+            "resumed_from": list((start or {}).get("resumed_from", []))}
+
+
+def _outcome(run_dir: Path, p, info: dict, result: dict) -> None:
+    """The run's status, message and thermo figures into ``info``."""
+    if "error" in result:
+        info.update(status="failed", returncode=None, message=str(result["error"]))
+        return
+    proc = result["proc"]
+    info["returncode"] = proc.returncode
+    figures = thermo_figures(run_dir / LOG)
+    info["figures"] = figures
+    info["liggghts_loop_s"] = log.loop_time(run_dir / LOG)
+    message = engine.error_message(run_dir, proc, LOG) if proc.returncode else ""
+    status = "interrupted" if result.get("interrupted") or -proc.returncode in _STOP_SIGNALS else \
+        _classify(proc.returncode, message, figures, p)
+    if status == "interrupted":
+        message = _interrupted_message(run_dir, p, info)
+    if status == "unstable" and not message:
+        message = "thermo output has NaN/inf or the tip left the scene: the run blew up"
+    info.update(status=status, message=message)
 
 
 def _finish(run_dir: Path, info: dict, analyze: bool, plot: bool, say) -> None:

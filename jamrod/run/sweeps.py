@@ -55,6 +55,7 @@ from ..case import cases, schema
 from jamcommon import jsonio
 from jamcommon.errors import UserError
 from jamcommon.jsonio import write_json
+from jamcommon.run_folder import RunFolder
 
 DEFAULT_KEY = "vacuum_level"
 DEFAULT_VALUES = [round(0.1 * i, 10) for i in range(11)]
@@ -141,6 +142,17 @@ def sweep_points(name_or_path, overrides: dict | None = None) -> list[SweepPoint
     return points
 
 
+def check_variables(points: list[SweepPoint], variables: dict | None) -> None:
+    """UserError for a --var the points' decks or cases refuse (jamrod.run.variables), before any point runs."""
+    if not variables:
+        return
+    from ..deck import scene
+    from . import runner
+
+    for pt in points:
+        runner._checked_variables(pt.params, scene.render_case(pt.params), variables)
+
+
 def _run_point(params: dict, run_dir: str, force: bool, variables: dict | None, analyze: bool,
                resume: bool = False) -> dict:
     """Worker: one run (in its own process); never raises, a crash becomes status 'failed'.
@@ -151,7 +163,7 @@ def _run_point(params: dict, run_dir: str, force: bool, variables: dict | None, 
 
     try:
         folder = Path(run_dir)
-        resume = resume and (folder / "params.json").is_file() and (folder / "in.deck").is_file()
+        resume = resume and RunFolder(folder).is_run_folder()
         return runner.run_case(params, run_dir=run_dir, force=force, quiet=True, plot=False,
                                analyze=analyze, variables=variables, resume=resume)
     except Exception as exc:  # noqa: BLE001 - a sweep survives any one point
@@ -170,14 +182,16 @@ def run_sweep(name_or_path, jobs: int = 1, overrides: dict | None = None, force:
 
     sw = load_sweep(name_or_path)
     points = sweep_points(name_or_path, overrides)
+    check_variables(points, variables)
     root = Path(out_root) if out_root else runner.RUNS_DIR / sw["name"]
+    runner.writable(root)
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     results: dict[str, dict] = {}
     if resume:
         _check_sweep_folder(root, sw, points, overrides, variables)
         for pt in points:
             info = _point_info(root / pt.name)
-            if info.get("status") == "ok" and (root / pt.name / "summary.json").is_file():
+            if info.get("status") == "ok" and RunFolder(root / pt.name).has(RunFolder.SUMMARY):
                 results[pt.name] = info
         say(f"sweep {sw['name']}: resuming {root}/: {len(results)} of {len(points)} runs ok, kept")
     else:
@@ -185,7 +199,7 @@ def run_sweep(name_or_path, jobs: int = 1, overrides: dict | None = None, force:
         if archived:
             say(f"previous sweep kept in {archived}")
     root.mkdir(parents=True, exist_ok=True)
-    write_json(root / "sweep.json", _sweep_record(sw, points, overrides, variables))
+    write_json(root / RunFolder.SWEEP_RECORD, _sweep_record(sw, points, overrides, variables))
     todo = [pt for pt in points if pt.name not in results]
     say(f"sweep {sw['name']}: {sw['key']} over {len(sw['values'])} values, {len(todo)} runs, "
         f"{jobs} at a time -> {root}/")
@@ -237,7 +251,7 @@ def _sweep_record(sw: dict, points: list[SweepPoint], overrides: dict | None, va
 
 def _check_sweep_folder(root: Path, sw: dict, points: list[SweepPoint], overrides, variables) -> None:
     """UserError unless `root` is a folder of this sweep (same points, --set and --var values)."""
-    path = Path(root) / "sweep.json"
+    path = Path(root) / RunFolder.SWEEP_RECORD
     try:
         old = json.loads(path.read_text())
     except (OSError, ValueError):
@@ -253,7 +267,7 @@ def _check_sweep_folder(root: Path, sw: dict, points: list[SweepPoint], override
 def _point_info(folder: Path) -> dict:
     """A point's run.json (its run_dir set to where the folder is now), or {} when it has none."""
     try:
-        info = json.loads((Path(folder) / "run.json").read_text())
+        info = json.loads((Path(folder) / RunFolder.RUN).read_text())
     except (OSError, ValueError):
         return {}
     info["run_dir"] = str(folder)
@@ -274,7 +288,11 @@ def emit(name_or_path, kind: str, out_dir: Path | str, np: int = 1, overrides: d
         raise UserError(f"--emit {kind!r}: expected slurm or commands")
     sw = load_sweep(name_or_path)
     points = sweep_points(name_or_path, overrides)
+    check_variables(points, variables)
     root = Path(out_dir).resolve()
+    from .runner import writable
+
+    writable(root)
     if root.exists() and any(root.iterdir()):
         raise UserError(f"--emit {kind} {out_dir}: the folder exists and is not empty (emit into a new one; "
                         f"`--collect {out_dir}` aggregates what is there)")
@@ -283,10 +301,10 @@ def emit(name_or_path, kind: str, out_dir: Path | str, np: int = 1, overrides: d
     for pt in points:
         folder = root / pt.name
         decks.write_case(pt.params, folder)
-        write_json(folder / "run.json", {"case": pt.params["case"], "status": "pending", "overrides": pt.overrides,
+        write_json(folder / RunFolder.RUN, {"case": pt.params["case"], "status": "pending", "overrides": pt.overrides,
                                          "variables": dict(variables or {}), "np": np, "run_dir": str(folder)})
         lines.append(_run_command(pt, folder, np, force, variables))
-    write_json(root / "sweep.json", _sweep_record(sw, points, overrides, variables))
+    write_json(root / RunFolder.SWEEP_RECORD, _sweep_record(sw, points, overrides, variables))
     commands = root / "commands.txt"
     commands.write_text("".join(line + "\n" for line in lines))
     if kind == "commands":
@@ -350,9 +368,9 @@ def collect(name_or_path, out_dir: Path | str, overrides: dict | None = None, va
     root = Path(out_dir)
     if not root.is_dir():
         raise UserError(f"--collect {out_dir}: no such folder")
-    if variables is None and (root / "sweep.json").is_file():
+    if variables is None and (root / RunFolder.SWEEP_RECORD).is_file():
         try:
-            variables = json.loads((root / "sweep.json").read_text()).get("variables") or {}
+            variables = json.loads((root / RunFolder.SWEEP_RECORD).read_text()).get("variables") or {}
         except ValueError:
             pass
     _check_sweep_folder(root, sw, points, overrides, variables)
@@ -370,7 +388,7 @@ def _tip_mean(info: dict) -> float:
     """tip_y_mean_last of a run: from the analysis' summary.json if it has it, else the thermo figures."""
     import json
 
-    summ = Path(info["run_dir"]) / "summary.json" if info.get("run_dir") else None
+    summ = Path(info["run_dir"]) / RunFolder.SUMMARY if info.get("run_dir") else None
     if summ is not None and summ.is_file():
         try:
             data = json.loads(summ.read_text())
@@ -391,7 +409,7 @@ def _summary_figures(info: dict) -> dict:
     """The SUMMARY_COLUMNS a run's summary.json has (numbers only; a list is taken as its first cycle's value)."""
     import json
 
-    summ = Path(info["run_dir"]) / "summary.json" if info.get("run_dir") else None
+    summ = Path(info["run_dir"]) / RunFolder.SUMMARY if info.get("run_dir") else None
     if info.get("status") != "ok" or summ is None or not summ.is_file():
         return {}
     try:
@@ -411,11 +429,11 @@ def _summary_figures(info: dict) -> dict:
 def _write_table(sw: dict, points, results: dict, root: Path, plot: bool, say):
     """sweep.csv (and sweep.png) of the points' results; returns (rows, csv path). A plot failure is only said."""
     rows = aggregate(sw, points, results)
-    csv_path = root / "sweep.csv"
+    csv_path = root / RunFolder.SWEEP_TABLE
     write_csv(csv_path, rows)
     if plot:
         try:
-            plot_sweep(rows, root / "sweep.png", sw["key"])
+            plot_sweep(rows, root / RunFolder.SWEEP_FIGURE, sw["key"])
         except Exception as exc:  # the table is what a sweep is for: a plotting failure is reported, not fatal
             say(f"  sweep.png not drawn: {type(exc).__name__}: {exc}")
     return rows, csv_path
