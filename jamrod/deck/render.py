@@ -11,6 +11,7 @@ LIGGGHTS variable, and undefined template names are errors (``jinja2.StrictUndef
 """
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 from jamcommon import jsonio, names
@@ -32,7 +33,9 @@ def fmt(x: float) -> str:
     return "0" if s == "-0" else s
 
 
+@functools.lru_cache(maxsize=1)
 def _environment():
+    """One Jinja environment: it compiles each template once (and again when its file changes)."""
     import jinja2
 
     return jinja2.Environment(
