@@ -44,14 +44,21 @@ def has_feature(p: dict, feature: str) -> bool:
 
 
 def vacuum_summary(p: dict) -> dict | None:
-    """The run's vacuum as summary.json reports it: model, profile, levels, boundary."""
+    """The run's vacuum as summary.json reports it: model, levels, profile, boundary, gain, k_base, ramp time
+    (and the membrane's radius, pressure, wall and chambers with a membrane)."""
     if "vacuum_model" not in p:
         return None
     on = p["vacuum_model"] != "none"
     half = p.get("vacuum_profile") == "half"
     level = p.get("vacuum_level")
-    return {"model": p["vacuum_model"], "profile": p.get("vacuum_profile"),
-            "level": (level if not half else None) if on else 0.0,
-            "level_proximal": (p.get("vacuum_level_proximal") if half else level) if on else 0.0,
-            "level_distal": (p.get("vacuum_level_distal") if half else level) if on else 0.0,
-            "boundary_x": p.get("vacuum_boundary_x")}
+    out = {"model": p["vacuum_model"], "level": (None if half else level) if on else 0.0,
+           "profile": p.get("vacuum_profile"),
+           "level_proximal": (p.get("vacuum_level_proximal") if half else level) if on else 0.0,
+           "level_distal": (p.get("vacuum_level_distal") if half else level) if on else 0.0,
+           "boundary_x": p.get("vacuum_boundary_x"), "gain": p.get("vacuum_gain"), "k_base": p.get("contact_k_base"),
+           "ramp_time": p.get("vacuum_ramp_time")}
+    if has_feature(p, "membrane"):
+        out["membrane"] = {"radius": p.get("membrane_radius"), "pressure_max": p.get("membrane_pressure"),
+                           "kwall": p.get("membrane_kwall"), "cwall": p.get("membrane_cwall"),
+                           "band": p.get("membrane_band"), "chambers": p.get("membrane_chambers")}
+    return out

@@ -10,7 +10,7 @@ The solver's frame has its clamp at the origin, so its positions are shifted by
 Case keys read (every one required: the resolved case holds them all, this module has
 no defaults of its own): n_core, core_length, core_radius, core_density,
 core_youngs_modulus, bend, dim, gravity, tip_force, ground, ground_y, ground_k, sleeve,
-bead_mass, beads_per_node, sleeve_ring_count, vacuum_model, vacuum_gain, vacuum_profile,
+bead_mass, beads_per_node, sleeve_ring_count, features (or vacuum_model), vacuum_gain, vacuum_profile,
 vacuum_level, vacuum_level_proximal, vacuum_level_distal, vacuum_boundary_x.
 """
 from __future__ import annotations
@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..params import has_feature
 from .rod import Rod
 from .stiffness_law import StiffnessLaw, half_jammed
 
@@ -57,7 +58,7 @@ def problem_from_case(p: dict, law: StiffnessLaw | None = None, n_nodes: int | N
         # beads_per_node per ring; sleeve_rings may differ from the core's node count
         sleeve = p["beads_per_node"] * bead_mass / dx_dem * p["sleeve_ring_count"] / n_dem
     law = law or StiffnessLaw(gain=float(p["vacuum_gain"]))
-    if p["vacuum_model"] == "none" or not p["sleeve"]:
+    if not has_feature(p, "vacuum") or not p["sleeve"]:
         v_profile, v_desc = 0.0, "none"
     elif p["vacuum_profile"] == "half":
         # boundary at x = fraction * L in the DEM frame, s = x - offset in the solver's
