@@ -93,7 +93,7 @@ def jobs_of(point: dict, reuse: bool) -> list:
 def _tip_before_load(run_dir: Path) -> float:
     """Mean tip y (m) of the thermo lines within 0.2 s before the tip load starts."""
     params = analysis.load_params(run_dir)
-    start = params["parameters"]["tip_force_start"]
+    start = params["tip_force_start"]  # load_params: the flat resolved case
     t = read_log(run_dir / "log.liggghts")[-1]
     time_, tip = t["Time"].to_numpy(), t["tip_y"].to_numpy()
     window = (time_ >= start - 0.2) & (time_ <= start)
