@@ -54,16 +54,26 @@ def place(case, files: bool = True) -> Placement:
 
 
 def _rings_hint(case) -> str:
-    """With one bead ring per core node (sleeve.rings = 0), the most rings that fit, as the --set that keeps them."""
+    """With one bead ring per core node (sleeve.rings = 0), the most rings that fit (bisection over the ring
+    count, each candidate packed for real), as the --set that keeps them."""
     if case["sleeve_rings"] != 0:
         return ""
-    for rings in range(case["n_core"] - 1, 1, -1):
+
+    def fits(rings: int) -> bool:
         try:
             packing.pack_sleeve(case["n_core"], case["core_length"], case["core_radius"], case["bead_radius"],
                                 case["beads_per_node"], case["sleeve_inner_radius"], case["sleeve_outer_radius"],
                                 dim=case["dim"], seed=case["packing_seed"], jitter=case["packing_jitter"], n_rings=rings)
         except packing.PackingError:
-            continue
-        return (f". With sleeve.rings = 0 the sleeve has one ring of beads per core node ({case['n_core']} rings); "
-                f"at most {rings} fit: set the rings apart from the nodes, e.g. --set sleeve_rings={rings}")
-    return ""
+            return False
+        return True
+
+    lo, hi = 1, case["n_core"]  # hi does not fit; find the largest that does
+    if not fits(2):
+        return ""
+    lo = 2
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+    return (f". With sleeve.rings = 0 the sleeve has one ring of beads per core node ({case['n_core']} rings); "
+            f"{lo} fit: set the rings apart from the nodes, e.g. --set sleeve_rings={lo}")

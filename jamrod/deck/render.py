@@ -66,7 +66,8 @@ def render_deck(p, placement, outputs: dict, resume: dict | None = None) -> str:
     """Deck text of a resolved case ``p`` with its atoms ``placement`` (core, beads, min_gap).
 
     ``outputs``: {"features": the feature modules that are on, "blocks": the confinement models' deck
-    blocks, "thermo": thermo keywords after the chain's, "dump": extra per-atom dump columns}.
+    blocks, "thermo": thermo keywords after the chain's, "dump": extra per-atom dump columns, "units":
+    {name: unit} of every key and derived value (the deck's comments take their units from it)}.
     ``resume`` ({"restart": file, "step": S, "log": log file}) renders the deck that continues a run from
     its restart file: ``read_restart`` instead of the box and the atoms, the same fixes, the log and the
     dump appended to, ``run steps upto``.
@@ -76,7 +77,7 @@ def render_deck(p, placement, outputs: dict, resume: dict | None = None) -> str:
         p=p, n=names.as_dict(), core=placement.core.tolist(), beads=placement.beads.tolist(), f=fmt,
         box=box_extent(p), skin=0.5 * p["bead_radius"] if p["sleeve"] else 0.5 * p["core_radius"],
         min_gap=placement.min_gap, resume=resume, features=set(outputs["features"]), blocks=outputs["blocks"],
-        thermo=outputs["thermo"], dump_columns=outputs["dump"],
+        thermo=outputs["thermo"], dump_columns=outputs["dump"], u=outputs["units"],
     )
     # Blank-line hygiene: at most one empty line in a row.
     out, blank = [], False

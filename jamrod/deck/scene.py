@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..case import atoms, cases
+from ..case import atoms, cases, schema
 from ..paths import DECKS_DIR
 from . import render
 
@@ -28,7 +28,11 @@ def outputs(case) -> dict:
         return [k for m in mods if hasattr(m, hook) for k in getattr(m, hook)(case)]
 
     return {"features": list(case["features"]), "blocks": [m.BLOCK for m in mods if hasattr(m, "BLOCK")],
-            "thermo": gather("thermo") + gather("thermo_late"), "dump": gather("dump_columns")}
+            "thermo": gather("thermo") + gather("thermo_late"), "dump": gather("dump_columns"), "units": UNITS}
+
+
+# The unit of every key and derived value, as the feature modules declare them: the deck's comments use these.
+UNITS = {**{k: key.unit for k, key in schema.KEYS.items()}, **{k: key.unit for k, key in schema.DERIVED.items()}}
 
 
 def render_case(case, resume: dict | None = None) -> str:
