@@ -69,9 +69,10 @@ def test_parse_override():
     ('base = "defaults"\ncore_length = \n', r"not valid TOML"),
     # a flat key's message ends with its table name
     ('base = "defaults"\nvacuum_level = 1.5\n', r"key 'vacuum_level' = 1.5 out of range: must be <= 1 \(-\) "
-                                                  r"\(in the case tables: vacuum_level is vacuum\.level\)$"),
+                                                  r"\(flat names: vacuum_level = vacuum\.level\)$"),
     # tables: the key by its table name
-    ('[vacuum]\nlevel = 1.5\n', r"key 'vacuum\.level' = 1.5 out of range: must be <= 1 \(-\)$"),
+    ('[vacuum]\nlevel = 1.5\n', r"key 'vacuum\.level' = 1.5 out of range: must be <= 1 \(-\) "
+                                 r"\(flat names: vacuum_level = vacuum\.level\)$"),
     ('[core]\nn_nodes = "many"\n', r"key 'core\.n_nodes' must be an integer"),
     ('[core]\nlenght = 0.1\n', r"unknown key 'core\.lenght' \(similar keys: core\.n_nodes, core\.length"),
     ('[cor]\nlength = 0.1\n', r"unknown table \[cor\]"),

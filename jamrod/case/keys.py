@@ -3,9 +3,9 @@
 Every key lives in one table of a feature module (``jamrod/case/features/``) and has two names: its
 table name ``table.key`` (``vacuum.level``), which the case files use, and its flat name
 (``vacuum_level``), which older flat case files, ``--set`` and the resolved case's attributes use
-(``case.vacuum_level``). Errors name the key as the user wrote it and end with the table name of
-every flat name they hold: ``--set: key 'vacuum_level' = 1.5 out of range: must be <= 1 (-) (in the
-case tables: vacuum_level is vacuum.level)``.
+(``case.vacuum_level``). Errors name the key as the user wrote it and end with both names of every
+key they mention: ``--set: key 'vacuum_level' = 1.5 out of range: must be <= 1 (-) (flat names:
+vacuum_level = vacuum.level)``.
 """
 from __future__ import annotations
 
@@ -51,21 +51,29 @@ def label(flat: str, dotted: str, spelled: str | None) -> str:
     return f"'{spelled or dotted}'"
 
 
-_QUOTED = re.compile(r"'([a-z][A-Za-z0-9_]*)'")
+_QUOTED = re.compile(r"'([a-z][A-Za-z0-9_.]*)'")
 _COMPOUND = re.compile(r"(?<![\w.'])([a-z][a-z0-9]*(?:_[A-Za-z0-9]+)+)(?![\w.'])")
 
 
 def with_table_names(message: str, keys: dict) -> str:
-    """``message`` with the table names of the flat key names it holds (quoted, or with an underscore) appended:
-    ``... (in the case tables: load_max is load.max)``. ``keys``: {flat name: Key}."""
+    """``message`` with both names of every key it mentions (quoted, or a flat name with an underscore) whose
+    other name it lacks: ``... (flat names: load_max = load.max)``. ``keys``: {flat name: Key}."""
+    dotted = {k.dotted: flat for flat, k in keys.items()}
     found = []
     for name in _QUOTED.findall(message) + _COMPOUND.findall(message):
-        key = keys.get(name)
-        if key is not None and key.dotted != name and key.dotted not in message and name not in found:
-            found.append(name)
+        flat = name if name in keys else dotted.get(name)
+        if flat is None or flat == keys[flat].dotted or flat in found:
+            continue
+        other = keys[flat].dotted if name == flat else flat
+        if not _mentions(message, other):
+            found.append(flat)
     if not found:
         return message
-    return message + " (in the case tables: " + ", ".join(f"{n} is {keys[n].dotted}" for n in found) + ")"
+    return message + " (flat names: " + ", ".join(f"{f} = {keys[f].dotted}" for f in found) + ")"
+
+
+def _mentions(message: str, name: str) -> bool:
+    return re.search(r"(?<![\w.])" + re.escape(name) + r"(?![\w.])", message) is not None
 
 
 def check_value(where: str, spec: Key, value: Any) -> Any:
