@@ -136,7 +136,13 @@ def _perturbed(key, value):
 
 
 @pytest.mark.parametrize("name, base", KINDS, ids=[k[0] for k in KINDS])
-def test_a_key_the_scene_does_not_use_leaves_the_deck_as_it_is(name, base):
+def test_a_key_the_scene_does_not_use_leaves_the_deck_as_it_is(name, base, monkeypatch):
+    import functools
+
+    from jamrod.case import bag_mesh
+
+    # the bag's mesh is a pure function of its arguments: built once for the many loads below
+    monkeypatch.setattr(bag_mesh, "bag_mesh", functools.lru_cache(maxsize=None)(bag_mesh.bag_mesh))
     case = cases.load_case(name, base)
     deck = scene.render_case(case)
     rep = stability.assess(case)
