@@ -22,6 +22,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from jamcommon.run_folder import RunFolder
+
 # The stiffness law fitted to the membrane vacuum sweep (`jamrod calibrate
 # runs/3d_membrane_sweep/sweep.csv -o results/membrane_law.json`): the default for membrane cases.
 from ..paths import MEMBRANE_LAW
@@ -53,9 +55,9 @@ def load_case_params(case: str, overrides: dict) -> dict:
 
 def _dem_core(run_dir: Path):
     """Final-frame DEM core positions ``(n, 3)`` and first-frame ones, or (None, None, message)."""
-    from postproc.errors import UserError
+    from jamcommon.errors import UserError
 
-    dump = next((run_dir / n for n in ("dump.atoms", "dump.atoms.gz") if (run_dir / n).is_file()), None)
+    dump = RunFolder(run_dir).dump
     if dump is None:
         return None, None, f"no dump.atoms in {run_dir}: overlay skipped"
     try:
@@ -108,9 +110,9 @@ def _run_elastic(args, params) -> int:
 
     import numpy as np
 
-    from postproc import jsonio
-    from postproc.errors import UserError
-    from postproc.jsonio import write_json
+    from jamcommon import jsonio
+    from jamcommon.errors import UserError
+    from jamcommon.jsonio import write_json
     from postproc.newton import ConvergenceError, StiffnessLaw, solve
     from postproc.newton.case import problem_from_case
 
@@ -120,7 +122,7 @@ def _run_elastic(args, params) -> int:
             law = StiffnessLaw.load(args.law)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise UserError(f"--law {args.law}: not a stiffness-law JSON ({exc})") from None
-    elif params.get("vacuum_model") in ("membrane", "both") and MEMBRANE_LAW.is_file():
+    elif params.has("membrane") and MEMBRANE_LAW.is_file():
         # membrane scenes: the law fitted to the membrane sweep (docs/membrane.md)
         law = StiffnessLaw.load(MEMBRANE_LAW)
     if args.nodes is not None and args.nodes < 4:
@@ -157,7 +159,7 @@ def _run_elastic(args, params) -> int:
             print(f"jamrod newton: {msg}")
             result["dem"] = {"overlay": msg}
         else:
-            dem = {"source": str(Path(args.run) / "dump.atoms"), "tip": x_dem[-1].tolist()}
+            dem = {"source": str(RunFolder(args.run).dump), "tip": x_dem[-1].tolist()}
             if len(x_dem) == len(x) and sol is not None:
                 d = np.linalg.norm(x_dem - x, axis=1)
                 dem.update(tip_distance=float(d[-1]), max_node_distance=float(d.max()),
@@ -166,9 +168,9 @@ def _run_elastic(args, params) -> int:
                 dem["note"] = f"DEM core has {len(x_dem)} nodes, Newton rod {len(x)}: no node-by-node comparison"
             result["dem"] = dem
 
-    write_json(out / "newton.json", result)
+    write_json(out / RunFolder.NEWTON, result)
     title = f"{case}: Newton" + (" (NOT converged)" if status else f", tip y = {x[-1, 1]:.4g} m")
-    _plot(out / "newton.png", x, x_dem, title, prob.info["ground_y"])
+    _plot(out / RunFolder.NEWTON_FIGURE, x, x_dem, title, prob.info["ground_y"])
     if args.json:
         print(jsonio.dumps(result), end="")
     elif status:

@@ -19,7 +19,7 @@ import time
 import weakref
 from pathlib import Path
 
-from postproc.errors import UserError
+from jamcommon.errors import UserError
 
 from ..paths import LAUNCHER, REPO_ROOT
 

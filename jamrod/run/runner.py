@@ -41,16 +41,19 @@ from pathlib import Path
 
 import numpy as np
 
-from postproc import log, names
-from postproc.errors import UserError
-from postproc.jsonio import write_json
+from jamcommon import names
+from jamcommon.errors import UserError
+from jamcommon.jsonio import write_json
+from jamcommon.run_folder import RunFolder
+from postproc import log
 
 from ..case import cases, stability
-from ..deck import render as decks
+from ..deck import scene as decks
 from ..paths import RUNS_DIR
-from . import engine
+from . import engine, report
 from . import resume as resuming
-LOG = "log.liggghts"
+
+LOG = RunFolder.LOG
 
 
 def default_run_dir(p: dict) -> Path:
@@ -84,22 +87,18 @@ def _archive(run_dir: Path) -> Path | None:
     return target
 
 
-def thermo_figures(log_path: Path, p: dict) -> dict:
-    """Tip position and energies at the end of the run, and over its last keff_window."""
+def thermo_figures(log_path: Path) -> dict:
+    """The last thermo row's tip position and energies, and whether every row is finite: the run's blow-up
+    check (its reported figures are the analysis', postproc.analysis; the last part's: ``last_part``)."""
     table = log.thermo(log_path)
     if len(table) == 0 or "Time" not in table.columns:
         return {}
-    t = table["Time"].to_numpy()
-    t_end = float(t[-1])
-    last = t >= t_end - p["keff_window"] * p["duration"] - 1e-12
-    out = {"thermo_rows": len(table), "time_final": t_end}
+    out = {"thermo_rows": len(table), "time_final": float(table["Time"].iloc[-1])}
     for keyword, key in (("v_tip_y", "tip_y"), ("v_tip_x", "tip_x"), (names.fix_output(names.CHAIN_FIX), "bond_energy"),
                          ("KinEng", "kinetic_energy"), (names.fix_output(names.CONTACT_FIX), "contact_energy")):
         col = log.column(table, keyword)
         if col is not None:
-            v = col.to_numpy()
-            out[f"{key}_final"] = float(v[-1])
-            out[f"{key}_mean_last"] = float(v[last].mean())
+            out[f"{key}_final"] = float(col.iloc[-1])
     out["finite"] = bool(np.isfinite(table.to_numpy(dtype=float)).all())
     return out
 
@@ -170,7 +169,7 @@ def _resume_start(run_dir: Path, p, say) -> dict:
     """
     old = resuming.check_run_folder(run_dir, p)
     if old.get("status") == "ok":
-        if not (Path(run_dir) / "summary.json").is_file():  # stopped between the run and its analysis
+        if not RunFolder(run_dir).has(RunFolder.SUMMARY):  # stopped between the run and its analysis
             say(f"{p['case']}: {run_dir} ran to its end; analysing it")
             _finish(Path(run_dir), old, analyze=True, plot=False, say=say)
         else:
@@ -199,7 +198,7 @@ def _supervise(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, p
 
     Returns {"proc": CompletedProcess, "interrupted": bool} or {"error": exception}.
     """
-    out_path = run_dir / "liggghts.stdout"
+    out_path = run_dir / RunFolder.STDOUT
     previous = None
     if threading.current_thread() is threading.main_thread():
         def _term(signum, frame):
@@ -215,7 +214,7 @@ def _supervise(deck: str, run_dir: Path, np: int, variables, log_arg, timeout, p
     t0 = time.time()
     info["status"] = "running"
     info["pid"] = proc.pid
-    write_json(run_dir / "run.json", info)
+    write_json(run_dir / RunFolder.RUN, info)
     next_poll = time.time() + 2.0
     try:
         while proc.poll() is None:
@@ -275,7 +274,7 @@ def _record_progress(run_dir: Path, info: dict) -> None:
     files = resuming.restart_files(run_dir)
     info["last_restart"] = max(files) if files else None
     resuming.prune_restarts(run_dir)
-    write_json(run_dir / "run.json", info)
+    write_json(run_dir / RunFolder.RUN, info)
 
 
 def _interrupted_message(run_dir: Path, p, info: dict) -> str:
@@ -295,116 +294,167 @@ def run_case(case: str | Path | Mapping, overrides: dict | None = None, np: int 
     """Render, check, run and analyse one case; returns the run.json dict.
 
     ``case`` is a name/path (loaded with ``overrides``) or an already resolved
-    case (``cases.Case``). ``variables`` are passed to LIGGGHTS as ``-var NAME VALUE`` (recorded
-    in run.json). Raises UserError only for problems before a run folder exists
-    (a broken case file); everything after is reported through ``status``.
+    case (``cases.Case``). ``variables`` are passed to LIGGGHTS as ``-var NAME VALUE`` (checked against the
+    deck and the case: jamrod.run.variables; recorded in run.json). Raises UserError only for problems
+    before a run folder exists (a broken case file, a --var the deck refuses, an output folder that cannot
+    be written); everything after is reported through ``status``.
     """
     p = case if isinstance(case, Mapping) else cases.load_case(case, overrides)
     run_dir = Path(run_dir) if run_dir else default_run_dir(p)
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    deck = decks.build(p)
+    values, checked = _checked_variables(p, deck.text, variables)
     start = _resume_start(run_dir, p, say) if resume else None
     if start is not None and start.get("finished"):
         return start["info"]
+    writable(run_dir)
     archived = None if resume else _archive(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    deck = decks.write_case(p, run_dir)
+    deck_path = decks.write(deck, run_dir)
     if archived:
         say(f"{p['case']}: previous results kept in {archived}")
-    n_particles = p["n_core"] + p["n_beads"] + p["n_membrane_nodes"]
-    info = {"case": p["case"], "status": None, "n_particles": n_particles, "dt": p["dt"],
-            "steps": p["steps"], "wall_s": 0.0, "returncode": None, "message": "",
-            "np": np, "overrides": p["overrides"], "variables": dict(variables or {}),
-            "run_dir": str(run_dir), "forced": bool(force), "restart_every": p["restart_every"],
-            "resumed_from": list((start or {}).get("resumed_from", []))}
-    if variables and "steps" in variables:
-        info["steps"] = int(variables["steps"])
-    rep = stability.assess(p)
+    info = _record(p, run_dir, np, force, values, checked, start)
+    rep = stability.assess(checked)
     info["stability"] = rep.as_dict()
-    refusal = rep.message() if not rep.ok else stability.loading_rate_message(p)
+    refusal = rep.message() if not rep.ok else stability.loading_rate_message(checked)
     if refusal and not force:
         info.update(status="refused", message=refusal)
         _finish(run_dir, info, analyze=False, plot=False, say=say)
         return info
-    say(f"{p['case']}: {n_particles} particles, dt = {p['dt']:g} s "
+    say(f"{p['case']}: {info['n_particles']} particles, dt = {info['dt']:g} s "
         f"({rep.fraction:.2f} of dt_crit {rep.dt_crit:.3g} s, {rep.limiting.name}), {info['steps']} steps"
         + (f", {np} MPI ranks" if np > 1 else ""))
     step0 = (start or {}).get("step", 0)
     if step0 > 0:
         kept = resuming.prepare(run_dir, step0)
-        deck = run_dir / "in.resume"
-        deck.write_text(decks.render_case(p, resume={"restart": start["restart"].name, "step": step0, "log": LOG}))
+        deck_path = run_dir / RunFolder.RESUME_DECK
+        deck_path.write_text(decks.render_case(p, resume={"restart": start["restart"].name, "step": step0,
+                                                          "log": LOG}))
         info["resumed_from"].append(step0)
         say(f"{p['case']}: resuming {run_dir} from {start['restart'].name} (step {step0}; {kept} dump frames kept)")
     t0 = time.time()
     progress = None if quiet else _Progress(run_dir / LOG, dict(p, steps=info["steps"], start_step=step0), p["case"])
-    result = _supervise_retrying(deck.name, run_dir, np, variables, None if step0 > 0 else LOG, timeout, progress,
-                                 info, say)
+    result = _supervise_retrying(deck_path.name, run_dir, np, variables, None if step0 > 0 else LOG, timeout,
+                                 progress, info, say)
     info["wall_s"] = time.time() - t0
-    if "error" in result:
-        exc = result["error"]
-        info.update(status="failed", returncode=None, message=str(exc))
-    else:
-        proc = result["proc"]
-        info["returncode"] = proc.returncode
-        figures = thermo_figures(run_dir / LOG, p)
-        info["figures"] = figures
-        info["liggghts_loop_s"] = log.loop_time(run_dir / LOG)
-        message = engine.error_message(run_dir, proc, LOG) if proc.returncode else ""
-        status = "interrupted" if result.get("interrupted") or -proc.returncode in _STOP_SIGNALS else \
-            _classify(proc.returncode, message, figures, p)
-        if status == "interrupted":
-            message = _interrupted_message(run_dir, p, info)
-        if status == "unstable" and not message:
-            message = "thermo output has NaN/inf or the tip left the scene: the run blew up"
-        info.update(status=status, message=message)
+    _outcome(run_dir, p, info, result)
     _finish(run_dir, info, analyze=analyze, plot=plot, say=say)
     return info
 
 
+def writable(folder: Path) -> None:
+    """UserError naming the folder when it (or the nearest existing folder above it) cannot be written."""
+    import os
+
+    probe = Path(folder)
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise UserError(f"{folder}: {probe} is a file, not a folder: choose another output folder (-o)")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise UserError(f"{folder}: cannot write into {probe} (permission denied): choose another output folder "
+                        f"(-o DIR)")
+
+
+def _checked_variables(p, deck_text: str, variables: dict | None):
+    """(the --var values as numbers, the case as the run sees it: with the --var values of case keys applied, so
+    their checks and the stability check judge the values used); UserError for a --var the deck refuses."""
+    from . import variables as deck_vars
+
+    values, keyed = deck_vars.check(deck_text, variables or {})
+    if not keyed:
+        return values, p
+    try:
+        checked = cases.load_case(p["source"], {**p["overrides"], **keyed}, refuse_unused=False)
+    except UserError as exc:
+        raise UserError(f"--var {', '.join(f'{k}={v:g}' for k, v in keyed.items())}: {exc}") from None
+    return values, checked
+
+
+def _record(p, run_dir: Path, np: int, force: bool, values: dict, checked, start) -> dict:
+    """run.json's first state: the case, its size, the time step and steps the run uses, how it was started."""
+    n_particles = p["n_core"] + p["n_beads"] + p["n_membrane_nodes"]
+    return {"case": p["case"], "status": None, "n_particles": n_particles, "dt": checked["dt"],
+            "steps": int(values.get("steps", p["steps"])), "wall_s": 0.0, "returncode": None, "message": "",
+            "np": np, "overrides": p["overrides"], "variables": dict(values),
+            "run_dir": str(run_dir), "forced": bool(force), "restart_every": p["restart_every"],
+            "resumed_from": list((start or {}).get("resumed_from", []))}
+
+
+def _outcome(run_dir: Path, p, info: dict, result: dict) -> None:
+    """The run's status, message and thermo figures into ``info``."""
+    if "error" in result:
+        info.update(status="failed", returncode=None, message=str(result["error"]))
+        return
+    proc = result["proc"]
+    info["returncode"] = proc.returncode
+    figures = thermo_figures(run_dir / LOG)
+    info["figures"] = figures
+    info["liggghts_loop_s"] = log.loop_time(run_dir / LOG)
+    message = engine.error_message(run_dir, proc, LOG) if proc.returncode else ""
+    status = "interrupted" if result.get("interrupted") or -proc.returncode in _STOP_SIGNALS else \
+        _classify(proc.returncode, message, figures, p)
+    if status == "interrupted":
+        message = _interrupted_message(run_dir, p, info)
+    if status == "unstable" and not message:
+        message = "thermo output has NaN/inf or the tip left the scene: the run blew up"
+    info.update(status=status, message=message)
+
+
 def _finish(run_dir: Path, info: dict, analyze: bool, plot: bool, say) -> None:
-    """Write run.json, then the analysis (or a fallback summary.json), then the figures."""
-    write_json(run_dir / "run.json", info)
-    summary_done = False
-    if analyze and info["status"] == "ok":
-        try:
-            from postproc import analysis
-        except ImportError as exc:
-            info["analysis"] = f"unavailable: {exc}"
-        else:
-            try:
-                analysis.analyze_run(run_dir)
-                summary_done = (run_dir / "summary.json").is_file()
-            except Exception as exc:  # the run's results stay; the failure is recorded
-                info["analysis"] = f"failed: {type(exc).__name__}: {exc}"
-    if not summary_done:
-        write_json(run_dir / "summary.json", info)
-    if "analysis" in info:
-        write_json(run_dir / "run.json", info)
-    figures_note = ""
-    if plot and info["status"] == "ok":
-        try:
-            from postproc import plots
-        except ImportError:
-            figures_note = f"figures: not drawn (postproc.plots missing); later: jamrod plot {run_dir}"
-        else:
-            try:
-                plots.plot_run(run_dir)
-                figures_note = f"figures: {run_dir}/*.png"
-            except Exception as exc:
-                figures_note = f"figures: plotting failed ({type(exc).__name__}: {exc}); retry: jamrod plot {run_dir}"
-    elif info["status"] == "ok":
-        figures_note = f"figures: jamrod plot {run_dir}"
-    fig = info.get("figures") or {}
-    line = f"{info['case']}: {info['status']}"
-    if info["status"] == "ok":
-        line += f" in {info['wall_s']:.1f} s"
-        if "tip_y_final" in fig:
-            line += f"; tip y = {fig['tip_y_final']:.5g} m (mean of last part {fig['tip_y_mean_last']:.5g} m)"
-        if "bond_energy_final" in fig:
-            line += f", core elastic energy {fig['bond_energy_final']:.4g} J"
-    else:
-        line += f": {info['message']}"
-    say(line)
-    say(f"  files: {run_dir}/ (in.deck, params.json, {LOG}, dump.atoms, run.json, summary.json)")
-    if figures_note:
-        say(f"  {figures_note}")
+    """Write run.json, then the analysis (or a fallback summary.json), then the figures; print the end lines."""
+    folder = RunFolder(run_dir)
+    write_json(folder.path(RunFolder.RUN), info)
+    summary = _analyse(folder, info) if analyze and info["status"] == "ok" else None
+    if summary is None:
+        write_json(folder.path(RunFolder.SUMMARY), info)
+    if info["status"] == "ok":  # the last part's figures, the analysis' definition whether it ran or not
+        info.setdefault("figures", {}).update(_last_part(folder, summary))
+    write_json(folder.path(RunFolder.RUN), info)
+    figures_note = _plot(folder, info, plot)
+    for line in report.end_lines(info, summary or {}, folder.dir, figures_note):
+        say(line)
+
+
+def _analyse(folder: RunFolder, info: dict) -> dict | None:
+    """summary.json from postproc.analysis, or None (the failure recorded in info["analysis"])."""
+    try:
+        from postproc import analysis
+    except ImportError as exc:
+        info["analysis"] = f"unavailable: {exc}"
+        return None
+    try:
+        summary = analysis.analyze_run(folder.dir)
+    except Exception as exc:  # the run's results stay; the failure is recorded
+        info["analysis"] = f"failed: {type(exc).__name__}: {exc}"
+        return None
+    return summary if folder.has(RunFolder.SUMMARY) else None
+
+
+def _last_part(folder: RunFolder, summary: dict | None) -> dict:
+    """tip_y_mean_last and the other last-part figures: summary.json's, or computed alike (no analysis)."""
+    from postproc import analysis
+
+    if summary is not None:
+        return {k: summary.get(k) for k in analysis.LAST_PART_FIGURES}
+    try:
+        return analysis.last_part(folder.dir)
+    except Exception as exc:  # an unreadable dump: the figures stay missing, the status says ok
+        return {"last_part": f"not computed: {type(exc).__name__}: {exc}"}
+
+
+def _plot(folder: RunFolder, info: dict, plot: bool) -> str:
+    """Draw the figures of an ok run; the line that says where they are (or how to draw them)."""
+    if info["status"] != "ok":
+        return ""
+    if not plot:
+        return f"figures: jamrod plot {folder.dir}"
+    try:
+        from postproc import plots
+    except ImportError:
+        return f"figures: not drawn (postproc.plots missing); later: jamrod plot {folder.dir}"
+    try:
+        plots.plot_run(folder.dir)
+    except Exception as exc:
+        return f"figures: plotting failed ({type(exc).__name__}: {exc}); retry: jamrod plot {folder.dir}"
+    return f"figures: {folder.dir}/*.png"
