@@ -8,7 +8,7 @@ word is ``jamrod`` or ``make`` is a command.
 
 The cheap form (``plan(command)``) of a command, so a test can run all of them in minutes:
 
-- a synopsis (a placeholder such as CASE, RUN_DIR, N, ``<case>``, ``[...]``, ``...``, ``a|b``) is
+- a synopsis (a placeholder such as CASE, RUN_DIR, N, ``path/to/...``, ``<case>``, ``[...]``, ``...``, ``a|b``) is
   not an example: skipped, and counted;
 - a subcommand alone or with an option only (`jamrod run`, `jamrod run --resume`, as prose names
   them) runs as ``--help``;
@@ -34,7 +34,7 @@ from pathlib import Path
 FENCE = re.compile(r"^\s*(```|~~~)")
 INLINE = re.compile(r"(`+)(.+?)\1")
 OPERATORS = {"&&", "||", ";", "|"}
-PLACEHOLDER = re.compile(r"^[A-Z][A-Z0-9_]*$|<[^>]*>|\[|\]|\.\.\.|^[^=]*\|")
+PLACEHOLDER = re.compile(r"^[A-Z][A-Z0-9_]*$|^path/to/|<[^>]*>|\[|\]|\.\.\.|^[^=]*\|")
 STEPS_RUN, STEPS_SWEEP = 20, 10
 COMPLETE = {"list"}  # subcommands that take no argument: `jamrod list` is an example, not a name
 

@@ -38,7 +38,7 @@ def test_run_case_returns_the_run_folder_as_an_object(core_run):
     assert run.info == json.loads((folder / "run.json").read_text())
     assert run.summary == json.loads((folder / "summary.json").read_text())
     params = json.loads((folder / "params.json").read_text())
-    assert run.params["n_core"] == params["parameters"]["n_core"] == 21
+    assert run.params["n_core"] == params["n_core"] == 21
     assert run.params["tip_force"] == [0.0, -0.02, 0.0]
     traj = read_dump(folder / "dump.atoms")
     assert isinstance(run.tip, pd.DataFrame) and list(run.tip["step"]) == list(traj.steps)

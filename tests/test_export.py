@@ -88,7 +88,7 @@ def test_beads_match_the_dump_and_a_count_by_geometry(bag_run):
                                                    output_type="ndarray")
     touch = near["v"] < r[bead][near["i"]] + r[bag][near["j"]]
     count += np.bincount(near["i"][touch], minlength=bead.sum())
-    r_c = json.loads((run_dir / "params.json").read_text())["parameters"]["core_radius"]
+    r_c = json.loads((run_dir / "params.json").read_text())["core_radius"]
     _, _, _, d = polyline_coords(x[bead], x[core])
     count += d < r_c + r[bead]
     assert count.sum() > 0

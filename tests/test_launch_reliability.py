@@ -129,7 +129,7 @@ def failing_first_launcher(tmp_path: Path, real: Path, always: bool = False) -> 
 def test_a_sweep_whose_launcher_fails_once_at_start_completes(tmp_path, monkeypatch, launcher):
     monkeypatch.setenv("JAMROD_LAUNCHER", failing_first_launcher(tmp_path, launcher))
     sweep_file = tmp_path / "two_points.toml"
-    sweep_file.write_text('sweep = "vacuum_level"\nbase = "core_only"\nvalues = [0.0, 1.0]\n')
+    sweep_file.write_text('sweep = "core.density"\nbase = "core_only"\nvalues = [900.0, 1000.0]\n')
     csv_path = sweeps.run_sweep(sweep_file, jobs=2, out_root=tmp_path / "out", variables={"steps": 100},
                                 analyze=False, plot=False, quiet=True)
     statuses = [line.split(",")[4] for line in csv_path.read_text().splitlines()[1:]]

@@ -1,64 +1,56 @@
-"""The files of a run folder that the Python API and the ParaView export read: the one place here that
-names them (postproc.analysis and postproc.names name what the analysis and the decks write).
+"""The files of a run folder that the Python API and the ParaView export read, through ``RunFolder``
+(jamcommon.run_folder), the one place their names are written down.
 
 Each reader takes the run folder and raises ``UserError`` naming the file when it is missing or
 unreadable (``optional=True``: None instead when it is missing).
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from postproc import analysis, names
-from postproc.errors import UserError
+from jamcommon.errors import UserError
+from jamcommon.run_folder import RunFolder
+from postproc.params import flat
 
-PARAMS = "params.json"
-RUN = "run.json"
-SUMMARY = analysis.SUMMARY_NAME
-LOG = analysis.LOG_NAME
-TIP = "tip.csv"
-FORCE_DEFLECTION = analysis.FORCE_DEFLECTION
-BAG_MESH = names.BAG_MESH_FILE
-CONTACTS = names.CONTACT_DUMP_FILE
+PARAMS = RunFolder.PARAMS
+RUN = RunFolder.RUN
+SUMMARY = RunFolder.SUMMARY
+LOG = RunFolder.LOG
+TIP = RunFolder.TIP
+FORCE_DEFLECTION = RunFolder.FORCE_DEFLECTION
+BAG_MESH = RunFolder.BAG_MESH
+CONTACTS = RunFolder.CONTACTS
+SWEEP_TABLE = RunFolder.SWEEP_TABLE
+SWEEP_RECORD = RunFolder.SWEEP_RECORD
 
 
 def folder(run_dir) -> Path:
     """The run folder, checked: a folder with params.json, run.json or summary.json."""
-    path = Path(run_dir)
-    if not path.is_dir():
-        raise UserError(f"{path}: no such run folder")
-    if not any((path / name).is_file() for name in (PARAMS, RUN, SUMMARY)):
-        raise UserError(f"{path}: not a run folder (no {PARAMS}, {RUN} or {SUMMARY}; `jamrod run` writes them)")
-    return path
+    return RunFolder(run_dir).check().dir
+
+
+def is_run_folder(path) -> bool:
+    """Whether ``path`` is a folder holding params.json, run.json or summary.json."""
+    rf = RunFolder(path)
+    return rf.dir.is_dir() and any(rf.has(n) for n in (PARAMS, RUN, SUMMARY))
 
 
 def read_json(run_dir, name: str, optional: bool = False) -> dict | None:
-    path = Path(run_dir) / name
-    if not path.is_file():
-        if optional:
-            return None
-        raise UserError(f"{path}: no such file")
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise UserError(f"{path}: not valid JSON ({exc})") from None
-    if not isinstance(data, dict):
-        raise UserError(f"{path}: expected a JSON object")
-    return data
+    rf = RunFolder(run_dir)
+    if optional and not rf.has(name):
+        return None
+    return rf.read_json(name, required=True)
 
 
 def case_params(run_dir) -> dict:
-    """params.json's keys with its resolved case (``parameters``) merged over them."""
-    data = read_json(run_dir, PARAMS)
-    merged = {k: v for k, v in data.items() if k != "parameters"}
-    merged.update(data.get("parameters") or {})
-    return merged
+    """params.json as one flat mapping of the case's keys (postproc.params.flat)."""
+    return flat(RunFolder(run_dir).params())
 
 
 def read_csv(run_dir, name: str, optional: bool = False):
     import pandas as pd
 
-    path = Path(run_dir) / name
+    path = RunFolder(run_dir).path(name)
     if not path.is_file():
         if optional:
             return None
@@ -70,14 +62,14 @@ def read_csv(run_dir, name: str, optional: bool = False):
 
 
 def dump(run_dir) -> Path:
-    path = analysis.find_dump(run_dir)
+    path = RunFolder(run_dir).dump
     if path is None:
-        raise UserError(f"{run_dir}: no {' or '.join(analysis.DUMP_NAMES)}")
+        raise UserError(f"{run_dir}: no {' or '.join(RunFolder.DUMPS)}")
     return path
 
 
 def optional_file(run_dir, name: str) -> Path | None:
-    path = Path(run_dir) / name
+    path = RunFolder(run_dir).path(name)
     return path if path.is_file() else None
 
 

@@ -122,8 +122,8 @@ class Sweep:
 
     def __init__(self, folder):
         self.folder = Path(folder)
-        if not (self.folder / "sweep.json").is_file():
-            from postproc.errors import UserError
+        if files.optional_file(self.folder, files.SWEEP_RECORD) is None:
+            from jamcommon.errors import UserError
 
             raise UserError(f"{self.folder}: not a sweep folder (no sweep.json; `jamrod sweep` writes it)")
 
@@ -133,12 +133,12 @@ class Sweep:
     @cached_property
     def record(self) -> dict:
         """sweep.json: the sweep (key, base, values, keff), its --set and --var values, its points."""
-        return files.read_json(self.folder, "sweep.json")
+        return files.read_json(self.folder, files.SWEEP_RECORD)
 
     @property
     def table(self):
         """sweep.csv as a DataFrame: v, tip_y_mean_last, k_eff, bond_energy_total, status (docs/runs.md)."""
-        return files.read_csv(self.folder, "sweep.csv")
+        return files.read_csv(self.folder, files.SWEEP_TABLE)
 
     @property
     def runs(self) -> dict[str, Run]:
@@ -146,7 +146,7 @@ class Sweep:
         out = {}
         for point in self.record.get("points", []):
             path = self.folder / point["name"]
-            if path.is_dir() and any((path / n).is_file() for n in (files.PARAMS, files.RUN, files.SUMMARY)):
+            if files.is_run_folder(path):
                 out[point["name"]] = Run(path)
         return out
 
@@ -164,7 +164,7 @@ def run_case(case, overrides: dict | None = None, np: int = 1, *, variables: dic
     from ..run import runner
 
     if not isinstance(np, int) or np < 1:
-        from postproc.errors import UserError
+        from jamcommon.errors import UserError
 
         raise UserError(f"np = {np!r}: need a whole number of MPI ranks >= 1")
     info = runner.run_case(case, dict(overrides or {}), np=np, force=force, run_dir=run_dir, analyze=analyze,

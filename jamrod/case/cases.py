@@ -17,6 +17,6 @@ from ..paths import CASES_DIR  # noqa: F401
 from .case import Case  # noqa: F401
 from .fidelity import FIDELITY_PRESETS  # noqa: F401
 from .files import DEFAULTS, case_path, list_cases  # noqa: F401
-from .load import load_case, parse_override  # noqa: F401
+from .load import load_case, parse_override, source_path  # noqa: F401
 from .schema import DERIVED, FLAT_TO_TABLE, META_KEYS  # noqa: F401
 from .schema import KEYS as SCHEMA  # noqa: F401

@@ -16,6 +16,7 @@ from typing import Any
 
 from jamcommon.errors import UserError
 
+from ..paths import REPO_ROOT
 from . import fidelity, files, schema
 from .case import Case, View
 from .features import FEATURES, is_active, name_of
@@ -68,11 +69,27 @@ def _load(name_or_path, overrides: dict | None, refuse_unused: bool) -> Case:
     return case
 
 
+def _shown(path: Path) -> str:
+    """The case file's path as params.json records it: relative to the repository for the project's own
+    cases (so a checked-in params.json does not depend on where the checkout lives), else absolute."""
+    resolved = Path(path).resolve()
+    try:
+        return resolved.relative_to(REPO_ROOT).as_posix()
+    except ValueError:
+        return str(resolved)
+
+
+def source_path(source: str) -> Path:
+    """The case file a resolved case's ``source`` names (the inverse of ``_shown``)."""
+    path = Path(source)
+    return path if path.is_absolute() else REPO_ROOT / path
+
+
 def resolve(values: dict, path: Path, overrides: dict, spelled: dict, preset: dict | None = None) -> Case:
     """The Case of checked inputs: every feature module's derived values in turn (none may set a value twice)."""
     probe = View(values, {}, (), path, overrides, spelled)
     features = tuple(name_of(m) for m in FEATURES if is_active(m, probe))
-    derived = {"case": path.stem, "source": str(path), "overrides": dict(overrides), "features": list(features),
+    derived = {"case": path.stem, "source": _shown(path), "overrides": dict(overrides), "features": list(features),
                "fidelity_preset": preset}
     for module in FEATURES:
         out = module.derive(View(values, derived, features, path, overrides, spelled))

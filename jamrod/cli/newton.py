@@ -186,8 +186,8 @@ def _run_elastic(args, params) -> int:
 
 def _run_section_law(args, params) -> int:
     """``--section-law``: the case's protocol on the rod with the law (postproc.newton.section_report)."""
-    from postproc.errors import UserError
-    from postproc.jsonio import dumps
+    from jamcommon.errors import UserError
+    from jamcommon.jsonio import dumps
     from postproc.newton import SectionLaw
     from postproc.newton.case import section_problem_from_case
     from postproc.newton.section_report import solve_and_report

@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from postproc import geometry, names
+from jamcommon import names
+from postproc import geometry
 from postproc.bag_analysis import polyline_coords
 from postproc.packing_stats import pair_gaps
+from postproc.params import vacuum_summary
 from postproc.skin_stress import facet_fields
 
 KINDS = {"bead-bead": 0, "bead-skin": 1, "bead-cap": 2, "other": 3}
@@ -65,7 +67,7 @@ def vacuum_levels(fr: Frame, x_first: np.ndarray, p: dict, time: float) -> np.nd
     chamber (distal: x >= boundary_x; by the first frame's x for vacuum_tag static) on the ramp."""
     if fr.vac is not None:
         return fr.vac[fr.bead_i]
-    vac = p.get("vacuum") or {}
+    vac = vacuum_summary(p) or {}
     if (vac.get("model") or "none") == "none":
         return np.zeros(len(fr.bead_i))
     ramp = float(vac.get("ramp_time") or 0.0)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from postproc.errors import UserError
+from jamcommon.errors import UserError
 
 from ..api import files
 from . import bodies

@@ -365,7 +365,7 @@ def _checked_variables(p, deck_text: str, variables: dict | None):
     if not keyed:
         return values, p
     try:
-        checked = cases.load_case(p["source"], {**p["overrides"], **keyed}, refuse_unused=False)
+        checked = cases.load_case(cases.source_path(p["source"]), {**p["overrides"], **keyed}, refuse_unused=False)
     except UserError as exc:
         raise UserError(f"--var {', '.join(f'{k}={v:g}' for k, v in keyed.items())}: {exc}") from None
     return values, checked

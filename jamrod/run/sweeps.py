@@ -344,7 +344,7 @@ def _run_command(pt: SweepPoint, folder: Path, np: int, force: bool, variables: 
     """`jamrod run CASE --set ... --resume FOLDER`: runs the point, or continues it if it was stopped."""
     exe = shutil.which("jamrod")
     words = [exe] if exe else [sys.executable, "-m", "jamrod"]
-    words += ["run", str(Path(pt.params["source"]).resolve())]
+    words += ["run", str(cases.source_path(pt.params["source"]).resolve())]
     for key, value in pt.overrides.items():
         words += ["--set", f"{key}={_toml(value)}"]
     for key, value in (variables or {}).items():
