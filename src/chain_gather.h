@@ -1,11 +1,16 @@
-// The core chain's atom IDs (ascending, from all ranks) and an ID's place in them: shared by the core's fixes.
+// The core chain shared by the core's fixes: its atom IDs (ascending, from all ranks), an ID's
+// place in them, and (CoreChain) its nodes' positions, velocities and spins on every rank each
+// step with the check that every node has exactly one owner ("core lost").
 #ifndef JAMROD_CHAIN_GATHER_H
 #define JAMROD_CHAIN_GATHER_H
 
 #include <mpi.h>
 
 #include <algorithm>
+#include <string>
 #include <vector>
+
+#include "pointers.h"
 
 namespace jamrod {
 
@@ -38,6 +43,42 @@ inline int chain_index(const std::vector<int> &chain, int tag) {
   const std::vector<int>::const_iterator it = std::lower_bound(chain.begin(), chain.end(), tag);
   return (it != chain.end() && *it == tag) ? (int)(it - chain.begin()) : -1;
 }
+
+// The chain of a core group and its nodes' state on every rank (fix core/contact, fix
+// vacuum/membrane, fix membrane/bag). Each rank finds the owned copy of each node through the atom
+// map (else a scan of its owned atoms), once per neighbour-list build (local indices change only
+// when atoms are exchanged or sorted); gather() then sums each node's x, v (and spin) from its
+// owner: one MPI_Allreduce of 7 n (10 n with spins) doubles, a copy on one rank. A node that no
+// rank owns (it left the box or was deleted) or two ranks do stops the run:
+//   jamrod-status: failed Fix STYLE: core atom ID N is lost (AXIS is broken)
+class CoreChain : protected LAMMPS_NS::Pointers {
+ public:
+  // `axis` names what the chain is to the fix, e.g. "the membrane's axis".
+  CoreChain(LAMMPS_NS::LAMMPS *lmp, const char *style, const char *axis);
+
+  // The chain of the atoms with group bit `bit` (group `name`): each ID once, at least
+  // `min_nodes` of them ("core group 'G' has N atoms, AXIS needs at least M").
+  void build(int bit, const char *name, int min_nodes);
+  void set_group_bit(int bit) { group_bit = bit; }  // the group found again at a later init
+  bool empty() const { return ids.empty(); }
+  int size() const { return (int)ids.size(); }
+  int index_of(int tag) const { return chain_index(ids, tag); }
+  void relocate() { located_builds = -1; }  // find the nodes again at the next locate()
+  void locate();
+  void gather(bool spins);
+  void lost(int k, double owners) const;
+
+  std::vector<int> ids;       // atom IDs, ascending (node 0 at the clamp)
+  std::vector<int> local;     // per node: its owned local index on this rank, -1 elsewhere
+  std::vector<double> x, v, w;  // per node (3 each): position, velocity, spin (gather)
+
+ private:
+  std::string style, axis;
+  int group_bit;
+  long long located_builds;  // neighbor->ncalls at the last locate(), -1: to find
+  int located_nlocal;
+  std::vector<double> mine, all;  // gather buffers
+};
 
 }  // namespace jamrod
 

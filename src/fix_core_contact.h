@@ -29,8 +29,9 @@
    Global scalar: elastic energy of the contacts (normal + tangential spring,
    J). Vector: [1] beads in contact with the core, [2] largest delta / r,
    [3] energy dissipated so far (J, damping and sliding), [4] sum of the
-   normal forces (N). Restart files carry the springs and the dissipated energy.
-   Needs 3-D, newton off, atom IDs, a non-periodic box.
+   normal forces (N). Restart files carry the springs (a fix property/atom "ID_springs") and
+   the dissipated energy. Needs 3-D, newton off, atom IDs, a non-periodic box, a core of at
+   least 2 atoms in a group of its own.
 */
 #ifdef FIX_CLASS
 
@@ -44,85 +45,73 @@ FixStyle(core/contact,FixCoreContact)
 #include <string>
 #include <vector>
 
+#include "chain_gather.h"
+#include "contact_materials.h"
 #include "fix.h"
+#include "per_atom_state.h"
 #include "segment_grid.h"
+
+namespace jamrod {
+class NearestSegmentSource;
+}
 
 namespace LAMMPS_NS {
 
 class FixCoreContact : public Fix {
  public:
   FixCoreContact(class LAMMPS *, int, char **);
-  ~FixCoreContact();
   int setmask();
+  void post_create();
+  void pre_delete(bool);
   void init();
   void setup(int);
   void post_force(int);
   double compute_scalar();
   double compute_vector(int);
-
-  void grow_arrays(int);
-  void copy_arrays(int, int, int);
-  int pack_exchange(int, double *);
-  int unpack_exchange(int, double *);
-  double memory_usage();
-
   void write_restart(FILE *);
   void restart(char *);
-  int pack_restart(int, double *);
-  void unpack_restart(int, int);
-  int size_restart(int);
-  int maxsize_restart();
+
+  // The step's core state and a bead's contact with the capsule surface (fix_core_contact.cpp).
+  struct StepData;
+  struct Capsule;
 
  protected:
-  enum Law { LAW_HOOKE, LAW_HERTZ };
   std::string core_name;
   int core_group, core_bit;
   double radius_c;
-  Law law;
+  jamrod::ContactLawKind law;
   bool history;
 
-  // per-atom contact history: spring displacement (3), normal it lies in (3), in contact (1)
-  double **hist;
+  // per bead: spring displacement (3), normal it lies in (3), in contact (1)
+  jamrod::PerAtomState springs;
   bool setting_up;  // inside setup(): forces only, springs not advanced
 
-  std::vector<int> chain;                          // core atom IDs, ascending
+  jamrod::CoreChain core;                          // core atom IDs, ascending; x, v, spin of the step
   std::vector<int> core_type;                      // per node: atom type (set at init)
   std::vector<double> core_inv_mass;               // per node: 1 / mass (kg^-1, set at init)
-  std::vector<double> core_x, core_v, core_w;      // per node: position, velocity, spin (gathered)
-  std::vector<double> gather_mine, gather_all;     // per-step MPI buffers
   std::vector<double> react, react_total;          // per node: force (3) and torque (3) reactions
-  std::vector<int> core_local;                     // per node: its owned local index on this rank, or -1
   jamrod::SegmentGrid grid;
   bool grid_built;                                 // grid binned (with a margin) since the last setup
-  bool grid_current;                               // grid refreshed to this step's core_x
-  class FixVacuumMembrane *membrane;               // earlier fix vacuum/membrane on the same core, or NULL
+  bool grid_current;                               // grid refreshed to this step's core positions
+  jamrod::NearestSegmentSource *membrane;          // an earlier fix on the same core publishing its nearest segments
   double bead_rmax, bead_mmin;                     // largest bead radius (m), lightest bead (kg)
   std::vector<int> bead_type_present, core_type_present;  // per type: a bead / a core node has it
-
-  // materials per (bead type, core type): index ti * (ntypes + 1) + tj
-  int ntypes_mat;
-  std::vector<double> m_kn, m_kt, m_gn, m_gt, m_mu;  // hooke/stiffness
-  std::vector<double> m_Y, m_G, m_beta;              // hertz: Y*, G*, ln e / sqrt(ln^2 e + pi^2)
-  // the same per pair, packed for the contact loop (one table to address instead of eight)
-  enum { PAIR_KN, PAIR_KT, PAIR_GN, PAIR_GT, PAIR_MU, PAIR_Y, PAIR_G, PAIR_BETA, PAIR_SIZE };
-  std::vector<double> m_law;
+  jamrod::PairMaterials materials;                 // per (bead type, core type)
 
   double dissipated;                  // accumulated on this rank (J)
   double accum_local[4], accum_total[4];  // energy, contacts, max delta / r, normal force sum
   double diss_total;
   int accum_summed;
 
-  void build_chain();
+  void parse(int narg, char **arg);
   void read_static();
-  void read_materials();
-  void pack_laws();
+  void check_groups_apart(int both, int missing);
   void check_fix_order();
   void check_time_step();
   void check_pair_exclusion();
   void find_membrane();
-  void gather_core();
-  void core_lost(int k, double owners);
   void update_grid();
+  bool find_contact(int i, const StepData &sd, Capsule &c);
   template <bool HOOKE, bool HISTORY, bool GROW>
 #if defined(__GNUC__) && !defined(__clang__)
   __attribute__((optimize("no-tree-slp-vectorize")))  // why: at its definition

@@ -19,8 +19,8 @@
    exact with tag static).
 
    Parallel design: the few core nodes' positions and velocities are gathered on
-   every rank each step (one MPI_Allreduce of 7 n doubles; each rank finds its own
-   nodes through the atom map, O(n)); each rank computes the forces of its owned
+   every rank each step (CoreChain, chain_gather.h: one MPI_Allreduce of 7 n doubles;
+   each rank finds its own nodes through the atom map); each rank computes the forces of its owned
    beads, accumulates the reactions per core node, one MPI_Allreduce sums them and
    each core node's owner adds its share. Forces go to owned atoms only (newton off),
    and no ghost data is used.
@@ -54,21 +54,16 @@
 #include <cstring>
 
 #include "atom.h"
-#include "chain_gather.h"
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_args.h"
 #include "force.h"
 #include "group.h"
-#include "input.h"
-#include "memory.h"
-#include "modify.h"
 #include "neighbor.h"
-#include "region.h"
-#include "run_status.h"
+#include "restart_blob.h"
 #include "timestep_check.h"
 #include "update.h"
-#include "variable.h"
 #include "vec3.h"
 
 using namespace LAMMPS_NS;
@@ -93,6 +88,10 @@ const double GRID_GUARD = 1e-9;
 // the core starts a new epoch after its nodes moved delta/4. (In the scenes < 1 % of the
 // bead-steps query the grid.)
 const double CERT_SKIN = 0.02;
+// A new bead: zone 0, no chamber walls, no certificate (epoch -1 is never current).
+const double NO_TAGS[3] = {0.0, -BIG, BIG};
+const double NO_CERTIFICATE[12] = {-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+const int RESTART_VERSION = 1;  // see write_restart
 
 // x - q, q = a + t (b - a): a bead's offset from its nearest point on segment a-b (the
 // components written out: a loop over them is not unrolled at -O2).
@@ -136,82 +135,12 @@ inline double pressure_weight(double s, double H, double W, double &g) {
 FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), core_group(-1), core_bit(0), radius_m(-1.0), p_max(-1.0), kwall(-1.0), cwall(0.0),
       band(0.0), fade(0.0), band_given(false), fade_given(false), zones(lmp, STYLE), zones_assigned(false),
-      zone(NULL), septum_lo(NULL), septum_hi(NULL), chambers_assigned(false), located_builds(-1), located_nlocal(0),
-      grid_built(false), grid_current(false), grid_within(0.0),
-      nearest_requested(false), nearest_published(false), cert(NULL), cert_nmax(0), cert_skin(0.0), epoch(0.0),
+      chambers_assigned(false), tags(lmp, "tags", TAG_SIZE, NO_TAGS, true, false), core(lmp, STYLE, "the membrane's axis"),
+      grid_built(false), grid_current(false), grid_within(0.0), nearest_requested(false), nearest_published(false),
+      certificates(lmp, "certificates", CERT_SIZE, NO_CERTIFICATE, false, false), cert(NULL), cert_skin(0.0),
+      epoch(0.0),
       have_prev(false), work(0.0), outputs_summed(0) {
-  char msg[512];
-  for (int iarg = 3; iarg < narg;) {
-    if (const int used = zones.parse(narg, arg, iarg)) {  // level, region REG level V, tag
-      iarg += used;
-      continue;
-    }
-    const char *key = arg[iarg];
-    if (iarg + 1 >= narg) {
-      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs a value", STYLE, key);
-      error->all(FLERR, msg);
-    }
-    const char *value = arg[iarg + 1];
-    if (strcmp(key, "septum") == 0) {  // septum S1 [S2 ...]: arc positions (m), increasing
-      int used = 0;
-      for (int j = iarg + 1; j < narg; ++j) {
-        char *end = NULL;
-        const double S = strtod(arg[j], &end);
-        if (end == arg[j] || *end != '\0') break;  // the next keyword
-        if (!(S > 0.0) || (!septa.empty() && S <= septa.back())) {
-          snprintf(msg, sizeof(msg), "%s: septum positions must be positive and increasing (m), got %s", STYLE,
-                   arg[j]);
-          error->all(FLERR, msg);
-        }
-        septa.push_back(S);
-        ++used;
-      }
-      if (!used) {
-        snprintf(msg, sizeof(msg), "%s: keyword 'septum' needs at least one arc position (m)", STYLE);
-        error->all(FLERR, msg);
-      }
-      iarg += 1 + used;
-      continue;
-    }
-    if (strcmp(key, "core") == 0) {
-      core_name = value;
-      core_group = group->find(value);
-      if (core_group < 0) {
-        snprintf(msg, sizeof(msg), "%s: core group '%s' does not exist (define it before the fix)", STYLE, value);
-        error->all(FLERR, msg);
-      }
-      core_bit = group->bitmask[core_group];
-    } else if (strcmp(key, "radius") == 0 || strcmp(key, "pressure") == 0 || strcmp(key, "kwall") == 0 ||
-               strcmp(key, "cwall") == 0 || strcmp(key, "band") == 0 || strcmp(key, "fade") == 0) {
-      const double x = force->numeric(FLERR, value);
-      const bool positive = strcmp(key, "radius") == 0 || strcmp(key, "kwall") == 0 || strcmp(key, "fade") == 0;
-      if (x < 0.0 || (positive && x == 0.0)) {
-        const char *unit = strcmp(key, "pressure") == 0 ? "Pa" : strcmp(key, "kwall") == 0 ? "N/m"
-                           : strcmp(key, "cwall") == 0 ? "N s/m" : "m";
-        snprintf(msg, sizeof(msg), "%s: %s must be %s (%s), got %g", STYLE, key,
-                 positive ? "positive" : "non-negative", unit, x);
-        error->all(FLERR, msg);
-      }
-      if (strcmp(key, "radius") == 0) radius_m = x;
-      else if (strcmp(key, "pressure") == 0) p_max = x;
-      else if (strcmp(key, "kwall") == 0) kwall = x;
-      else if (strcmp(key, "cwall") == 0) cwall = x;
-      else if (strcmp(key, "band") == 0) { band = x; band_given = true; }
-      else { fade = x; fade_given = true; }
-    } else {
-      snprintf(msg, sizeof(msg),
-               "%s: unknown keyword '%s' (expected core, radius, pressure, level, region, kwall, cwall, band, "
-               "fade, tag, septum)",
-               STYLE, key);
-      error->all(FLERR, msg);
-    }
-    iarg += 2;
-  }
-  if (core_group < 0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'core' (group of the core chain)");
-  if (radius_m < 0.0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'radius' (membrane radius R_m, m)");
-  if (p_max < 0.0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'pressure' (vacuum pressure at level 1, Pa)");
-  if (!zones.has_default()) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'level' (default vacuum level, 0..1)");
-  if (kwall < 0.0) error->all(FLERR, "Fix vacuum/membrane: missing keyword 'kwall' (membrane radial stiffness, N/m)");
+  parse(narg, arg);
   if (core_group == igroup)
     error->all(FLERR, "Fix vacuum/membrane: the bead group and the core group must differ");
   if (!atom->sphere_flag) error->all(FLERR, "Fix vacuum/membrane: needs atom_style sphere");
@@ -229,32 +158,85 @@ FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
   extlist[0] = extlist[1] = extlist[2] = extlist[3] = 1;
   extlist[4] = extlist[5] = extlist[6] = 0;
   extlist[7] = 1;
-
-  grow_arrays(atom->nmax);
-  atom->add_callback(0);
-  for (int i = 0; i < atom->nmax; ++i) {
-    zone[i] = 0.0;
-    septum_lo[i] = -BIG;
-    septum_hi[i] = BIG;
-  }
-  restart_global = restart_peratom = 1;
-  atom->add_callback(1);
+  restart_global = 1;  // the work's state; the per-bead tags: their fix property/atom
   const BeadTally none = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   beads_local = none;
   const Outputs zero = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   outputs = zero;
 }
 
-FixVacuumMembrane::~FixVacuumMembrane() {
-  atom->delete_callback(id, 0);
-  atom->delete_callback(id, 1);
-  memory->destroy(zone);
-  memory->destroy(septum_lo);
-  memory->destroy(septum_hi);
-  memory->destroy(cert);
+void FixVacuumMembrane::parse(int narg, char **arg) {
+  jamrod::FixArgs args(lmp, STYLE, narg, arg);
+  while (args.more()) {
+    if (const int used = zones.parse(narg, arg, args.position())) {  // level, region REG level V, tag
+      args.skip(used);
+    } else if (args.is("septum")) {
+      args.skip(parse_septa(narg, arg, args.position()));
+    } else if (args.is("core")) {
+      core_group = args.group_index("core");
+      core_name = group->names[core_group];
+      core_bit = group->bitmask[core_group];
+    } else if (args.is("radius")) {
+      radius_m = args.positive("m");
+    } else if (args.is("pressure")) {
+      p_max = args.non_negative("Pa");
+    } else if (args.is("kwall")) {
+      kwall = args.positive("N/m");
+    } else if (args.is("cwall")) {
+      cwall = args.non_negative("N s/m");
+    } else if (args.is("band")) {
+      band = args.non_negative("m");
+      band_given = true;
+    } else if (args.is("fade")) {
+      fade = args.positive("m");
+      fade_given = true;
+    } else {
+      args.unknown("core, radius, pressure, level, region, kwall, cwall, band, fade, tag, septum");
+    }
+  }
+  args.require(core_group >= 0, "core", "group of the core chain");
+  args.require(radius_m >= 0.0, "radius", "membrane radius R_m, m");
+  args.require(p_max >= 0.0, "pressure", "vacuum pressure at level 1, Pa");
+  args.require(zones.has_default(), "level", "default vacuum level, 0..1");
+  args.require(kwall >= 0.0, "kwall", "membrane radial stiffness, N/m");
+}
+
+// septum S1 [S2 ...] at arg[iarg]: arc positions (m), positive and increasing, up to the next
+// keyword (the first word that is not a number). Returns the words used.
+int FixVacuumMembrane::parse_septa(int narg, char **arg, int iarg) {
+  char msg[512];
+  int used = 0;
+  for (int j = iarg + 1; j < narg; ++j) {
+    char *end = NULL;
+    const double S = strtod(arg[j], &end);
+    if (end == arg[j] || *end != '\0') break;  // the next keyword
+    if (!(S > 0.0) || (!septa.empty() && S <= septa.back())) {
+      snprintf(msg, sizeof(msg), "%s: keyword 'septum' positions must be > 0 and increasing (m), got %s", STYLE,
+               arg[j]);
+      error->all(FLERR, msg);
+    }
+    septa.push_back(S);
+    ++used;
+  }
+  if (!used) {
+    snprintf(msg, sizeof(msg), "%s: keyword 'septum' needs at least one arc position (m)", STYLE);
+    error->all(FLERR, msg);
+  }
+  return 1 + used;
 }
 
 int FixVacuumMembrane::setmask() { return POST_FORCE; }
+
+void FixVacuumMembrane::post_create() {
+  tags.attach(this);
+  certificates.attach(this);
+}
+
+void FixVacuumMembrane::pre_delete(bool unfixflag) {
+  if (!unfixflag) return;
+  tags.detach();
+  certificates.detach();
+}
 
 void FixVacuumMembrane::init() {
   char msg[512];
@@ -270,12 +252,14 @@ void FixVacuumMembrane::init() {
     error->all(FLERR, msg);
   }
   core_bit = group->bitmask[core_group];
+  core.set_group_bit(core_bit);
   zones.init();
-  if (chain.empty()) build_chain();
+  if (core.empty()) build_chain();
   check_geometry();
 }
 
-// The core group's atom IDs, gathered and sorted: the chain order of fix chain/kelvinvoigt.
+// The core group's chain (atom IDs ascending: the chain order of fix chain/kelvinvoigt); the
+// bead and core groups must not share atoms.
 void FixVacuumMembrane::build_chain() {
   char msg[512];
   int both = 0;
@@ -288,16 +272,8 @@ void FixVacuumMembrane::build_chain() {
              both_all, group->names[igroup], core_name.c_str());
     error->all(FLERR, msg);
   }
-  chain = jamrod::gather_chain_ids(world, atom->mask, atom->tag, atom->nlocal, core_bit);
-  const int n = (int)chain.size();
-  if (n < 2) {
-    snprintf(msg, sizeof(msg), "%s: core group '%s' has %d atoms, the membrane's axis needs at least 2", STYLE,
-             core_name.c_str(), n);
-    error->all(FLERR, msg);
-  }
-  core_x.assign(3 * n, 0.0);
-  core_v.assign(3 * n, 0.0);
-  core_f.assign(3 * n + zones.size(), 0.0);
+  core.build(core_bit, core_name.c_str(), 2);
+  core_f.assign(3 * core.size() + zones.size(), 0.0);
 }
 
 // R_m must leave room for a bead between core and membrane; the wall's time step.
@@ -339,11 +315,11 @@ void FixVacuumMembrane::check_geometry() {
 }
 
 void FixVacuumMembrane::setup(int vflag) {
-  grid_built = false;   // atoms may have been moved between runs
-  epoch_x.clear();      // and every certificate is void
-  located_builds = -1;  // and the core's nodes found again
+  grid_built = false;  // atoms may have been moved between runs
+  epoch_x.clear();     // and every certificate is void
+  core.relocate();     // and the core's nodes found again
   if (!zones_assigned) {
-    zones.assign(zone, groupbit);
+    assign_zones();
     zones_assigned = true;
   }
   if (!septa.empty() && !chambers_assigned) {
@@ -353,102 +329,31 @@ void FixVacuumMembrane::setup(int vflag) {
   post_force(vflag);
 }
 
-
-// The owned local index of every core node on this rank (-1: owned elsewhere). Through the atom
-// map (O(n); it holds the owned copy of an ID when ghosts share it), else a scan of the owned atoms.
-// Atoms of the group that are not in the chain are not part of the axis.
-void FixVacuumMembrane::locate_core() {
-  // Local indices change only where atoms are exchanged or sorted: at a neighbour-list build.
-  if (located_builds == neighbor->ncalls && located_nlocal == atom->nlocal) return;
-  located_builds = neighbor->ncalls;
-  located_nlocal = atom->nlocal;
-  const int n = (int)chain.size();
-  core_local.assign(n, -1);
-  const int *mask = atom->mask;
-  if (atom->map_style) {
-    for (int k = 0; k < n; ++k) {
-      const int i = atom->map(chain[k]);
-      if (i >= 0 && i < atom->nlocal && (mask[i] & core_bit)) core_local[k] = i;
-    }
-    return;
-  }
-  for (int i = 0; i < atom->nlocal; ++i) {
-    if (!(mask[i] & core_bit)) continue;
-    const int k = jamrod::chain_index(chain, atom->tag[i]);
-    if (k >= 0) core_local[k] = i;
-  }
+// `tag static`: each owned bead's zone from where it is at the first set-up (other atoms: 0).
+void FixVacuumMembrane::assign_zones() {
+  double **t = tags.array();
+  for (int i = 0; i < atom->nlocal; ++i)
+    t[i][TAG_ZONE] = (atom->mask[i] & groupbit) ? zones.zone_of(atom->x[i]) : 0;
 }
 
-// Positions and velocities of every core node on every rank (owners contribute, one sum; on
-// one rank every node is its own: copied), this step's segments for the certificates' distances
-// (the grid's bounds wait for the step's first grid query: update_grid) and the epoch.
+// The core's positions and velocities on every rank (CoreChain), this step's segments for the
+// certificates' distances (the grid's bounds wait for the step's first grid query: update_grid)
+// and the epoch.
 void FixVacuumMembrane::gather_core() {
-  locate_core();
-  if (comm->nprocs == 1) copy_core();
-  else reduce_core();
-  if (grid_built) core_grid.move_nodes(&core_x[0]);
+  core.gather(false);
+  if (grid_built) core_grid.move_nodes(&core.x[0]);
   grid_current = false;
   update_epoch();
 }
 
-// One rank: every core node is owned here (else it is lost).
-void FixVacuumMembrane::copy_core() {
-  const int n = (int)chain.size();
-  double **x = atom->x, **v = atom->v;
-  for (int k = 0; k < n; ++k) {
-    const int i = core_local[k];
-    if (i < 0) {
-      core_lost(k, 0.0);
-      continue;
-    }
-    const double *xi = x[i], *vi = v[i];
-    double *xk = &core_x[3 * k], *vk = &core_v[3 * k];
-    xk[0] = xi[0];
-    xk[1] = xi[1];
-    xk[2] = xi[2];
-    vk[0] = vi[0];
-    vk[1] = vi[1];
-    vk[2] = vi[2];
-  }
-}
-
-void FixVacuumMembrane::core_lost(int k, double owners) {
-  char msg[256];
-  snprintf(msg, sizeof(msg), JAMROD_STATUS_FAILED "%s: core atom ID %d is %s", STYLE, chain[k],
-           owners == 0.0 ? "lost (the membrane's axis is broken)" : "owned twice");
-  error->all(FLERR, msg);
-}
-
-// Several ranks: each node's owner contributes its position, velocity and a count of 1; one sum.
-void FixVacuumMembrane::reduce_core() {
-  const int n = (int)chain.size();
-  std::vector<double> &mine = gather_mine, &all = gather_all;  // reused every step
-  mine.assign(7 * n, 0.0);
-  all.resize(7 * n);
-  for (int k = 0; k < n; ++k) {
-    const int i = core_local[k];
-    if (i < 0) continue;
-    for (int m = 0; m < 3; ++m) {
-      mine[3 * k + m] = atom->x[i][m];
-      mine[3 * n + 3 * k + m] = atom->v[i][m];
-    }
-    mine[6 * n + k] = 1.0;
-  }
-  MPI_Allreduce(&mine[0], &all[0], 7 * n, MPI_DOUBLE, MPI_SUM, world);
-  for (int k = 0; k < n; ++k)
-    if (all[6 * n + k] != 1.0) core_lost(k, all[6 * n + k]);
-  std::copy(all.begin(), all.begin() + 3 * n, core_x.begin());
-  std::copy(all.begin() + 3 * n, all.begin() + 6 * n, core_v.begin());
-}
-
-// The grid at this step's core_x, before the step's first grid query: refreshed, and binned
+// The grid at this step's core.x, before the step's first grid query: refreshed, and binned
 // again once the polyline has drifted by more than the margin; grid_within is the reach exact
 // for this drift (segment_grid.h, refresh()).
 void FixVacuumMembrane::update_grid() {
   const double margin = GRID_MARGIN * radius_m, guard = GRID_GUARD * radius_m;
-  double drift = grid_built ? core_grid.refresh(&core_x[0]) : 0.0;
+  double drift = grid_built ? core_grid.refresh(&core.x[0]) : 0.0;
   if (!grid_built || drift > margin - guard) {
-    core_grid.build(&core_x[0], (int)chain.size(), radius_m + margin);
+    core_grid.build(&core.x[0], core.size(), radius_m + margin);
     grid_built = true;
     drift = 0.0;
   }
@@ -460,13 +365,13 @@ void FixVacuumMembrane::update_grid() {
 void FixVacuumMembrane::update_epoch() {
   cert_skin = CERT_SKIN * radius_m;
   const double lim2 = 0.0625 * cert_skin * cert_skin;
-  bool renew = epoch_x.size() != core_x.size();
-  for (size_t j = 0; !renew && j < core_x.size(); j += 3) {
-    const double dx = core_x[j] - epoch_x[j], dy = core_x[j + 1] - epoch_x[j + 1], dz = core_x[j + 2] - epoch_x[j + 2];
+  bool renew = epoch_x.size() != core.x.size();
+  for (size_t j = 0; !renew && j < core.x.size(); j += 3) {
+    const double dx = core.x[j] - epoch_x[j], dy = core.x[j + 1] - epoch_x[j + 1], dz = core.x[j + 2] - epoch_x[j + 2];
     renew = dx * dx + dy * dy + dz * dz > lim2;
   }
   if (!renew) return;
-  epoch_x = core_x;
+  epoch_x = core.x;
   epoch += 1.0;
 }
 
@@ -511,17 +416,17 @@ void FixVacuumMembrane::update_zone_levels() {
   if (zones.dynamic()) {
     zones.prematch();
     for (int i = 0; i < atom->nlocal; ++i)
-      if (atom->mask[i] & groupbit) zone[i] = zones.zone_of(atom->x[i]);
+      if (atom->mask[i] & groupbit) tags.array()[i][TAG_ZONE] = zones.zone_of(atom->x[i]);
   }
 }
 
 // Arc length of the current polyline at each node (cum[0] = 0 at the lowest-ID node).
 void FixVacuumMembrane::arc_lengths() {
-  const int n = (int)chain.size();
+  const int n = core.size();
   core_s.assign(n, 0.0);
   for (int k = 0; k + 1 < n; ++k) {
     double e[3];
-    jamrod::sub3(&core_x[3 * k + 3], &core_x[3 * k], e);
+    jamrod::sub3(&core.x[3 * k + 3], &core.x[3 * k], e);
     core_s[k + 1] = core_s[k] + std::sqrt(jamrod::dot3(e, e));
   }
 }
@@ -533,7 +438,7 @@ double FixVacuumMembrane::nearest_on_core(const double *x, int &kbest, double &t
   if (!grid_current) update_grid();
   const double d2 = core_grid.nearest_within(x, grid_within, kbest, tbest);
   if (d2 >= 0.0) return d2;
-  return jamrod::nearest_on_polyline(&core_x[0], (int)chain.size(), x, kbest, tbest);
+  return jamrod::nearest_on_polyline(&core.x[0], core.size(), x, kbest, tbest);
 }
 
 // Chamber of every bead from its set-up arc coordinate sigma_0 (chamber c lies between septa
@@ -544,9 +449,11 @@ void FixVacuumMembrane::assign_chambers() {
   gather_core();
   arc_lengths();
   const int ns = (int)septa.size();
+  double **t = tags.array();
   for (int i = 0; i < atom->nlocal; ++i) {
-    septum_lo[i] = -BIG;
-    septum_hi[i] = BIG;
+    double *septum_lo = &t[i][TAG_SEPTUM_LO], *septum_hi = &t[i][TAG_SEPTUM_HI];
+    *septum_lo = -BIG;
+    *septum_hi = BIG;
     if (!(atom->mask[i] & groupbit)) continue;
     int k;
     double t;
@@ -554,8 +461,8 @@ void FixVacuumMembrane::assign_chambers() {
     const double sigma = core_s[k] + t * (core_s[k + 1] - core_s[k]);
     const double r = atom->radius[i];
     const int c = (int)(std::upper_bound(septa.begin(), septa.end(), sigma) - septa.begin());
-    if (c > 0) septum_lo[i] = std::min(septa[c - 1], sigma - r);
-    if (c < ns) septum_hi[i] = std::max(septa[c], sigma + r);
+    if (c > 0) *septum_lo = std::min(septa[c - 1], sigma - r);
+    if (c < ns) *septum_hi = std::max(septa[c], sigma + r);
   }
 }
 
@@ -572,104 +479,112 @@ void FixVacuumMembrane::post_force(int) {
   outputs_summed = 0;
 }
 
+// The step's invariants of the bead loop, in locals the compiler keeps in registers (the force
+// stores could alias members).
+struct FixVacuumMembrane::StepData {
+  double **x, **v, **f, **tag_rows;
+  const int *tag;
+  const double *radius, *level, *cx, *cv;
+  double *cf, *geom;  // reactions per node (3 n), then per zone: sum A g(s)
+  double R_m, H, W, pmax, kw, cw, epoch_now, skin2;
+  bool has_septa;
+  int *pub_k;  // the published nearest segments (NULL: not publishing)
+  double *pub_t, *pub_d2, *pub_d, *pub_dx;
+};
+
+// The nearest segments of this evaluation go out stamped (nearest_segments.h).
+void FixVacuumMembrane::start_publishing(int nlocal) {
+  jamrod::NearestOfStep &ns = nearest_step;
+  ns.k.resize(nlocal);
+  ns.t.resize(nlocal);
+  ns.d2.resize(nlocal);
+  ns.d.resize(nlocal);
+  ns.dx.resize(3 * nlocal);
+  ns.step = update->ntimestep;
+  ns.neigh_builds = neighbor->ncalls;
+  ns.nlocal = nlocal;
+  ns.x = atom->x;
+  nearest_published = true;
+}
+
 // Wall, pressure and septum forces on every owned bead; their reactions and each zone's
 // sum of A g(s) go into core_f (3 n node forces, then one value per zone) for the reduction.
+FixVacuumMembrane::BeadTally FixVacuumMembrane::press_beads() {
+  std::fill(core_f.begin(), core_f.end(), 0.0);
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const bool publish = nearest_requested;
+  if (publish) start_publishing(nlocal);
+  level_now.resize(zones.size());
+  for (int zz = 0; zz < zones.size(); ++zz) level_now[zz] = zones.level(zz);
+  cert = certificates.array();
+  jamrod::NearestOfStep &ns = nearest_step;
+  const StepData sd = {atom->x, atom->v, atom->f, tags.array(), atom->tag, atom->radius, &level_now[0],
+                       &core.x[0], &core.v[0], &core_f[0], &core_f[0] + 3 * core.size(), radius_m, band, fade,
+                       p_max, kwall, cwall, epoch, 0.25 * cert_skin * cert_skin, !septa.empty(),
+                       publish ? ns.k.data() : NULL, publish ? ns.t.data() : NULL, publish ? ns.d2.data() : NULL,
+                       publish ? ns.d.data() : NULL, publish ? ns.dx.data() : NULL};
+  BeadTally tally = {0.0, 0.0, 0.0, -1e300, 0.0, 0.0, 0.0, 0.0};
+  const int groupbit_ = groupbit;
+  for (int i = 0; i < nlocal; ++i)
+    if (mask[i] & groupbit_) press_bead(i, sd, tally);
+  return tally;
+}
+
 // Bead i (file comment): nearest point q of the core polyline, penetration s = d + r - R_m,
 // pressure weight w(s), radial force F = w p A + max(0, kwall s + cwall ds/dt) inward,
 // reaction F n on the segment's nodes by the lever rule; the septum walls along the axis.
-// (The step's invariants are held in locals: the force stores could alias members.)
-FixVacuumMembrane::BeadTally FixVacuumMembrane::press_beads() {
-  std::fill(core_f.begin(), core_f.end(), 0.0);
-  const int *mask = atom->mask, *tag = atom->tag;
-  const int nlocal = atom->nlocal;
-  const bool publish = nearest_requested;
-  if (publish) {
-    NearestOfStep &ns = nearest_step;
-    ns.k.resize(nlocal);
-    ns.t.resize(nlocal);
-    ns.d2.resize(nlocal);
-    ns.d.resize(nlocal);
-    ns.dx.resize(3 * nlocal);
-    ns.step = update->ntimestep;
-    ns.neigh_builds = neighbor->ncalls;
-    ns.nlocal = nlocal;
-    ns.x = atom->x;
-    nearest_published = true;
+inline void FixVacuumMembrane::press_bead(int i, const StepData &sd, BeadTally &tally) {
+  // Geometry: nearest point of the core polyline.
+  const double *xi = sd.x[i];
+  int kbest;
+  double tbest;
+  const double d2best = nearest_certified(i, xi, sd.tag[i], sd.epoch_now, sd.skin2, kbest, tbest);
+  const double *a = sd.cx + 3 * kbest;
+  double dvec[3];
+  offset_from_segment(xi, a, a + 3, tbest, dvec);
+  const double d = std::sqrt(d2best);
+  const double r = sd.radius[i];
+  const double s = d + r - sd.R_m;
+  if (sd.pub_k) {
+    sd.pub_k[i] = kbest;
+    sd.pub_t[i] = tbest;
+    sd.pub_d2[i] = d2best;
+    sd.pub_d[i] = d;
+    for (int m = 0; m < 3; ++m) sd.pub_dx[3 * i + m] = dvec[m];
   }
-  int *pub_k = publish ? &nearest_step.k[0] : NULL;
-  double *pub_t = publish ? &nearest_step.t[0] : NULL, *pub_d2 = publish ? &nearest_step.d2[0] : NULL;
-  double *pub_d = publish ? &nearest_step.d[0] : NULL, *pub_dx = publish ? &nearest_step.dx[0] : NULL;
-  level_now.resize(zones.size());
-  for (int zz = 0; zz < zones.size(); ++zz) level_now[zz] = zones.level(zz);
-  const double *level = &level_now[0], *cx = &core_x[0], *cv = &core_v[0], *radius = atom->radius;
-  double **x = atom->x, **v = atom->v, **f = atom->f;
-  double *cf = &core_f[0];
-  double *geom = cf + 3 * chain.size();  // per-zone sum of A g(s), reduced with the reactions
-  const double R_m = radius_m, H = band, W = fade, pmax = p_max, kw = kwall, cw = cwall;
-  const double epoch_now = epoch, skin2 = 0.25 * cert_skin * cert_skin;
-  const bool has_septa = !septa.empty();
-  const int groupbit_ = groupbit;
-  // the tally in locals too (registers: the force stores could alias a struct in memory)
-  double confining = 0.0, touching = 0.0, wall_energy = 0.0, max_pen = -1e300, outer = 0.0, level_sum = 0.0,
-         septum = 0.0, beads = 0.0;
 
-  for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & groupbit_)) continue;
-    // Geometry: nearest point of the core polyline.
-    const double *xi = x[i];
-    int kbest;
-    double tbest;
-    const double d2best = nearest_certified(i, xi, tag[i], epoch_now, skin2, kbest, tbest);
-    if (publish) {
-      pub_k[i] = kbest;
-      pub_t[i] = tbest;
-      pub_d2[i] = d2best;
-    }
-    const double *a = cx + 3 * kbest;
-    double dvec[3];
-    offset_from_segment(xi, a, a + 3, tbest, dvec);
-    const double d = std::sqrt(d2best);
-    const double r = radius[i];
-    const double s = d + r - R_m;
-    if (publish) {
-      pub_d[i] = d;
-      for (int m = 0; m < 3; ++m) pub_dx[3 * i + m] = dvec[m];
-    }
+  // Pressure: this zone's level over the bead's projected disc, weighted by w(s).
+  const int z = (int)sd.tag_rows[i][TAG_ZONE];
+  const double p = sd.level[z] * sd.pmax;
+  const double area = M_PI * r * r;
+  double g;
+  const double w = pressure_weight(s, sd.H, sd.W, g);
+  sd.geom[z] += area * g;
+  tally.level_sum += sd.level[z];
+  tally.beads += 1.0;
+  tally.max_penetration = std::max(tally.max_penetration, s / r);
+  tally.outer_radius = std::max(tally.outer_radius, d + r);
+  if (sd.has_septa) tally.septum_force += septum_force(i, kbest, tbest, dvec);
+  if (d <= 0.0) return;  // on the axis: no direction (never reached with the radius check)
 
-    // Pressure: this zone's level over the bead's projected disc, weighted by w(s).
-    const int z = (int)zone[i];
-    const double p = level[z] * pmax;
-    const double area = M_PI * r * r;
-    double g;
-    const double w = pressure_weight(s, H, W, g);
-    geom[z] += area * g;
-    level_sum += level[z];
-    beads += 1.0;
-    max_pen = std::max(max_pen, s / r);
-    outer = std::max(outer, d + r);
-    if (has_septa) septum += septum_force(i, kbest, tbest, dvec);
-    if (d <= 0.0) continue;  // on the axis: no direction (never reached with the radius check)
-
-    // Wall: a penalty beyond R_m with its dashpot on the radial closing speed.
-    double F = w * p * area;  // radial, inward on the bead (N)
-    const double nrm[3] = {dvec[0] / d, dvec[1] / d, dvec[2] / d};
-    if (s > 0.0) {
-      const double *va = cv + 3 * kbest, *vb = va + 3, *vi = v[i], wa = 1.0 - tbest;
-      const double dv[3] = {vi[0] - (wa * va[0] + tbest * vb[0]), vi[1] - (wa * va[1] + tbest * vb[1]),
-                            vi[2] - (wa * va[2] + tbest * vb[2])};  // v - v_q (v_q: lever-rule blend)
-      const double vrel = jamrod::dot3(dv, nrm);
-      F += std::max(0.0, kw * s + cw * vrel);  // a membrane pushes, never pulls
-      wall_energy += 0.5 * kw * s * s;
-    }
-    if (w > 0.0 || s > 0.0) touching += 1.0;
-    if (F == 0.0) continue;
-
-    // Reaction: -F n on the bead, F n on the segment's nodes by the lever rule.
-    confining += F;
-    push_apart(F, nrm, tbest, f[i], cf + 3 * kbest);
+  // Wall: a penalty beyond R_m with its dashpot on the radial closing speed.
+  double F = w * p * area;  // radial, inward on the bead (N)
+  const double nrm[3] = {dvec[0] / d, dvec[1] / d, dvec[2] / d};
+  if (s > 0.0) {
+    const double *va = sd.cv + 3 * kbest, *vb = va + 3, *vi = sd.v[i], wa = 1.0 - tbest;
+    const double dv[3] = {vi[0] - (wa * va[0] + tbest * vb[0]), vi[1] - (wa * va[1] + tbest * vb[1]),
+                          vi[2] - (wa * va[2] + tbest * vb[2])};  // v - v_q (v_q: lever-rule blend)
+    const double vrel = jamrod::dot3(dv, nrm);
+    F += std::max(0.0, sd.kw * s + sd.cw * vrel);  // a membrane pushes, never pulls
+    tally.wall_energy += 0.5 * sd.kw * s * s;
   }
-  const BeadTally tally = {confining, touching, wall_energy, max_pen, outer, level_sum, septum, beads};
-  return tally;
+  if (w > 0.0 || s > 0.0) tally.touching += 1.0;
+  if (F == 0.0) return;
+
+  // Reaction: -F n on the bead, F n on the segment's nodes by the lever rule.
+  tally.confining_force += F;
+  push_apart(F, nrm, tbest, sd.f[i], sd.cf + 3 * kbest);
 }
 
 // The reactions summed over ranks (with the zones' A g sums) into core_f_total (on one rank the
@@ -684,8 +599,8 @@ void FixVacuumMembrane::apply_core_reactions() {
     MPI_Allreduce(&core_f[0], &total[0], (int)core_f.size(), MPI_DOUBLE, MPI_SUM, world);
   }
   double **f = atom->f;
-  for (int k = 0; k < (int)chain.size(); ++k) {  // this step's owners (gather_core)
-    const int i = core_local[k];
+  for (int k = 0; k < core.size(); ++k) {  // this step's owners (gather_core)
+    const int i = core.local[k];
     if (i < 0) continue;
     double *fi = f[i];
     const double *tk = &total[3 * k];
@@ -697,7 +612,7 @@ void FixVacuumMembrane::apply_core_reactions() {
 
 // Pressure work: dW = -p dG per zone, trapezoid in p (exact for constant levels).
 void FixVacuumMembrane::account_pressure_work() {
-  const int n = (int)chain.size();
+  const int n = core.size();
   for (int zz = 0; zz < zones.size(); ++zz) {
     const double G = core_f_total[3 * n + zz], pz = zones.level(zz) * p_max;
     if (have_prev) work -= 0.5 * (pz + zone_p_prev[zz]) * (G - zone_geom_prev[zz]);
@@ -715,24 +630,25 @@ void FixVacuumMembrane::account_pressure_work() {
 // Returns |F| (N).
 double FixVacuumMembrane::septum_force(int i, int k, double t, const double *dvec) {
   double e[3];
-  jamrod::sub3(&core_x[3 * k + 3], &core_x[3 * k], e);
+  jamrod::sub3(&core.x[3 * k + 3], &core.x[3 * k], e);
   const double len2 = jamrod::dot3(e, e);
   if (len2 <= 0.0) return 0.0;
   const double len = std::sqrt(len2);
   const double sigma = core_s[k] + t * len;
   const double r = atom->radius[i];
+  const double septum_lo = tags.array()[i][TAG_SEPTUM_LO], septum_hi = tags.array()[i][TAG_SEPTUM_HI];
   double sign = 0.0, s = 0.0;  // sign: +1 pushes toward the tip (+u), -1 toward the base
-  if (sigma - r < septum_lo[i]) {
-    s = septum_lo[i] - (sigma - r);
+  if (sigma - r < septum_lo) {
+    s = septum_lo - (sigma - r);
     sign = 1.0;
-  } else if (sigma + r > septum_hi[i]) {
-    s = sigma + r - septum_hi[i];
+  } else if (sigma + r > septum_hi) {
+    s = sigma + r - septum_hi;
     sign = -1.0;
   }
   if (sign == 0.0) return 0.0;
   double u[3], vq[3], dv[3];
   for (int m = 0; m < 3; ++m) u[m] = e[m] / len;
-  jamrod::blend3(&core_v[3 * k], &core_v[3 * k + 3], t, vq);
+  jamrod::blend3(&core.v[3 * k], &core.v[3 * k + 3], t, vq);
   jamrod::sub3(atom->v[i], vq, dv);
   const double vrel = jamrod::dot3(dv, u);
   const double F = std::max(0.0, kwall * s - sign * cwall * vrel);  // closing speed -sign vrel; never pulls
@@ -787,100 +703,35 @@ double FixVacuumMembrane::compute_vector(int n) {
   }
 }
 
-void FixVacuumMembrane::grow_arrays(int nmax) {
-  memory->grow(cert, nmax, CERT_SIZE, "vacuum/membrane:cert");
-  for (; cert_nmax < nmax; ++cert_nmax) cert[cert_nmax][CERT_EPOCH] = -1.0;  // no certificate
-  memory->grow(zone, nmax, "vacuum/membrane:zone");
-  memory->grow(septum_lo, nmax, "vacuum/membrane:septum_lo");
-  memory->grow(septum_hi, nmax, "vacuum/membrane:septum_hi");
-}
-
-void FixVacuumMembrane::copy_arrays(int i, int j, int) {
-  for (int m = 0; m < CERT_SIZE; ++m) cert[j][m] = cert[i][m];
-  zone[j] = zone[i];
-  septum_lo[j] = septum_lo[i];
-  septum_hi[j] = septum_hi[i];
-}
-
-int FixVacuumMembrane::pack_exchange(int i, double *buf) {
-  buf[0] = zone[i];
-  buf[1] = septum_lo[i];
-  buf[2] = septum_hi[i];
-  return 3;
-}
-
-int FixVacuumMembrane::unpack_exchange(int nlocal, double *buf) {
-  cert[nlocal][CERT_EPOCH] = -1.0;  // certificates stay behind: a migrated bead queries the grid
-  zone[nlocal] = buf[0];
-  septum_lo[nlocal] = buf[1];
-  septum_hi[nlocal] = buf[2];
-  return 3;
-}
-
-double FixVacuumMembrane::memory_usage() { return (3.0 + CERT_SIZE) * atom->nmax * sizeof(double); }
-
 // Restart files: `tag static` zones and the chambers are decided once, at the first setup, from
-// where the beads are then; a resumed run keeps them. The pressure work goes on from its value,
-// with the previous step's per-zone sums and pressures (the setup's post_force then adds
-// nothing: the same positions give the same sums). Global: [0] zones assigned, [1] chambers
-// assigned, [2] have_prev, [3] work, [4] zone count Z, then Z sums and Z pressures.
+// where the beads are then; a resumed run keeps them (per bead: the fix property/atom "ID_tags").
+// The pressure work goes on from its value, with the previous step's per-zone sums and pressures
+// (the setup's post_force then adds nothing: the same positions give the same sums). Global blob:
+// zones assigned, chambers assigned, have_prev, work, then Z sums and Z pressures (Z zones).
 void FixVacuumMembrane::write_restart(FILE *fp) {
-  const int nz = zones.size();
-  std::vector<double> state;
-  state.push_back(zones_assigned ? 1.0 : 0.0);
-  state.push_back(chambers_assigned ? 1.0 : 0.0);
-  state.push_back(have_prev ? 1.0 : 0.0);
-  state.push_back(work);
-  state.push_back(nz);
-  state.insert(state.end(), zone_geom_prev.begin(), zone_geom_prev.end());
-  state.insert(state.end(), zone_p_prev.begin(), zone_p_prev.end());
-  if (comm->me == 0) {
-    const int size = (int)(state.size() * sizeof(double));
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(&state[0], sizeof(double), state.size(), fp);
-  }
+  jamrod::RestartWriter blob(RESTART_VERSION);
+  blob.add(zones_assigned ? 1.0 : 0.0);
+  blob.add(chambers_assigned ? 1.0 : 0.0);
+  blob.add(have_prev ? 1.0 : 0.0);
+  blob.add(work);
+  blob.add(zone_geom_prev);
+  blob.add(zone_p_prev);
+  blob.write(fp, comm->me);
 }
 
 void FixVacuumMembrane::restart(char *buf) {
-  double head[5];
-  memcpy(head, buf, sizeof(head));
-  const int nz = static_cast<int>(head[4]);
-  if (nz != zones.size()) {
-    char msg[200];
-    snprintf(msg, sizeof(msg), "Fix vacuum/membrane: the restart file has %d level zones, the fix %d: "
-             "resume with the deck's own region/level keywords", nz, zones.size());
+  jamrod::RestartReader blob(error, STYLE, buf, RESTART_VERSION, -1);
+  const int nz = zones.size();
+  if (blob.count() != 4 + 2 * nz) {
+    char msg[320];
+    snprintf(msg, sizeof(msg), "%s: the restart file has %d level zones, the fix %d: resume with the deck's own "
+             "region/level keywords", STYLE, (blob.count() - 4) / 2, nz);
     error->all(FLERR, msg);
   }
-  zones_assigned = head[0] != 0.0;
-  chambers_assigned = head[1] != 0.0;
-  have_prev = head[2] != 0.0;
-  work = head[3];
-  zone_geom_prev.resize(nz);
-  zone_p_prev.resize(nz);
-  if (nz > 0) {
-    memcpy(&zone_geom_prev[0], buf + sizeof(head), nz * sizeof(double));
-    memcpy(&zone_p_prev[0], buf + sizeof(head) + nz * sizeof(double), nz * sizeof(double));
-  }
+  zones_assigned = blob.next_flag();
+  chambers_assigned = blob.next_flag();
+  have_prev = blob.next_flag();
+  work = blob.next();
+  for (int z = 0; z < nz; ++z) zone_geom_prev[z] = blob.next();
+  for (int z = 0; z < nz; ++z) zone_p_prev[z] = blob.next();
 }
-
-int FixVacuumMembrane::pack_restart(int i, double *buf) {
-  buf[0] = 4;  // values of this fix, the count included (LIGGGHTS skips by it)
-  buf[1] = zone[i];
-  buf[2] = septum_lo[i];
-  buf[3] = septum_hi[i];
-  return 4;
-}
-
-void FixVacuumMembrane::unpack_restart(int nlocal, int nth) {
-  double **extra = atom->extra;
-  int m = 0;
-  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
-  cert[nlocal][CERT_EPOCH] = -1.0;
-  zone[nlocal] = extra[nlocal][m + 1];
-  septum_lo[nlocal] = extra[nlocal][m + 2];
-  septum_hi[nlocal] = extra[nlocal][m + 3];
-}
-
-int FixVacuumMembrane::size_restart(int) { return 4; }
-
-int FixVacuumMembrane::maxsize_restart() { return 4; }

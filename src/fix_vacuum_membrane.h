@@ -52,7 +52,9 @@
    [4] wall elastic energy sum kwall s^2 / 2 (J), [5] largest s / r over beads,
    [6] largest (d + r) over beads (m, the sleeve's outer radius), [7] mean level,
    [8] septum force sum_i |F_septum| (N).
-   Needs 3-D, newton off, ghost velocities not required (core state is gathered).
+   Restart files carry the static tags (zone, chamber walls: a fix property/atom "ID_tags") and
+   the pressure work's state. Needs 3-D, newton off, a non-periodic box; ghost velocities are not
+   required (core state is gathered).
 */
 #ifdef FIX_CLASS
 
@@ -66,56 +68,35 @@ FixStyle(vacuum/membrane,FixVacuumMembrane)
 #include <string>
 #include <vector>
 
+#include "chain_gather.h"
 #include "fix.h"
+#include "nearest_segments.h"
+#include "per_atom_state.h"
 #include "segment_grid.h"
 #include "vacuum_zones.h"
 
 namespace LAMMPS_NS {
 
-class FixVacuumMembrane : public Fix {
+class FixVacuumMembrane : public Fix, public jamrod::NearestSegmentSource {
  public:
   FixVacuumMembrane(class LAMMPS *, int, char **);
-  ~FixVacuumMembrane();
   int setmask();
+  void post_create();
+  void pre_delete(bool);
   void init();
   void setup(int);
   void post_force(int);
   double compute_scalar();
   double compute_vector(int);
-
-  void grow_arrays(int);
-  void copy_arrays(int, int, int);
-  int pack_exchange(int, double *);
-  int unpack_exchange(int, double *);
-  double memory_usage();
-  // restart files carry the static tags (zone, chamber walls) and the pressure work's state
   void write_restart(FILE *);
   void restart(char *);
-  int pack_restart(int, double *);
-  void unpack_restart(int, int);
-  int size_restart(int);
-  int maxsize_restart();
 
-  // Each bead's nearest core segment of this fix's latest force evaluation, for fix core/contact
-  // (same query on the same beads and polyline): per local atom index, set for the atoms of this
-  // fix's group. Local indices hold only within one force evaluation (atoms migrate and are
-  // sorted at re-neighbouring), so a reader checks the stamp (valid_for) and runs after this fix
-  // in the same evaluation (fix core/contact checks the fix order at init).
-  struct NearestOfStep {
-    std::vector<int> k;                   // segment (nodes k, k + 1 of the chain)
-    std::vector<double> t, d2, d;         // parameter on it, squared distance (m^2), distance (m)
-    std::vector<double> dx;               // x - q, the bead's offset from its nearest point (3 per atom, m)
-    long long step, neigh_builds;         // update->ntimestep, neighbor->ncalls when published
-    int nlocal;
-    const void *x;                        // atom->x when published
-    bool valid_for(long long step_, long long builds_, int nlocal_, const void *x_) const {
-      return step == step_ && neigh_builds == builds_ && nlocal == nlocal_ && x == x_;
-    }
-  };
-  // Starts publishing (called by a reader at its init); the result, or NULL before the first evaluation.
+  // The nearest segments of this fix's latest force evaluation, for fix core/contact (same
+  // query on the same beads and polyline): per local atom index, set for this fix's group.
   void request_nearest() { nearest_requested = true; }
-  const NearestOfStep *nearest_of_step() const { return nearest_published ? &nearest_step : NULL; }
-  int core_group_index() const { return core_group; }
+  const jamrod::NearestOfStep *nearest_of_step() const { return nearest_published ? &nearest_step : NULL; }
+  int nearest_core_group() const { return core_group; }
+  int nearest_bead_bit() const { return groupbit; }
 
  protected:
   std::string core_name;
@@ -124,36 +105,36 @@ class FixVacuumMembrane : public Fix {
   bool band_given, fade_given;
   jamrod::VacuumZones zones;  // levels: default, per region, constants or variables
   bool zones_assigned;
-  double *zone;  // per-atom zone (double: travels in exchange buffers)
 
   // chambers: septa at fixed arc positions along the core (m from the lowest-ID node)
   std::vector<double> septa;
-  double *septum_lo, *septum_hi;  // per-atom chamber walls (arc positions, m; +-1e300: none)
   bool chambers_assigned;
   std::vector<double> core_s;     // arc length of the current polyline at each node
 
-  std::vector<int> chain;                    // core atom IDs, ascending
-  std::vector<double> core_x, core_v, core_f;
-  std::vector<int> core_local;               // per core node: its owned local index on this rank, or -1
-  long long located_builds;                  // neighbor->ncalls when core_local was found (-1: to find)
-  int located_nlocal;                        // atom->nlocal then
-  jamrod::SegmentGrid core_grid;             // nearest-segment search over core_x (binned with a margin)
+  // per bead, kept with the atom: its zone and chamber walls (arc positions, m; +-1e300: none)
+  enum { TAG_ZONE = 0, TAG_SEPTUM_LO, TAG_SEPTUM_HI, TAG_SIZE };
+  jamrod::PerAtomState tags;
+
+  jamrod::CoreChain core;                    // core atom IDs, ascending; x, v of the step
+  std::vector<double> core_f;                // per node: reaction (3), then per zone: sum A g(s)
+  jamrod::SegmentGrid core_grid;             // nearest-segment search over the core (binned with a margin)
   bool grid_built;                           // binned since the last setup
-  bool grid_current;                         // refreshed to this step's core_x (update_grid)
+  bool grid_current;                         // refreshed to this step's core positions (update_grid)
   double grid_within;                        // this step's exact query reach (m, >= radius_m)
   bool nearest_requested, nearest_published;
-  NearestOfStep nearest_step;
+  jamrod::NearestOfStep nearest_step;
 
   // Per-bead certificates of the nearest segment (file comment of the .cpp): the segments within
   // d* + 2 skin of the bead when certified, valid while the bead stays within skin/2 of where it
-  // was and the core's nodes within skin/4 of the epoch's snapshot. Not sent with migrating atoms.
+  // was and the core's nodes within skin/4 of the epoch's snapshot (a fix property/atom
+  // "ID_certificates", not in restart files: a certificate is valid on any rank that holds the bead).
   enum { CERT_EPOCH = 0, CERT_TAG, CERT_P, CERT_N = CERT_P + 3, CERT_K, CERT_CAP = 6, CERT_SIZE = CERT_K + CERT_CAP };
-  double **cert;                   // per atom: CERT_SIZE values
-  int cert_nmax;                   // rows of cert initialised
+  jamrod::PerAtomState certificates;
+  double **cert;                   // their rows, this force evaluation (press_beads)
   double cert_skin;                // skin (m)
   double epoch;                    // current epoch number (certificates of older ones are void)
   std::vector<double> epoch_x;     // core node positions at the epoch's start
-  std::vector<double> gather_mine, gather_all, core_f_total;  // per-step MPI buffers, kept allocated  // (3 n) gathered / reaction buffers
+  std::vector<double> core_f_total;  // the reactions summed over ranks (kept allocated)
 
   // pressure work bookkeeping: per zone, sum of A_i g(s_i) and the level used
   std::vector<double> zone_geom_prev, zone_p_prev;
@@ -180,13 +161,14 @@ class FixVacuumMembrane : public Fix {
   Outputs outputs;
   int outputs_summed;
 
+  // The step's invariants of the bead loop (press_beads), in locals the compiler keeps in registers.
+  struct StepData;
+
+  void parse(int narg, char **arg);
+  int parse_septa(int narg, char **arg, int iarg);
   void build_chain();
   void check_geometry();
-  void locate_core();
   void gather_core();
-  void copy_core();
-  void reduce_core();
-  void core_lost(int k, double owners);
   void update_grid();
   void update_zone_levels();
   void arc_lengths();
@@ -194,8 +176,11 @@ class FixVacuumMembrane : public Fix {
   double nearest_certified(int i, const double *p, int tag, double epoch_now, double skin2, int &k, double &t);
   double certify(int i, int &k, double &t);
   void update_epoch();
+  void assign_zones();
   void assign_chambers();
+  void start_publishing(int nlocal);
   BeadTally press_beads();
+  void press_bead(int i, const StepData &sd, BeadTally &tally);
   double septum_force(int i, int k, double t, const double *dvec);
   void apply_core_reactions();
   void account_pressure_work();

@@ -2,6 +2,10 @@
 #ifndef JAMROD_VEC3_H
 #define JAMROD_VEC3_H
 
+// for (int m = 0; m < 3; ++m), unrolled: GCC -O2 leaves such loops rolled, and the contact loops
+// have a dozen of them (unrolled: ~15 % fewer instructions per contact, the same operations).
+#define JAMROD_EACH_COMPONENT(m) _Pragma("GCC unroll 3") for (int m = 0; m < 3; ++m)
+
 namespace jamrod {
 
 inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }

@@ -304,7 +304,7 @@ def test_one_and_two_ranks_give_the_same_trajectory(run_deck):
 
 
 @pytest.mark.parametrize("line, message", [
-    (membrane_line(p=-5.0), "pressure must be non-negative"),
+    (membrane_line(p=-5.0), "keyword 'pressure' must be >= 0"),
     (membrane_line(radius=0.012), "membrane radius 0.012 m is inside the core"),
     (membrane_line(core="nosuch"), "core group 'nosuch' does not exist"),
     (membrane_line(level="1.5"), "default level must be in [0, 1]"),
