@@ -80,14 +80,22 @@ double FixArgs::non_negative(const char *unit) {
   return x;
 }
 
-double FixArgs::within(double lo, double hi, const char *what) {
+double FixArgs::within(double lo, double hi, const char *what, bool include_hi) {
   const char *keyword = arg[pos], *word = value_word();
   const double x = checked_number(keyword, word);
-  if (!(x >= lo && x <= hi)) {
+  if (!(x >= lo && (include_hi ? x <= hi : x < hi))) {
     char bound[96];
-    snprintf(bound, sizeof(bound), "in [%g, %g]", lo, hi);
+    snprintf(bound, sizeof(bound), "in [%g, %g%c", lo, hi, include_hi ? ']' : ')');
     out_of_range(keyword, bound, what, word);
   }
+  pos += 2;
+  return x;
+}
+
+double FixArgs::fraction(const char *what) {
+  const char *keyword = arg[pos], *word = value_word();
+  const double x = checked_number(keyword, word);
+  if (!(x > 0.0 && x <= 1.0)) out_of_range(keyword, "in (0, 1]", what, word);
   pos += 2;
   return x;
 }

@@ -36,7 +36,8 @@ class FixArgs : protected LAMMPS_NS::Pointers {
   double number();
   double positive(const char *unit);
   double non_negative(const char *unit);
-  double within(double lo, double hi, const char *what);
+  double within(double lo, double hi, const char *what, bool include_hi = true);  // [lo, hi] or [lo, hi)
+  double fraction(const char *what);  // in (0, 1]
   int integer_at_least(int lo, const char *what);
   // The index of the value among the words (two or three), e.g. choice("yes", "no") == 0 for yes.
   int choice(const char *a, const char *b, const char *c = NULL);

@@ -24,6 +24,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_args.h"
 #include "force.h"
 #include "group.h"
 #include "modify.h"
@@ -50,48 +51,29 @@ FixChainKelvinVoigt::FixChainKelvinVoigt(LAMMPS *lmp, int narg, char **arg)
       sections(0), energy_summed(0), stencils_stale(1) {
   energy_local.stretching = energy_local.bending = 0.0;
   energy_total = energy_local;
+  jamrod::FixArgs args(lmp, "Fix chain/kelvinvoigt", narg, arg);
   bool have_kbond = false, have_cbond = false;
-  for (int iarg = 3; iarg < narg; iarg += 2) {
-    const char *key = arg[iarg];
-    if (iarg + 1 >= narg) {
-      char msg[256];
-      snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: keyword '%s' needs a value", key);
-      error->all(FLERR, msg);
+  while (args.more()) {
+    if (args.is("sections")) {
+      sections = args.choice("yes", "no") == 0 ? 1 : 0;
+    } else if (args.is("kbond")) {
+      kbond = args.non_negative("bond stiffness, N/m");
+      have_kbond = true;
+    } else if (args.is("cbond")) {
+      cbond = args.non_negative("bond damping, N s/m");
+      have_cbond = true;
+    } else if (args.is("bend")) {
+      bend_EI = args.non_negative("bending stiffness EI, N m^2");
+    } else if (args.is("cbend")) {
+      cbend = args.non_negative("bending damping, N m^2 s");
+    } else if (args.is("rest")) {
+      rest_given = args.positive("rest length, m");
+    } else {
+      args.unknown("kbond, cbond, bend, cbend, rest, sections");
     }
-    if (strcmp(key, "sections") == 0) {
-      const char *word = arg[iarg + 1];
-      if (strcmp(word, "yes") == 0) sections = 1;
-      else if (strcmp(word, "no") == 0) sections = 0;
-      else {
-        char msg[256];
-        snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: sections must be yes or no, got '%s'", word);
-        error->all(FLERR, msg);
-      }
-      continue;
-    }
-    const double value = force->numeric(FLERR, arg[iarg + 1]);
-    double *target = NULL;
-    if (strcmp(key, "kbond") == 0) { target = &kbond; have_kbond = true; }
-    else if (strcmp(key, "cbond") == 0) { target = &cbond; have_cbond = true; }
-    else if (strcmp(key, "bend") == 0) target = &bend_EI;
-    else if (strcmp(key, "cbend") == 0) target = &cbend;
-    else if (strcmp(key, "rest") == 0) target = &rest_given;
-    else {
-      char msg[256];
-      snprintf(msg, sizeof(msg),
-               "Fix chain/kelvinvoigt: unknown keyword '%s' (expected kbond, cbond, bend, cbend, rest, sections)", key);
-      error->all(FLERR, msg);
-    }
-    if (value < 0.0 || (target == &rest_given && value == 0.0)) {
-      char msg[256];
-      snprintf(msg, sizeof(msg), "Fix chain/kelvinvoigt: %s must be %s, got %g", key,
-               target == &rest_given ? "positive" : "non-negative", value);
-      error->all(FLERR, msg);
-    }
-    *target = value;
   }
-  if (!have_kbond) error->all(FLERR, "Fix chain/kelvinvoigt: missing keyword 'kbond' (bond stiffness, N/m)");
-  if (!have_cbond) error->all(FLERR, "Fix chain/kelvinvoigt: missing keyword 'cbond' (bond damping, N s/m)");
+  args.require(have_kbond, "kbond", "bond stiffness, N/m");
+  args.require(have_cbond, "cbond", "bond damping, N s/m");
   if (cbend > 0.0 && bend_EI == 0.0)
     error->all(FLERR, "Fix chain/kelvinvoigt: cbend needs bending on ('bend EI' with EI > 0)");
 

@@ -8,6 +8,7 @@
 
 #include "atom.h"
 #include "error.h"
+#include "fix_args.h"
 #include "force.h"
 #include "modify.h"
 #include "update.h"
@@ -28,33 +29,19 @@ inline double local_damping(double f, double v, double alpha) {
 
 FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), alpha(-1.0), damp_torque(true), power(0.0) {
-  char msg[256];
-  int iarg = 3;
-  while (iarg < narg) {
-    std::string key = arg[iarg];
-    if (iarg + 1 >= narg) {
-      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs a value", STYLE, key.c_str());
-      error->all(FLERR, msg);
-    }
-    if (key == "alpha") {
-      alpha = force->numeric(FLERR, arg[iarg + 1]);
-    } else if (key == "torque") {
-      std::string v = arg[iarg + 1];
-      if (v != "yes" && v != "no") {
-        snprintf(msg, sizeof(msg), "%s: torque '%s' must be yes or no", STYLE, v.c_str());
-        error->all(FLERR, msg);
-      }
-      damp_torque = v == "yes";
+  jamrod::FixArgs args(lmp, STYLE, narg, arg);
+  bool have_alpha = false;
+  while (args.more()) {
+    if (args.is("alpha")) {
+      alpha = args.within(0.0, 1.0, "fraction of the force", false);
+      have_alpha = true;
+    } else if (args.is("torque")) {
+      damp_torque = args.choice("yes", "no") == 0;
     } else {
-      snprintf(msg, sizeof(msg), "%s: unknown keyword '%s' (alpha, torque)", STYLE, key.c_str());
-      error->all(FLERR, msg);
+      args.unknown("alpha, torque");
     }
-    iarg += 2;
   }
-  if (!(alpha >= 0.0 && alpha < 1.0)) {
-    snprintf(msg, sizeof(msg), "%s: alpha %g must be given, in [0, 1)", STYLE, alpha);
-    error->all(FLERR, msg);
-  }
+  args.require(have_alpha, "alpha", "fraction of the force, in [0, 1)");
   scalar_flag = 1;
   global_freq = 1;
   extscalar = 0;

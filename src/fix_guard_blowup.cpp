@@ -26,6 +26,7 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fix_args.h"
 #include "force.h"
 #include "group.h"
 #include "neigh_list.h"
@@ -66,31 +67,12 @@ void reduce_sums(void *in, void *inout, int *len, MPI_Datatype *) {
 
 FixGuardBlowup::FixGuardBlowup(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), every(1), ke_max(0.0), overlap_max(0.0), list(NULL), use_list(false) {
-  char msg[512];
-  for (int iarg = 3; iarg < narg; iarg += 2) {
-    const char *key = arg[iarg];
-    if (iarg + 1 >= narg) {
-      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs a value", STYLE, key);
-      error->all(FLERR, msg);
-    }
-    const double x = force->numeric(FLERR, arg[iarg + 1]);
-    if (strcmp(key, "every") == 0) {
-      if (x < 1.0 || x != std::floor(x)) {
-        snprintf(msg, sizeof(msg), "%s: every must be a positive integer, got %s", STYLE, arg[iarg + 1]);
-        error->all(FLERR, msg);
-      }
-      every = (int)x;
-    } else if (strcmp(key, "ke_max") == 0 || strcmp(key, "overlap_max") == 0) {
-      if (!(x >= 0.0) || !std::isfinite(x)) {
-        snprintf(msg, sizeof(msg), "%s: %s must be a finite number >= 0 (0 = no bound), got %s", STYLE, key,
-                 arg[iarg + 1]);
-        error->all(FLERR, msg);
-      }
-      (strcmp(key, "ke_max") == 0 ? ke_max : overlap_max) = x;
-    } else {
-      snprintf(msg, sizeof(msg), "%s: unknown keyword '%s' (expected every, ke_max, overlap_max)", STYLE, key);
-      error->all(FLERR, msg);
-    }
+  jamrod::FixArgs args(lmp, STYLE, narg, arg);
+  while (args.more()) {
+    if (args.is("every")) every = args.integer_at_least(1, "steps between checks");
+    else if (args.is("ke_max")) ke_max = args.non_negative("J, 0 = no bound");
+    else if (args.is("overlap_max")) overlap_max = args.non_negative("of the smaller radius, 0 = no bound");
+    else args.unknown("every, ke_max, overlap_max");
   }
   if (!atom->rmass_flag || !atom->radius_flag) error->all(FLERR, "Fix guard/blowup: needs atom_style sphere");
   vector_flag = 1;
@@ -139,59 +121,84 @@ void FixGuardBlowup::stop(const char *msg) {
   error->all(FLERR, line);
 }
 
-void FixGuardBlowup::check() {
-  char msg[640];
-  const int nlocal = atom->nlocal;
+// The smallest atom ID of the group with a non-finite position or velocity component (INT_MAX
+// if none) and which component (1..3: x, y, z; 4..6: vx, vy, vz).
+int FixGuardBlowup::first_nonfinite(int &what) const {
   const int *mask = atom->mask, *tag = atom->tag;
   double **x = atom->x, **v = atom->v;
-  const double *rmass = atom->rmass, *radius = atom->radius;
-  const bigint step = update->ntimestep;
-
-  // 1. Non-finite state: the smallest atom ID with a bad component.
-  int bad_local = INT_MAX, bad_what = 0;
-  for (int i = 0; i < nlocal; ++i) {
+  int bad = INT_MAX;
+  what = 0;
+  for (int i = 0; i < atom->nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     for (int m = 0; m < 3; ++m) {
-      const int what = !std::isfinite(x[i][m]) ? 1 + m : !std::isfinite(v[i][m]) ? 4 + m : 0;
-      if (what && tag[i] < bad_local) { bad_local = tag[i]; bad_what = what; }
-    }
-  }
-
-  // 2. Kinetic energy of the group and the atom carrying the most of it.
-  double ke_local = 0.0;
-  DoubleInt top_local = {-1.0, comm->me}, top = {0.0, 0};
-  int top_tag = 0;
-  for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & groupbit)) continue;
-    const double e = 0.5 * rmass[i] * jamrod::dot3(v[i], v[i]);
-    ke_local += e;
-    if (e > top_local.value) { top_local.value = e; top_tag = tag[i]; }
-  }
-
-  // 3. Largest overlap over the smaller radius, over pairs involving the group.
-  double worst_local = 0.0;
-  int pair_tags[2] = {0, 0};
-  if (use_list && list) {
-    for (int ii = 0; ii < list->inum; ++ii) {
-      const int i = list->ilist[ii];
-      const int *jlist = list->firstneigh[i];
-      for (int jj = 0; jj < list->numneigh[i]; ++jj) {
-        const int j = jlist[jj] & NEIGHMASK;
-        if (!(mask[i] & groupbit) && !(mask[j] & groupbit)) continue;
-        double d[3];
-        jamrod::sub3(x[i], x[j], d);
-        const double radsum = radius[i] + radius[j];
-        const double rsq = jamrod::dot3(d, d);
-        if (rsq >= radsum * radsum) continue;
-        const double ratio = (radsum - std::sqrt(rsq)) / std::min(radius[i], radius[j]);
-        if (ratio > worst_local) {
-          worst_local = ratio;
-          pair_tags[0] = std::min(tag[i], tag[j]);
-          pair_tags[1] = std::max(tag[i], tag[j]);
-        }
+      const int w = !std::isfinite(x[i][m]) ? 1 + m : !std::isfinite(v[i][m]) ? 4 + m : 0;
+      if (w && tag[i] < bad) {
+        bad = tag[i];
+        what = w;
       }
     }
   }
+  return bad;
+}
+
+// The group's kinetic energy on this rank, and its largest share (top.value, atom ID top_tag).
+double FixGuardBlowup::kinetic_energy(double &top_value, int &top_tag) const {
+  const int *mask = atom->mask, *tag = atom->tag;
+  double **v = atom->v;
+  const double *rmass = atom->rmass;
+  double ke = 0.0;
+  for (int i = 0; i < atom->nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    const double e = 0.5 * rmass[i] * jamrod::dot3(v[i], v[i]);
+    ke += e;
+    if (e > top_value) {
+      top_value = e;
+      top_tag = tag[i];
+    }
+  }
+  return ke;
+}
+
+// The largest overlap over the smaller radius of the pairs involving the group (this rank's
+// neighbour list), and the pair's atom IDs.
+double FixGuardBlowup::worst_overlap(int *pair_tags) const {
+  const int *mask = atom->mask, *tag = atom->tag;
+  double **x = atom->x;
+  const double *radius = atom->radius;
+  double worst = 0.0;
+  if (!use_list || !list) return worst;
+  for (int ii = 0; ii < list->inum; ++ii) {
+    const int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    for (int jj = 0; jj < list->numneigh[i]; ++jj) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (!(mask[i] & groupbit) && !(mask[j] & groupbit)) continue;
+      double d[3];
+      jamrod::sub3(x[i], x[j], d);
+      const double radsum = radius[i] + radius[j];
+      const double rsq = jamrod::dot3(d, d);
+      if (rsq >= radsum * radsum) continue;
+      const double ratio = (radsum - std::sqrt(rsq)) / std::min(radius[i], radius[j]);
+      if (ratio > worst) {
+        worst = ratio;
+        pair_tags[0] = std::min(tag[i], tag[j]);
+        pair_tags[1] = std::max(tag[i], tag[j]);
+      }
+    }
+  }
+  return worst;
+}
+
+// Non-finite state, kinetic energy, overlap: one reduction of the four figures, then every rank
+// stops alike on the first bound broken (the message names step, atom and bound).
+void FixGuardBlowup::check() {
+  char msg[640];
+  const bigint step = update->ntimestep;
+  int bad_what = 0, top_tag = 0, pair_tags[2] = {0, 0};
+  const int bad_local = first_nonfinite(bad_what);
+  DoubleInt top_local = {-1.0, comm->me}, top = {0.0, 0};
+  const double ke_local = kinetic_energy(top_local.value, top_tag);
+  const double worst_local = worst_overlap(pair_tags);
 
   double mine[NSUMS] = {ke_local, (double)bad_local, worst_local, (double)comm->me}, all[NSUMS];
   MPI_Allreduce(mine, all, 1, sums_type, sums_op, world);

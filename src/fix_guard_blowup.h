@@ -52,6 +52,9 @@ class FixGuardBlowup : public Fix {
   MPI_Op sums_op;
 
   void check();
+  int first_nonfinite(int &what) const;
+  double kinetic_energy(double &top_value, int &top_tag) const;
+  double worst_overlap(int *pair_tags) const;
   void stop(const char *msg);
 };
 

@@ -11,8 +11,10 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_args.h"
 #include "force.h"
 #include "group.h"
+#include "restart_blob.h"
 #include "run_status.h"
 #include "update.h"
 
@@ -21,8 +23,8 @@ using namespace FixConst;
 
 namespace {
 const char *const STYLE = "Fix load/cycle";
-const int RESTART_VALUES = 9;  // started, x0[3], work, prev_delta, prev_force, the layout's version, count
-const double RESTART_VERSION = 1.0;
+const int RESTART_VALUES = 7;  // started, x0[3], work, prev_delta, prev_force
+const int RESTART_VERSION = 2;
 }  // namespace
 
 FixLoadCycle::FixLoadCycle(LAMMPS *lmp, int narg, char **arg)
@@ -31,79 +33,8 @@ FixLoadCycle::FixLoadCycle(LAMMPS *lmp, int narg, char **arg)
       setpoint(0.0) {
   dir[0] = dir[1] = dir[2] = 0.0;
   x0[0] = x0[1] = x0[2] = 0.0;
-  bool have_mode = false, have_max = false, have_rate = false, have_cycles = false, have_start = false,
-       have_dir = false, have_pusher = false;
+  const bool have_pusher = parse(narg, arg);
   char msg[256];
-  int iarg = 3;
-  while (iarg < narg) {
-    std::string key = arg[iarg];
-    int need = key == "dir" ? 3 : 1;
-    if (iarg + need >= narg) {
-      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs %d value(s)", STYLE, key.c_str(), need);
-      error->all(FLERR, msg);
-    }
-    if (key == "mode") {
-      std::string v = arg[iarg + 1];
-      if (v != "force" && v != "displacement") {
-        snprintf(msg, sizeof(msg), "%s: mode '%s' unknown (force or displacement)", STYLE, v.c_str());
-        error->all(FLERR, msg);
-      }
-      displacement = v == "displacement";
-      have_mode = true;
-    } else if (key == "max") {
-      load_max = force->numeric(FLERR, arg[iarg + 1]);
-      have_max = true;
-    } else if (key == "rate") {
-      rate = force->numeric(FLERR, arg[iarg + 1]);
-      have_rate = true;
-    } else if (key == "cycles") {
-      cycles = force->inumeric(FLERR, arg[iarg + 1]);
-      have_cycles = true;
-    } else if (key == "start") {
-      start = force->numeric(FLERR, arg[iarg + 1]);
-      have_start = true;
-    } else if (key == "dir") {
-      for (int k = 0; k < 3; k++) dir[k] = force->numeric(FLERR, arg[iarg + 1 + k]);
-      have_dir = true;
-    } else if (key == "shape") {
-      std::string v = arg[iarg + 1];
-      if (v != "cosine" && v != "triangle") {
-        snprintf(msg, sizeof(msg), "%s: shape '%s' unknown (cosine or triangle)", STYLE, v.c_str());
-        error->all(FLERR, msg);
-      }
-      cosine = v == "cosine";
-    } else if (key == "pusher") {
-      pusher_k = force->numeric(FLERR, arg[iarg + 1]);
-      have_pusher = true;
-    } else {
-      snprintf(msg, sizeof(msg), "%s: unknown keyword '%s' (mode, max, rate, cycles, start, dir, pusher, shape)", STYLE,
-               key.c_str());
-      error->all(FLERR, msg);
-    }
-    iarg += need + 1;
-  }
-  const char *missing = !have_mode ? "mode" : !have_max ? "max" : !have_rate ? "rate" : !have_cycles ? "cycles"
-                        : !have_start ? "start" : !have_dir ? "dir" : NULL;
-  if (missing) {
-    snprintf(msg, sizeof(msg), "%s: keyword '%s' is required", STYLE, missing);
-    error->all(FLERR, msg);
-  }
-  if (!(load_max > 0.0)) {
-    snprintf(msg, sizeof(msg), "%s: max %g must be > 0", STYLE, load_max);
-    error->all(FLERR, msg);
-  }
-  if (!(rate > 0.0)) {
-    snprintf(msg, sizeof(msg), "%s: rate %g must be > 0", STYLE, rate);
-    error->all(FLERR, msg);
-  }
-  if (cycles < 1) {
-    snprintf(msg, sizeof(msg), "%s: cycles %d must be >= 1", STYLE, cycles);
-    error->all(FLERR, msg);
-  }
-  if (start < 0.0) {
-    snprintf(msg, sizeof(msg), "%s: start %g must be >= 0", STYLE, start);
-    error->all(FLERR, msg);
-  }
   double norm = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
   if (!(norm > 0.0)) error->all(FLERR, "Fix load/cycle: dir is the zero vector");
   for (int k = 0; k < 3; k++) dir[k] /= norm;
@@ -120,6 +51,48 @@ FixLoadCycle::FixLoadCycle(LAMMPS *lmp, int narg, char **arg)
   extscalar = 0;
   extvector = 0;
   restart_global = 1;
+}
+
+// The keywords; returns whether `pusher` was given.
+bool FixLoadCycle::parse(int narg, char **arg) {
+  jamrod::FixArgs args(lmp, STYLE, narg, arg);
+  bool have_mode = false, have_max = false, have_rate = false, have_cycles = false, have_start = false,
+       have_dir = false, have_pusher = false;
+  while (args.more()) {
+    if (args.is("mode")) {
+      displacement = args.choice("force", "displacement") == 1;
+      have_mode = true;
+    } else if (args.is("max")) {
+      load_max = args.positive("N or m");
+      have_max = true;
+    } else if (args.is("rate")) {
+      rate = args.positive("N/s or m/s");
+      have_rate = true;
+    } else if (args.is("cycles")) {
+      cycles = args.integer_at_least(1, "load-unload cycles");
+      have_cycles = true;
+    } else if (args.is("start")) {
+      start = args.non_negative("s");
+      have_start = true;
+    } else if (args.is("dir")) {
+      args.numbers(3, dir);
+      have_dir = true;
+    } else if (args.is("shape")) {
+      cosine = args.choice("cosine", "triangle") == 0;
+    } else if (args.is("pusher")) {
+      pusher_k = args.number();
+      have_pusher = true;
+    } else {
+      args.unknown("mode, max, rate, cycles, start, dir, pusher, shape");
+    }
+  }
+  args.require(have_mode, "mode", "force or displacement");
+  args.require(have_max, "max", "peak load N or pusher travel m");
+  args.require(have_rate, "rate", "N/s or m/s");
+  args.require(have_cycles, "cycles", "load-unload cycles");
+  args.require(have_start, "start", "s");
+  args.require(have_dir, "dir", "the load's direction");
+  return have_pusher;
 }
 
 int FixLoadCycle::setmask() {
@@ -213,22 +186,20 @@ double FixLoadCycle::compute_vector(int n) {
 }
 
 void FixLoadCycle::write_restart(FILE *fp) {
-  double list[RESTART_VALUES] = {static_cast<double>(started), x0[0], x0[1], x0[2], work, prev_delta,
-                                 prev_force, RESTART_VERSION, static_cast<double>(RESTART_VALUES)};
-  if (comm->me == 0) {
-    int size = RESTART_VALUES * sizeof(double);
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(double), RESTART_VALUES, fp);
-  }
+  jamrod::RestartWriter blob(RESTART_VERSION);
+  blob.add(static_cast<double>(started));
+  blob.add(x0, 3);
+  blob.add(work);
+  blob.add(prev_delta);
+  blob.add(prev_force);
+  blob.write(fp, comm->me);
 }
 
 void FixLoadCycle::restart(char *buf) {
-  double *list = reinterpret_cast<double *>(buf);
-  if (static_cast<int>(list[RESTART_VALUES - 1]) != RESTART_VALUES || list[RESTART_VALUES - 2] != RESTART_VERSION)
-    error->all(FLERR, "Fix load/cycle: the restart file holds another version of this fix's state");
-  started = static_cast<int>(list[0]);
-  for (int k = 0; k < 3; k++) x0[k] = list[1 + k];
-  work = list[4];
-  prev_delta = list[5];
-  prev_force = list[6];
+  jamrod::RestartReader blob(error, STYLE, buf, RESTART_VERSION, RESTART_VALUES);
+  started = blob.next_int();
+  for (int k = 0; k < 3; k++) x0[k] = blob.next();
+  work = blob.next();
+  prev_delta = blob.next();
+  prev_force = blob.next();
 }

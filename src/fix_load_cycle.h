@@ -46,6 +46,7 @@ class FixLoadCycle : public Fix {
   void restart(char *);
 
  protected:
+  bool parse(int narg, char **arg);
   bool displacement;      // mode displacement (else force)
   bool cosine;            // shape cosine (else triangle)
   double load_max, rate, start, dir[3], pusher_k;

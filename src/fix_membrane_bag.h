@@ -18,7 +18,7 @@
    tip_cap core (default with `core`) | free (a rigid cap translating without rotation,
            integrated by this fix): see "Cap" below. A mesh with cap nodes needs one of them.
 
-   Mesh file (# starts a comment; blank lines are skipped):
+   Mesh file (bag_mesh.h; # starts a comment; blank lines are skipped):
      nodes N
      triangles M
      Nodes
@@ -29,9 +29,11 @@
    Checked (errors name the file and line): malformed lines, counts, unknown or repeated tags, a
    repeated triangle, roles and kinds; the skin triangles must close: every edge belongs to
    exactly two skin triangles, of opposite orientation ("caps that do not close" names an open
-   edge); a septum's edges are shared with another septum triangle or lie on the skin; the
-   enclosed volume must be positive (normals out); every node must be in GROUP; a disc node
-   needs `core`, and its K must be an atom of the core group other than its first.
+   edge; a triangle facing inward is named with its index); a septum's edges are shared with
+   another septum triangle or lie on the skin; every triangle must have an area at the
+   reference (one that has none is named); the enclosed volume must be positive (normals out);
+   every node must be an atom (once) in GROUP; a disc node needs `core`, and its K must be an
+   atom of the core group other than its first.
 
    Skin: constant-strain triangles, St Venant-Kirchhoff in plane stress. Reference = node
    positions at the first init (kept in restart files): per triangle the 2x2 shape Dm in its own
@@ -83,6 +85,10 @@
    adds forces to its owned nodes only (no reverse communication, energies counted by the owner
    of the first node). Ghosts must reach the longest edge: extend_cut_ghost() asks for it.
    Needs atom IDs with a map, a non-periodic box, 3-D.
+
+   Parts: the mesh file (bag_mesh.h), the skin's elasticity (skin_kernels.h), the pressure
+   (bag_pressure.h), the rigid cap and discs (bag_bodies.h), the outputs and restart state
+   (fix_membrane_bag_output.cpp).
 */
 #ifdef FIX_CLASS
 
@@ -96,6 +102,8 @@ FixStyle(membrane/bag,FixMembraneBag)
 #include <string>
 #include <vector>
 
+#include "bag_bodies.h"
+#include "bag_mesh.h"
 #include "fix.h"
 #include "vacuum_zones.h"
 
@@ -120,29 +128,15 @@ class FixMembraneBag : public Fix {
   void restart(char *);
 
  protected:
-  enum Role { SKIN = 0, BASE = 1, CAP = 2 };  // CAP: carried by a rigid body (the tip cap or a disc)
   enum CapMode { CAP_NONE, CAP_CORE, CAP_FREE };
+  // A triangle's reference state (the mesh's triangle: mesh.tris, same index).
   struct Tri {
-    int tag[3];
-    int septum;     // KIND septum
-    int elastic;    // at least one skin node
-    int line;       // line in the mesh file
-    double dinv[4];  // Dm^-1, row major
-    double area0;    // m^2
-    int zone[2];     // static zone (skin: [0]; septum: out, in)
-    int carried;     // bit m set: node m is carried by a rigid body (cap or disc)
+    double dinv[4];   // Dm^-1, row major
+    double area0;     // m^2
+    int zone[2];      // static zone (skin: [0]; septum: out, in)
+    int carried;      // bit m set: node m is carried by a rigid body (cap or disc)
     double gram0[3];  // reference Gram entries of the edges e1 = x2 - x1, e2 = x3 - x1: e1.e1, e1.e2, e2.e2
-    double hess[6];   // energy Hessian in those entries: K00 K01 K02 K11 K12 K22 (set_gram_forms)
-  };
-
-  // A rigid body of carried nodes: the tip cap (role cap, key -1) or a disc (role disc K, key K).
-  struct Body {
-    int key;                   // K (atom ID) or -1 for the cap
-    int line;                  // mesh line of its first node
-    bool on_core;              // carried by the core (false: the free cap)
-    int carrier, before, after;  // atom IDs: K, the node before it, the node after it (K at the tip)
-    double t0[3];              // reference direction (x_after - x_before)/|...|
-    double x[3][3], v[3][3];   // current positions and velocities of carrier, before, after
+    double hess[6];   // energy Hessian in those entries: K00 K01 K02 K11 K12 K22 (skin_kernels.h, gram_form)
   };
 
   jamrod::VacuumZones *zones;
@@ -151,19 +145,9 @@ class FixMembraneBag : public Fix {
   int core_group, core_bit;
   CapMode cap_mode;
 
-  std::vector<int> node_tag;       // mesh nodes, ascending tags
-  std::vector<int> node_role;      // per node
-  std::vector<int> node_line;      // per node: its line in the mesh file
-  std::vector<int> node_of_tag;    // tag -> node index, -1 outside the mesh
-  std::vector<int> node_key;       // per node: K of role disc K, -1 for cap, 0 otherwise
-  std::vector<int> cap_of_tag;     // tag -> carried-node index (cap and disc nodes), -1 for other nodes
-  std::vector<int> carried_body;   // per carried node: its body
-  std::vector<Body> bodies;        // the cap first (if any), then the discs by ascending K
-  int cap_body;                    // index of the cap's body, -1 without cap nodes
-  bool any_core_body;
+  jamrod::BagMesh mesh;
+  jamrod::BagBodies bodies;
   std::vector<Tri> tris;
-  int ncap, nskin_tri;
-  double tag_checksum;
 
   bool ref_set;                    // reference shapes, zones, frame and offsets stored
   double ref_xmin, ref_xmax;       // reference x-range of the nodes (m)
@@ -171,18 +155,17 @@ class FixMembraneBag : public Fix {
   double cur_len;                  // longest current edge at the last init (m)
   std::vector<double> cap_offset;  // 3 per carried node, reference offset from its carrier
 
-  double cap_mass, cap_v[3], cap_force[3];  // tip_cap free
-  bool cap_started;                          // cap_v taken from the atoms (first set-up) or a restart file
-
   // local triangle list (rebuilt on re-neighbouring steps and at set-up)
   std::vector<int> local_tri;     // indices into tris
   std::vector<int> local_idx;     // 3 local atom indices per entry
   std::vector<unsigned char> local_owned;  // per entry: bit k set when node k is owned
-  std::vector<int> local_cap;     // owned cap atoms
+  std::vector<int> local_cap;     // owned carried atoms (cap and discs)
   std::vector<int> local_base;    // owned base atoms
   std::vector<int> local_nodes;   // owned bag nodes, ascending local index
   std::vector<double> fpress;     // pressure force on owned atoms (3 per atom), this step; set on bag nodes only
   std::vector<double> skin_coef;  // per zone, this step: -p v / 6, a skin triangle's pressure factor (static tagging)
+  std::vector<double> body_sums;  // this step's sums per body (jamrod::BODY_SUMS each), this rank's and all ranks'
+  std::vector<double> body_totals;
   bigint built_step;              // neighbor->lastcall of the lists above
 
   // outputs
@@ -199,23 +182,22 @@ class FixMembraneBag : public Fix {
   double power_restart;   // global full-step power at the restart's step
   bool have_power_restart;
 
+  int parse(int narg, char **arg);
+  void choose_cap(int tip_choice);
   void read_mesh();
   void mesh_error(int line, const char *what);
-  void check_closed();
   void gather_reference(std::vector<double> &pos);
+  void check_nodes(const std::vector<double> &pos, int stray, int outside, int not_in_group);
   void set_reference(const std::vector<double> &pos);
+  void set_gram_forms();
   void check_integrators();
   void build_local();
-  void resolve_bodies();
-  void gather_bodies();
-  void body_frame(const Body &b, double *q, double *w, double *t, double &len);
-  void place_cap();
+  void lost_node(int tri, int tag);
+  void stretch_and_press();
   double power_at_step() const;
   void sample_stresses();
   void sample_energy();
-  void set_gram_forms();
-  int tri_zone(const double *c) const;
-  double tri_level_moving(const Tri &tr, const double *c, const double *n, double area) const;
+  int restart_count() const;
 };
 
 }  // namespace LAMMPS_NS

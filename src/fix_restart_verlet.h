@@ -28,6 +28,8 @@
    rebuilt at the set-up). A restart file written at another step (the write_restart command)
    carries no half-step values: only the force, torque, spin and time are restored then. In a
    run that did not start from a restart file the fix does nothing but keep the values.
+   The per-atom values live in a fix property/atom "ID_saved" (in restart files; the capture
+   step in "ID_captured", not): LIGGGHTS carries them with the atoms.
 */
 #ifdef FIX_CLASS
 
@@ -41,14 +43,16 @@ FixStyle(restart/verlet,FixRestartVerlet)
 #include <vector>
 
 #include "fix.h"
+#include "per_atom_state.h"
 
 namespace LAMMPS_NS {
 
 class FixRestartVerlet : public Fix {
  public:
   FixRestartVerlet(class LAMMPS *, int, char **);
-  ~FixRestartVerlet();
   int setmask();
+  void post_create();
+  void pre_delete(bool);
   void init();
   void setup_pre_force(int);
   void setup(int);
@@ -56,23 +60,13 @@ class FixRestartVerlet : public Fix {
   void write_restart(FILE *);
   void restart(char *);
 
-  void grow_arrays(int);
-  void copy_arrays(int, int, int);
-  int pack_exchange(int, double *);
-  int unpack_exchange(int, double *);
-  int pack_restart(int, double *);
-  void unpack_restart(int, int);
-  int size_restart(int);
-  int maxsize_restart();
-  double memory_usage();
-
  private:
   int every;  // steps between the half-step captures (the restart interval); 0: none
   // per atom: [0] 1 if read from a restart file, [1] 1 if it has half-step values,
   // [2..4] force, [5..7] torque, [8..10] spin at the end of the step,
-  // [11..13] v(S - 1/2), [14..16] omega(S - 1/2); [17] step of the capture
-  double **saved;
-  int nmax_saved;                  // rows of saved allocated
+  // [11..13] v(S - 1/2), [14..16] omega(S - 1/2): what a restart file holds
+  jamrod::PerAtomState saved;
+  jamrod::PerAtomState captured;   // per atom: the step of its half-step values (-1: none)
   bool pending;                    // values read from a restart file wait for the first setup
   std::vector<double> v_full;      // v(S) of the owned atoms while the setup's force uses v(S - 1/2)
   bool setupflag_lowered;

@@ -12,9 +12,11 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fix_args.h"
 #include "force.h"
 #include "group.h"
 #include "modify.h"
+#include "restart_blob.h"
 #include "run_status.h"
 #include "update.h"
 #include "vec3.h"
@@ -26,79 +28,14 @@ namespace {
 const char *STYLE = "Fix settle/stop";
 const char *RUN_STYLE = "verlet/settle";
 const double INERTIA = 0.4;  // solid sphere, I = 2/5 m r^2 (LIGGGHTS' compute erotate/sphere)
+const int RESTART_VERSION = 1;  // [0] passing checks in a row
 }  // namespace
 
 FixSettleStop::FixSettleStop(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), every(0), window(0), ke_max(0.0), ratio_max(0.0), vmax(0.0), after(0.0),
       tip_igroup(-1), tip_groupbit(0), rotation_group(arg[1]), rotation_groupbit(0), stop_action(true), count(0), settled(false), stop_flag(false),
       settle_time(-1.0), run_first(-1), pair_force_step(-1), restored_count(-1), measure_pending(false) {
-  char msg[512];
-  bool have_vmax = false;
-  for (int iarg = 3; iarg < narg; iarg += 2) {
-    const char *key = arg[iarg];
-    const bool known = !strcmp(key, "every") || !strcmp(key, "window") || !strcmp(key, "ke_max") ||
-                       !strcmp(key, "ratio_max") || !strcmp(key, "vmax") || !strcmp(key, "tip") ||
-                       !strcmp(key, "after") || !strcmp(key, "action") || !strcmp(key, "rotation");
-    if (!known) {
-      snprintf(msg, sizeof(msg),
-               "%s: unknown keyword '%s' (expected every, window, ke_max, ratio_max, vmax, tip, rotation, after, action)",
-               STYLE, key);
-      error->all(FLERR, msg);
-    }
-    if (iarg + 1 >= narg) {
-      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs a value", STYLE, key);
-      error->all(FLERR, msg);
-    }
-    const char *val = arg[iarg + 1];
-    if (!strcmp(key, "tip")) {
-      tip_igroup = group->find(val);
-      if (tip_igroup < 0) {
-        snprintf(msg, sizeof(msg), "%s: tip group '%s' does not exist", STYLE, val);
-        error->all(FLERR, msg);
-      }
-      tip_groupbit = group->bitmask[tip_igroup];
-      continue;
-    }
-    if (!strcmp(key, "rotation")) {
-      rotation_group = val;
-      continue;
-    }
-    if (!strcmp(key, "action")) {
-      if (!strcmp(val, "stop")) stop_action = true;
-      else if (!strcmp(val, "note")) stop_action = false;
-      else {
-        snprintf(msg, sizeof(msg), "%s: action must be stop or note, got '%s'", STYLE, val);
-        error->all(FLERR, msg);
-      }
-      continue;
-    }
-    const double x = force->numeric(FLERR, val);
-    if (!strcmp(key, "every") || !strcmp(key, "window")) {
-      if (x < 1.0 || x != std::floor(x) || x > 1e9) {
-        snprintf(msg, sizeof(msg), "%s: %s must be a positive integer (%s), got %s", STYLE, key,
-                 !strcmp(key, "every") ? "steps between checks" : "consecutive passing checks", val);
-        error->all(FLERR, msg);
-      }
-      (!strcmp(key, "every") ? every : window) = (int)x;
-    } else {
-      if (!(x >= 0.0) || !std::isfinite(x)) {
-        snprintf(msg, sizeof(msg), "%s: %s must be a finite number >= 0, got %s", STYLE, key, val);
-        error->all(FLERR, msg);
-      }
-      if (!strcmp(key, "ke_max")) ke_max = x;
-      else if (!strcmp(key, "ratio_max")) ratio_max = x;
-      else if (!strcmp(key, "after")) after = x;
-      else { vmax = x; have_vmax = true; }
-    }
-  }
-  if (every == 0) error->all(FLERR, "Fix settle/stop: keyword 'every' (steps between checks) is required");
-  if (window == 0) error->all(FLERR, "Fix settle/stop: keyword 'window' (consecutive passing checks) is required");
-  if (have_vmax != (tip_igroup >= 0))
-    error->all(FLERR, have_vmax ? "Fix settle/stop: vmax needs 'tip TIPGROUP' (the atoms whose speed it bounds)"
-                                : "Fix settle/stop: 'tip' is given without 'vmax' (the tip speed's bound, m/s)");
-  if (have_vmax && vmax <= 0.0) error->all(FLERR, "Fix settle/stop: vmax must be > 0 m/s");
-  if (ke_max <= 0.0 && ratio_max <= 0.0 && !have_vmax)
-    error->all(FLERR, "Fix settle/stop: no criterion given: set ke_max (J), ratio_max (-) and/or vmax (m/s) with tip");
+  parse(narg, arg);
   if (!atom->rmass_flag || !atom->radius_flag || !atom->omega_flag)
     error->all(FLERR, "Fix settle/stop: needs atom_style sphere (mass, radius, omega per atom)");
   nevery = every;  // Modify calls end_of_step on multiples of nevery only
@@ -108,6 +45,34 @@ FixSettleStop::FixSettleStop(LAMMPS *lmp, int narg, char **arg)
   extvector = 0;
   restart_global = 1;
   reset();
+}
+
+void FixSettleStop::parse(int narg, char **arg) {
+  jamrod::FixArgs args(lmp, STYLE, narg, arg);
+  bool have_vmax = false;
+  while (args.more()) {
+    if (args.is("every")) every = args.integer_at_least(1, "steps between checks");
+    else if (args.is("window")) window = args.integer_at_least(1, "consecutive passing checks");
+    else if (args.is("ke_max")) ke_max = args.non_negative("J");
+    else if (args.is("ratio_max")) ratio_max = args.non_negative("-");
+    else if (args.is("after")) after = args.non_negative("s");
+    else if (args.is("vmax")) {
+      vmax = args.positive("m/s");
+      have_vmax = true;
+    } else if (args.is("tip")) {
+      tip_igroup = args.group_index("tip");
+      tip_groupbit = group->bitmask[tip_igroup];
+    } else if (args.is("rotation")) rotation_group = args.text();  // a group ID or none, found at init
+    else if (args.is("action")) stop_action = args.choice("stop", "note") == 0;
+    else args.unknown("every, window, ke_max, ratio_max, vmax, tip, rotation, after, action");
+  }
+  args.require(every > 0, "every", "steps between checks");
+  args.require(window > 0, "window", "consecutive passing checks");
+  if (have_vmax != (tip_igroup >= 0))
+    error->all(FLERR, have_vmax ? "Fix settle/stop: vmax needs 'tip TIPGROUP' (the atoms whose speed it bounds)"
+                                : "Fix settle/stop: 'tip' is given without 'vmax' (the tip speed's bound, m/s)");
+  if (ke_max <= 0.0 && ratio_max <= 0.0 && !have_vmax)
+    error->all(FLERR, "Fix settle/stop: no criterion given: set ke_max (J), ratio_max (-) and/or vmax (m/s) with tip");
 }
 
 int FixSettleStop::setmask() {
@@ -180,17 +145,14 @@ void FixSettleStop::setup(int) {
 
 // The checks passed in a row so far (0 once settled: a resumed run counts afresh).
 void FixSettleStop::write_restart(FILE *fp) {
-  if (comm->me != 0) return;
-  const double value = settled ? 0.0 : (double)count;
-  const int size = sizeof(double);
-  fwrite(&size, sizeof(int), 1, fp);
-  fwrite(&value, sizeof(double), 1, fp);
+  jamrod::RestartWriter blob(RESTART_VERSION);
+  blob.add(settled ? 0.0 : (double)count);
+  blob.write(fp, comm->me);
 }
 
 void FixSettleStop::restart(char *buf) {
-  double value;
-  memcpy(&value, buf, sizeof(double));
-  restored_count = (int)value;
+  jamrod::RestartReader blob(error, STYLE, buf, RESTART_VERSION, 1);
+  restored_count = blob.next_int();
 }
 
 // At check steps: the force so far, that of the pair style and bonds (see the header).

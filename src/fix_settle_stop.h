@@ -92,6 +92,7 @@ class FixSettleStop : public Fix {
   int restored_count;   // count read from a restart file for the next set-up; -1: none
   bool measure_pending; // the set-up's quantities are measured at the first compute_vector
 
+  void parse(int narg, char **arg);
   void reset();
   void measure(bool with_ratio);
   void check();

@@ -36,6 +36,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_args.h"
 #include "fix_property_global.h"
 #include "force.h"
 #include "input.h"
@@ -45,6 +46,7 @@
 #include "neigh_request.h"
 #include "neighbor.h"
 #include "pair_gran.h"
+#include "restart_blob.h"
 #include "region.h"
 #include "timestep_check.h"
 #include "update.h"
@@ -61,66 +63,16 @@ const char *STYLE = "Fix vacuum/contact";
 // is that of one isolated contact; a bead with z contacts vibrates up to
 // ~sqrt(z) faster, so half the single-contact limit leaves room for a few.
 const double DEFAULT_SAFETY = 0.5;
+const double NO_LEVEL = 0.0;  // a new atom's zone and level
+const int RESTART_VERSION = 1;  // [0] zones assigned
 }  // namespace
 
 FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), kbase(-1.0), gain(-1.0), safety(DEFAULT_SAFETY), refuse(true), mix(MIX_MAX),
-      zones(lmp, STYLE), zones_assigned(false), levels_vary(false), levels_stale(1), pairs_stale(1), zone(NULL), level(NULL), list(NULL), kn(NULL), gamman(NULL), gammat(NULL), mu(NULL),
-      ntypes_props(0), outputs_summed(0) {
-  char msg[512];
-  for (int iarg = 3; iarg < narg;) {
-    if (const int used = zones.parse(narg, arg, iarg)) {  // level, region REG level V, tag
-      iarg += used;
-      continue;
-    }
-    const char *key = arg[iarg];
-    if (iarg + 1 >= narg) {
-      snprintf(msg, sizeof(msg), "%s: keyword '%s' needs a value", STYLE, key);
-      error->all(FLERR, msg);
-    }
-    const char *value = arg[iarg + 1];
-    if (strcmp(key, "kbase") == 0 || strcmp(key, "gain") == 0 || strcmp(key, "safety") == 0) {
-      const double x = force->numeric(FLERR, value);
-      if (strcmp(key, "safety") == 0) {
-        if (x <= 0.0 || x > 1.0) {
-          snprintf(msg, sizeof(msg), "%s: safety must be in (0, 1], got %g", STYLE, x);
-          error->all(FLERR, msg);
-        }
-        safety = x;
-      } else {
-        if (x < 0.0) {
-          snprintf(msg, sizeof(msg), "%s: %s must be non-negative, got %g", STYLE, key, x);
-          error->all(FLERR, msg);
-        }
-        (strcmp(key, "kbase") == 0 ? kbase : gain) = x;
-      }
-    } else if (strcmp(key, "mix") == 0) {
-      if (strcmp(value, "max") == 0) mix = MIX_MAX;
-      else if (strcmp(value, "mean") == 0) mix = MIX_MEAN;
-      else if (strcmp(value, "min") == 0) mix = MIX_MIN;
-      else {
-        snprintf(msg, sizeof(msg), "%s: mix must be max, mean or min, got '%s'", STYLE, value);
-        error->all(FLERR, msg);
-      }
-    } else if (strcmp(key, "check") == 0) {
-      // check no: stability experiments only (tests/test_stability.py) -- the
-      // critical step is still computed and written to the log, not enforced.
-      if (strcmp(value, "yes") == 0) refuse = true;
-      else if (strcmp(value, "no") == 0) refuse = false;
-      else {
-        snprintf(msg, sizeof(msg), "%s: check must be yes or no, got '%s'", STYLE, value);
-        error->all(FLERR, msg);
-      }
-    } else {
-      snprintf(msg, sizeof(msg),
-               "%s: unknown keyword '%s' (expected kbase, gain, level, region, mix, tag, safety, check)", STYLE, key);
-      error->all(FLERR, msg);
-    }
-    iarg += 2;
-  }
-  if (kbase < 0.0) error->all(FLERR, "Fix vacuum/contact: missing keyword 'kbase' (base normal stiffness, N/m)");
-  if (gain < 0.0) error->all(FLERR, "Fix vacuum/contact: missing keyword 'gain' (dimensionless vacuum gain)");
-  if (!zones.has_default()) error->all(FLERR, "Fix vacuum/contact: missing keyword 'level' (default vacuum level, 0..1)");
+      zones(lmp, STYLE), zones_assigned(false), levels_vary(false), levels_stale(1), pairs_stale(1),
+      zone(lmp, "zone", 1, &NO_LEVEL, true, false), level(lmp, "level", 1, &NO_LEVEL, false, true), list(NULL),
+      kn(NULL), gamman(NULL), gammat(NULL), mu(NULL), ntypes_props(0), outputs_summed(0) {
+  parse(narg, arg);
   if (!atom->sphere_flag) error->all(FLERR, "Fix vacuum/contact: needs atom_style sphere");
 
   scalar_flag = 1;
@@ -135,25 +87,41 @@ FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
   peratom_flag = 1;
   size_peratom_cols = 0;
   peratom_freq = 1;
-  comm_forward = 1;
-
-  grow_arrays(atom->nmax);
-  atom->add_callback(0);
-  for (int i = 0; i < atom->nmax; ++i) zone[i] = level[i] = 0.0;
-  restart_global = restart_peratom = 1;
-  atom->add_callback(1);
-  vector_atom = level;
+  restart_global = 1;  // whether the zones were assigned; the zones: their fix property/atom
   levels_local.sum = 0.0;
   levels_local.count = 0;
   contacts_local.energy = contacts_local.contacts = contacts_local.max_overlap = 0.0;
   outputs.energy = outputs.contacts = outputs.mean_level = outputs.max_overlap = 0.0;
 }
 
+void FixVacuumContact::parse(int narg, char **arg) {
+  jamrod::FixArgs args(lmp, STYLE, narg, arg);
+  while (args.more()) {
+    if (const int used = zones.parse(narg, arg, args.position())) {  // level, region REG level V, tag
+      args.skip(used);
+    } else if (args.is("kbase")) {
+      kbase = args.non_negative("base normal stiffness, N/m");
+    } else if (args.is("gain")) {
+      gain = args.non_negative("dimensionless vacuum gain");
+    } else if (args.is("safety")) {
+      safety = args.fraction("fraction of the critical time step");
+    } else if (args.is("mix")) {
+      const int m = args.choice("max", "mean", "min");
+      mix = m == 0 ? MIX_MAX : m == 1 ? MIX_MEAN : MIX_MIN;
+    } else if (args.is("check")) {
+      // check no: stability experiments only (tests/test_stability.py) -- the
+      // critical step is still computed and written to the log, not enforced.
+      refuse = args.choice("yes", "no") == 0;
+    } else {
+      args.unknown("kbase, gain, level, region, mix, tag, safety, check");
+    }
+  }
+  args.require(kbase >= 0.0, "kbase", "base normal stiffness, N/m");
+  args.require(gain >= 0.0, "gain", "dimensionless vacuum gain");
+  args.require(zones.has_default(), "level", "default vacuum level, 0..1");
+}
+
 FixVacuumContact::~FixVacuumContact() {
-  atom->delete_callback(id, 0);
-  atom->delete_callback(id, 1);
-  memory->destroy(zone);
-  memory->destroy(level);
   memory->destroy(kn);
   memory->destroy(gamman);
   memory->destroy(gammat);
@@ -161,6 +129,17 @@ FixVacuumContact::~FixVacuumContact() {
 }
 
 int FixVacuumContact::setmask() { return POST_FORCE; }
+
+void FixVacuumContact::post_create() {
+  zone.attach(this);
+  level.attach(this);
+}
+
+void FixVacuumContact::pre_delete(bool unfixflag) {
+  if (!unfixflag) return;
+  zone.detach();
+  level.detach();
+}
 
 void FixVacuumContact::init() {
   if (force->newton_pair)
@@ -320,7 +299,7 @@ void FixVacuumContact::check_stability() {
 
 void FixVacuumContact::setup(int vflag) {
   if (!zones_assigned) {
-    zones.assign(zone, groupbit);
+    zones.assign(zone.vector(), groupbit);
     zones_assigned = true;
   }
   post_force(vflag);
@@ -332,18 +311,19 @@ void FixVacuumContact::update_levels() {
 
   const int nlocal = atom->nlocal;
   int *mask = atom->mask;
+  double *zone_of = zone.vector(), *level_of = level.vector();
   double sum = 0.0;
   int count = 0;
   for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & groupbit)) { level[i] = 0.0; continue; }
-    if (zones.dynamic()) zone[i] = zones.zone_of(atom->x[i]);
-    level[i] = zones.level((int)zone[i]);
-    sum += level[i];
+    if (!(mask[i] & groupbit)) { level_of[i] = 0.0; continue; }
+    if (zones.dynamic()) zone_of[i] = zones.zone_of(atom->x[i]);
+    level_of[i] = zones.level((int)zone_of[i]);
+    sum += level_of[i];
     ++count;
   }
   levels_local.sum = sum;
   levels_local.count = count;
-  comm->forward_comm_fix(this);
+  level.forward_comm();
 }
 
 // Level of a contact between two group atoms, by the `mix` rule.
@@ -357,6 +337,7 @@ inline double FixVacuumContact::mixed(double li, double lj) const {
 // correction to the scaled law with its share of the outputs.
 void FixVacuumContact::post_force(int) {
   refresh_levels();
+  vector_atom = level.vector();  // the per-atom output (the state's array moves when atoms' arrays grow)
   refresh_pairs();
   contacts_local = correct_contacts();
   outputs_summed = 0;
@@ -401,6 +382,7 @@ FixVacuumContact::ContactTally FixVacuumContact::correct_contacts() {
   const double *radius = atom->radius;
   const int *type = atom->type, *mask = atom->mask;
   const int nlocal = atom->nlocal;
+  const double *level_of = level.vector();
   const double dk_per_level = kbase * gain;
   ContactTally tally = {0.0, 0.0, 0.0};
 
@@ -426,7 +408,7 @@ FixVacuumContact::ContactTally FixVacuumContact::correct_contacts() {
     jamrod::sub3(&v[3 * i], &v[3 * j], vr);
     const double vn = jamrod::dot3(vr, en);
     const int tj = type[j];
-    const double vij = !in_j ? level[i] : !in_i ? level[j] : mixed(level[i], level[j]);
+    const double vij = !in_j ? level_of[i] : !in_i ? level_of[j] : mixed(level_of[i], level_of[j]);
     const double dk = dk_per_level * vij;
 
     // Normal: the scaled spring's extra force dk delta along n.
@@ -495,73 +477,17 @@ double FixVacuumContact::compute_vector(int n) {
   return outputs.max_overlap;
 }
 
-void FixVacuumContact::grow_arrays(int nmax) {
-  memory->grow(zone, nmax, "vacuum/contact:zone");
-  memory->grow(level, nmax, "vacuum/contact:level");
-  vector_atom = level;
-}
-
-void FixVacuumContact::copy_arrays(int i, int j, int) {
-  zone[j] = zone[i];
-  level[j] = level[i];
-}
-
-int FixVacuumContact::pack_exchange(int i, double *buf) {
-  buf[0] = zone[i];
-  buf[1] = level[i];
-  return 2;
-}
-
-int FixVacuumContact::unpack_exchange(int nlocal, double *buf) {
-  zone[nlocal] = buf[0];
-  level[nlocal] = buf[1];
-  return 2;
-}
-
-// LIGGGHTS 3.8's Comm::forward_comm_fix sizes messages as (return value) x
-// (atom count): pack_comm returns values per atom, not the buffer length.
-int FixVacuumContact::pack_comm(int n, int *list_, double *buf, int, int *) {
-  for (int k = 0; k < n; ++k) buf[k] = level[list_[k]];
-  return 1;
-}
-
-void FixVacuumContact::unpack_comm(int n, int first, double *buf) {
-  for (int k = 0; k < n; ++k) level[first + k] = buf[k];
-}
-
-double FixVacuumContact::memory_usage() { return 2.0 * atom->nmax * sizeof(double); }
-
 // Restart files: `tag static` decides each atom's zone once, at the first setup, from where it
 // is then; a run resumed from a restart file must keep those zones, not decide them again
-// from the positions at the restart. Global: whether they were assigned; per atom: the zone.
+// from the positions at the restart. Global blob: whether they were assigned; per atom: the zone
+// (its fix property/atom).
 void FixVacuumContact::write_restart(FILE *fp) {
-  const double assigned = zones_assigned ? 1.0 : 0.0;
-  if (comm->me == 0) {
-    const int size = sizeof(double);
-    fwrite(&size, sizeof(int), 1, fp);
-    fwrite(&assigned, sizeof(double), 1, fp);
-  }
+  jamrod::RestartWriter blob(RESTART_VERSION);
+  blob.add(zones_assigned ? 1.0 : 0.0);
+  blob.write(fp, comm->me);
 }
 
 void FixVacuumContact::restart(char *buf) {
-  double assigned;
-  memcpy(&assigned, buf, sizeof(double));
-  zones_assigned = assigned != 0.0;
+  jamrod::RestartReader blob(error, STYLE, buf, RESTART_VERSION, 1);
+  zones_assigned = blob.next_flag();
 }
-
-int FixVacuumContact::pack_restart(int i, double *buf) {
-  buf[0] = 2;  // values of this fix, the count included (LIGGGHTS skips by it)
-  buf[1] = zone[i];
-  return 2;
-}
-
-void FixVacuumContact::unpack_restart(int nlocal, int nth) {
-  double **extra = atom->extra;
-  int m = 0;
-  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
-  zone[nlocal] = extra[nlocal][m + 1];
-}
-
-int FixVacuumContact::size_restart(int) { return 2; }
-
-int FixVacuumContact::maxsize_restart() { return 2; }

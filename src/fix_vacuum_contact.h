@@ -9,7 +9,8 @@
    in [0,1] or v_name (an equal-style variable, evaluated every step).
    Global scalar: elastic energy of the scaled contacts (J); vector: [1]
    number of scaled contacts, [2] mean level of the group, [3] largest overlap
-   over the smaller radius. Per-atom vector: the atom's level.
+   over the smaller radius. Per-atom vector: the atom's level. Restart files carry the static
+   tags (each atom's zone: a fix property/atom "ID_zone").
 */
 #ifdef FIX_CLASS
 
@@ -24,6 +25,7 @@ FixStyle(vacuum/contact,FixVacuumContact)
 #include <vector>
 
 #include "fix.h"
+#include "per_atom_state.h"
 #include "vacuum_zones.h"
 
 namespace LAMMPS_NS {
@@ -33,6 +35,8 @@ class FixVacuumContact : public Fix {
   FixVacuumContact(class LAMMPS *, int, char **);
   ~FixVacuumContact();
   int setmask();
+  void post_create();
+  void pre_delete(bool);
   void init();
   void init_list(int, class NeighList *);
   void setup(int);
@@ -40,20 +44,9 @@ class FixVacuumContact : public Fix {
   double compute_scalar();
   double compute_vector(int);
 
-  void grow_arrays(int);
-  void copy_arrays(int, int, int);
-  int pack_exchange(int, double *);
-  int unpack_exchange(int, double *);
-  int pack_comm(int, int *, double *, int, int *);
-  void unpack_comm(int, int, double *);
-  double memory_usage();
-  // restart files carry the static tags: each atom's zone, and that they were assigned
+  // restart files carry the static tags: each atom's zone (its fix property/atom), and that they were assigned
   void write_restart(FILE *);
   void restart(char *);
-  int pack_restart(int, double *);
-  void unpack_restart(int, int);
-  int size_restart(int);
-  int maxsize_restart();
 
  protected:
   enum Mix { MIX_MAX, MIX_MEAN, MIX_MIN };
@@ -72,8 +65,8 @@ class FixVacuumContact : public Fix {
   int pairs_stale;
   void refresh_pairs();
 
-  double *zone;   // per-atom zone index (double so it travels with comm buffers)
-  double *level;  // per-atom level (0 for atoms outside the group)
+  jamrod::PerAtomState zone;   // per atom: zone index (in restart files)
+  jamrod::PerAtomState level;  // per atom: level (0 for atoms outside the group), sent to the ghosts
 
   class NeighList *list;
   double **kn, **gamman, **gammat, **mu;  // pair properties, per type pair
@@ -100,7 +93,9 @@ class FixVacuumContact : public Fix {
   Outputs outputs;
   int outputs_summed;
 
+  void parse(int narg, char **arg);
   void read_pair_properties();
+  void assign_zones();
   void check_stability();
   void refresh_levels();
   void update_levels();

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "atom.h"
@@ -34,12 +35,15 @@ VacuumZones::Source VacuumZones::parse_level(const char *text, const char *where
     s.variable = text + 2;
     return s;  // resolved in init(), range-checked every step
   }
-  s.value = force->numeric(FLERR, text);
-  if (s.value < 0.0 || s.value > 1.0) {
+  char *end = NULL;
+  const double x = strtod(text, &end);
+  if (end == text || *end != '\0' || !(x >= 0.0 && x <= 1.0)) {
     char msg[512];
-    snprintf(msg, sizeof(msg), "%s: %s must be in [0, 1], got %s", style.c_str(), where, text);
+    snprintf(msg, sizeof(msg), "%s: keyword 'level'%s must be in [0, 1] (a vacuum level, or v_name), got %s",
+             style.c_str(), where, text);
     error->all(FLERR, msg);
   }
+  s.value = force->numeric(FLERR, text);
   return s;
 }
 
@@ -53,14 +57,14 @@ int VacuumZones::parse(int narg, char **arg, int iarg) {
     }
     const char *value = arg[iarg + 1];
     if (key[0] == 'l') {
-      sources[0] = parse_level(value, "default level");
+      sources[0] = parse_level(value, "");
       have_default = true;
     } else if (strcmp(value, "static") == 0) {
       dynamic_tag = false;
     } else if (strcmp(value, "dynamic") == 0) {
       dynamic_tag = true;
     } else {
-      snprintf(msg, sizeof(msg), "%s: tag must be static or dynamic, got '%s'", style.c_str(), value);
+      snprintf(msg, sizeof(msg), "%s: keyword 'tag' must be static or dynamic, got '%s'", style.c_str(), value);
       error->all(FLERR, msg);
     }
     return 2;
@@ -82,7 +86,7 @@ int VacuumZones::parse(int narg, char **arg, int iarg) {
     error->all(FLERR, msg);
   }
   char where[128];
-  snprintf(where, sizeof(where), "level of region %s", arg[iarg + 1]);
+  snprintf(where, sizeof(where), " of region %s", arg[iarg + 1]);
   sources.push_back(parse_level(arg[iarg + 3], where));
   iregion.push_back(ir);
   values.assign(sources.size(), 0.0);

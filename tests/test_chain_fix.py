@@ -258,10 +258,10 @@ ERROR_CASES = [
     ("kbond 1 cbond 0 stiff 3", "unknown keyword 'stiff'"),
     ("cbond 0", "missing keyword 'kbond'"),
     ("kbond 1", "missing keyword 'cbond'"),
-    ("kbond -1 cbond 0", "kbond must be non-negative"),
-    ("kbond 1 cbond -0.1", "cbond must be non-negative"),
-    ("kbond 1 cbond 0 bend -1", "bend must be non-negative"),
-    ("kbond 1 cbond 0 rest 0", "rest must be positive"),
+    ("kbond -1 cbond 0", "keyword 'kbond' must be >= 0"),
+    ("kbond 1 cbond -0.1", "keyword 'cbond' must be >= 0"),
+    ("kbond 1 cbond 0 bend -1", "keyword 'bend' must be >= 0"),
+    ("kbond 1 cbond 0 rest 0", "keyword 'rest' must be > 0"),
     ("kbond 1 cbond 0 bend", "keyword 'bend' needs a value"),
 ]
 

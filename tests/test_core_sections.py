@@ -140,7 +140,7 @@ def test_one_and_two_ranks_give_the_same_trajectory_with_sections(run_deck):
 
 
 @pytest.mark.parametrize("variant,message", [
-    ("bad_word", "sections must be yes or no, got 'maybe'"),
+    ("bad_word", "keyword 'sections' must be yes or no, got 'maybe'"),
     ("spinning_core", "fix integrate_core (nve/sphere) spins 5 core atoms"),
     ("torque_after", "fix vac (vacuum/contact) comes after it and adds torques"),
 ])

@@ -246,15 +246,15 @@ def _tiny_deck(fix_args: str, extra: str = "", n_atoms: int = 1) -> str:
 
 @pytest.mark.liggghts
 @pytest.mark.parametrize("args, message", [
-    ("mode push max 1 rate 1 cycles 1 start 0 dir 0 -1 0", "Fix load/cycle: mode 'push' unknown (force or displacement)"),
-    ("mode force max 1 rate 1 cycles 1 dir 0 -1 0", "Fix load/cycle: keyword 'start' is required"),
-    ("mode force max 0 rate 1 cycles 1 start 0 dir 0 -1 0", "Fix load/cycle: max 0 must be > 0"),
-    ("mode force max 1 rate 1 cycles 0 start 0 dir 0 -1 0", "Fix load/cycle: cycles 0 must be >= 1"),
+    ("mode push max 1 rate 1 cycles 1 start 0 dir 0 -1 0", "Fix load/cycle: keyword 'mode' must be force or displacement, got 'push'"),
+    ("mode force max 1 rate 1 cycles 1 dir 0 -1 0", "Fix load/cycle: missing keyword 'start'"),
+    ("mode force max 0 rate 1 cycles 1 start 0 dir 0 -1 0", "Fix load/cycle: keyword 'max' must be > 0"),
+    ("mode force max 1 rate 1 cycles 0 start 0 dir 0 -1 0", "Fix load/cycle: keyword 'cycles' must be an integer >= 1"),
     ("mode force max 1 rate 1 cycles 1 start 0 dir 0 0 0", "Fix load/cycle: dir is the zero vector"),
     ("mode displacement max 1 rate 1 cycles 1 start 0 dir 0 -1 0",
      "Fix load/cycle: mode displacement needs 'pusher K' with K > 0 (got -1)"),
     ("mode force max 1 rate 1 cycles 1 start 0 dir 0 -1 0 pusher 5", "Fix load/cycle: 'pusher' is for mode displacement only"),
-    ("mode force max 1 rate 1 cycles 1 start 0 dir 0 -1 0 shape square", "Fix load/cycle: shape 'square' unknown"),
+    ("mode force max 1 rate 1 cycles 1 start 0 dir 0 -1 0 shape square", "Fix load/cycle: keyword 'shape' must be cosine or triangle, got 'square'"),
     ("mode force max 1 rate 1 cycles 1 start 0 dir 0 -1 0 speed 2", "Fix load/cycle: unknown keyword 'speed'"),
 ])
 def test_fix_errors_name_the_keyword(run_deck, args, message):

@@ -75,10 +75,10 @@ def test_alpha_zero_leaves_the_oscillator_undamped(run_deck):
 
 
 @pytest.mark.parametrize("fix_line, message", [
-    ("fix damp all damping/local\n", "Fix damping/local: alpha -1 must be given, in [0, 1)"),
-    ("fix damp all damping/local alpha 1\n", "Fix damping/local: alpha 1 must be given, in [0, 1)"),
-    ("fix damp all damping/local alpha 0.5 torque maybe\n", "Fix damping/local: torque 'maybe' must be yes or no"),
-    ("fix damp all damping/local alpha 0.5 beta 2\n", "Fix damping/local: unknown keyword 'beta' (alpha, torque)"),
+    ("fix damp all damping/local\n", "Fix damping/local: missing keyword 'alpha' (fraction of the force, in [0, 1))"),
+    ("fix damp all damping/local alpha 1\n", "Fix damping/local: keyword 'alpha' must be in [0, 1) (fraction of the force), got 1"),
+    ("fix damp all damping/local alpha 0.5 torque maybe\n", "Fix damping/local: keyword 'torque' must be yes or no, got 'maybe'"),
+    ("fix damp all damping/local alpha 0.5 beta 2\n", "Fix damping/local: unknown keyword 'beta' (expected alpha, torque)"),
     ("fix damp all damping/local alpha 0.5\nfix push all addforce 1e-6 0 0\n",
      "Fix damping/local: fix 'push' (addforce) adds forces after it: define fix damping/local after it"),
 ])

@@ -307,7 +307,7 @@ def test_one_and_two_ranks_give_the_same_trajectory(run_deck):
     (membrane_line(p=-5.0), "keyword 'pressure' must be >= 0"),
     (membrane_line(radius=0.012), "membrane radius 0.012 m is inside the core"),
     (membrane_line(core="nosuch"), "core group 'nosuch' does not exist"),
-    (membrane_line(level="1.5"), "default level must be in [0, 1]"),
+    (membrane_line(level="1.5"), "keyword 'level' must be in [0, 1]"),
     (membrane_line(level="v_missing"), "variable 'missing' (level v_missing) does not exist"),
     ("fix mem beads vacuum/membrane core core radius 0.014 level 1 kwall 1000\n", "missing keyword 'pressure'"),
     ("fix mem beads vacuum/membrane core core pressure 10 level 1 kwall 1000\n", "missing keyword 'radius'"),

@@ -464,9 +464,9 @@ def error_deck(tmp_path, info, fix_line, group="bag"):
 
 
 @pytest.mark.parametrize("change, message", [
-    ({"thickness": 0.0}, "thickness must be positive (skin thickness, m), got 0"),
-    ({"youngs": -1.0}, "youngs must be positive (skin Young's modulus, Pa), got -1"),
-    ({"poisson": 0.6}, "poisson must be in [0, 0.5] (skin Poisson ratio), got 0.6"),
+    ({"thickness": 0.0}, "keyword 'thickness' must be > 0 (skin thickness, m), got 0"),
+    ({"youngs": -1.0}, "keyword 'youngs' must be > 0 (skin Young's modulus, Pa), got -1"),
+    ({"poisson": 0.6}, "keyword 'poisson' must be in [0, 0.5] (skin Poisson ratio), got 0.6"),
 ])
 def test_material_errors(tmp_path, run_deck, change, message):
     """Each bad material value stops the run with a message naming keyword, unit and value."""

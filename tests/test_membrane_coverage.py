@@ -168,7 +168,7 @@ ERRORS = [
     ("variable_wrong_style", f"beads vacuum/membrane core core radius {RM} pressure 100 level v_ax kwall 1000",
      "Fix vacuum/membrane: variable 'ax' must be equal-style"),
     ("region_level_out_of_range", f"beads vacuum/membrane {BASE} region r level 1.5",
-     "Fix vacuum/membrane: level of region r must be in [0, 1], got 1.5"),
+     "Fix vacuum/membrane: keyword 'level' of region r must be in [0, 1] (a vacuum level, or v_name), got 1.5"),
 ]
 
 

@@ -286,13 +286,13 @@ def test_one_and_two_ranks_settle_at_the_same_step(run_deck):
 @pytest.mark.parametrize("settle, run_style, message", [
     ("every 10 window 5 ke_max 1 colour red", "run_style verlet/settle",
      "Fix settle/stop: unknown keyword 'colour'"),
-    ("every 10 window 0 ke_max 1", "run_style verlet/settle", "window must be a positive integer"),
+    ("every 10 window 0 ke_max 1", "run_style verlet/settle", "keyword 'window' must be an integer >= 1"),
     ("every 10 window 5", "run_style verlet/settle", "no criterion given"),
     ("every 10 window 5 ke_max 1", "", "action stop needs 'run_style verlet/settle' before the run (the run style "
                                         "is 'verlet')"),
     ("every 10 window 5 vmax 1", "run_style verlet/settle", "vmax needs 'tip TIPGROUP'"),
     ("every 10 window 5 vmax 1 tip nowhere", "run_style verlet/settle", "tip group 'nowhere' does not exist"),
-    ("every 10 window 5 ke_max 1 action halt", "run_style verlet/settle", "action must be stop or note, got 'halt'"),
+    ("every 10 window 5 ke_max 1 action halt", "run_style verlet/settle", "keyword 'action' must be stop or note, got 'halt'"),
     ("every 10 window 5 ke_max 1 rotation spinners", "run_style verlet/settle", "rotation group 'spinners' does not"),
     ("every 10 window 5 ke_max 1", "run_style verlet/settle extra", "run_style verlet/settle takes no arguments"),
 ])

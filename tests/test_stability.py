@@ -209,8 +209,8 @@ def test_fidelity_fast_makes_the_1GPa_core_stable_automatically():
 
 def test_guard_arguments_are_checked(run_deck):
     base = header() + materials(500.0) + atom(1, 0.0) + f"set group all diameter {2 * R} density {RHO}\n"
-    for args, text in (("every 0", "every must be a positive integer"),
-                       ("ke_max -1", "ke_max must be a finite number >= 0"),
+    for args, text in (("every 0", "keyword 'every' must be an integer >= 1"),
+                       ("ke_max -1", "keyword 'ke_max' must be >= 0"),
                        ("speed 3", "unknown keyword 'speed'"),
                        ("every", "keyword 'every' needs a value")):
         run = run_deck(base + f"fix g all guard/blowup {args}\nrun 1\n", expect_ok=False)

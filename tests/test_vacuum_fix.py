@@ -256,19 +256,19 @@ def test_time_step_refused_above_safety_limit_only(run_deck, c):
 # ---------------------------------------------------------------- errors
 
 ERRORS = [
-    ("kbase 1000 gain 20 level 1.5", "default level must be in [0, 1], got 1.5"),
-    ("kbase -1 gain 20 level 0", "kbase must be non-negative"),
-    ("kbase 1000 gain -2 level 0", "gain must be non-negative"),
+    ("kbase 1000 gain 20 level 1.5", "keyword 'level' must be in [0, 1] (a vacuum level, or v_name), got 1.5"),
+    ("kbase -1 gain 20 level 0", "keyword 'kbase' must be >= 0"),
+    ("kbase 1000 gain -2 level 0", "keyword 'gain' must be >= 0"),
     ("gain 20 level 0", "missing keyword 'kbase'"),
     ("kbase 1000 level 0", "missing keyword 'gain'"),
     ("kbase 1000 gain 20", "missing keyword 'level'"),
     ("kbase 1000 gain 20 level 0 region nowhere level 1", "region 'nowhere' does not exist"),
     ("kbase 1000 gain 20 level v_nothere", "variable 'nothere' (level v_nothere) does not exist"),
-    ("kbase 1000 gain 20 level 0 mix median", "mix must be max, mean or min, got 'median'"),
-    ("kbase 1000 gain 20 level 0 tag sometimes", "tag must be static or dynamic"),
+    ("kbase 1000 gain 20 level 0 mix median", "keyword 'mix' must be max, mean or min, got 'median'"),
+    ("kbase 1000 gain 20 level 0 tag sometimes", "keyword 'tag' must be static or dynamic"),
     ("kbase 1000 gain 20 level 0 colour red", "unknown keyword 'colour'"),
     ("kbase 900 gain 20 level 0", "kbase is 900 N/m but the pair's kn for types 1-1 is 1000"),
-    ("kbase 1000 gain 20 level 0 safety 2", "safety must be in (0, 1]"),
+    ("kbase 1000 gain 20 level 0 safety 2", "keyword 'safety' must be in (0, 1]"),
 ]
 
 
