@@ -9,6 +9,7 @@
 #include "atom.h"
 #include "error.h"
 #include "force.h"
+#include "group.h"
 #include "run_status.h"
 #include "update.h"
 #include "vec3.h"
@@ -40,10 +41,9 @@ void BagBodies::create(const BagMesh &mesh, bool cap_on_core) {
   }
 }
 
-void BagBodies::resolve(int core_bit, const char *core_name, const std::string &mesh_file) {
+void BagBodies::resolve(const char *core_name, const std::string &mesh_file) {
   char msg[1024];
-  core.set_group_bit(core_bit);
-  core.build(core_bit, core_name, 2);
+  core.build(group->bitmask[core.find_group(core_name)], core_name, 2);
   const std::vector<int> &chain = core.ids;
   const int nc = core.size();
   for (size_t b = 0; b < list.size(); ++b) {
@@ -86,6 +86,7 @@ void BagBodies::gather() {
 
 void BagBodies::set_reference(const BagMesh &mesh, const std::vector<double> &pos, std::vector<double> &offset) {
   char msg[512];
+  core.relocate();  // at init: the atoms may have moved since the last locate
   if (any_on_core) gather();
   for (size_t b = 0; b < list.size(); ++b) {
     BagBody &bd = list[b];

@@ -48,9 +48,10 @@ class BagBodies : protected LAMMPS_NS::Pointers {
   // One body per key of the mesh (the cap first); the cap rides the core when cap_on_core.
   void create(const BagMesh &mesh, bool cap_on_core);
   // Each core-carried body's carrier and neighbours in the core chain (ascending IDs).
-  void resolve(int core_bit, const char *core_name, const std::string &mesh_file);
+  void resolve(const char *core_name, const std::string &mesh_file);
   // Each core-carried body's carrier, before and after nodes: x and v on every rank.
   void gather();
+  void relocate() { core.relocate(); }  // the core's nodes found again at the next gather (set-up)
   // The reference: each core-carried body's t0, and each carried node's offset from its carrier
   // (3 per carried node, from the nodes' positions, 4 per node as gather_reference lays them out).
   void set_reference(const BagMesh &mesh, const std::vector<double> &pos, std::vector<double> &offset);

@@ -6,13 +6,15 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "group.h"
 #include "neighbor.h"
 #include "run_status.h"
 
 namespace jamrod {
 
 CoreChain::CoreChain(LAMMPS_NS::LAMMPS *lmp, const char *style_, const char *axis_)
-    : Pointers(lmp), style(style_), axis(axis_), group_bit(0), located_builds(-1), located_nlocal(0) {}
+    : Pointers(lmp), style(style_), axis(axis_), group_bit(0), located_builds(-1), located_step(-1),
+      located_nlocal(0) {}
 
 void CoreChain::build(int bit, const char *name, int min_nodes) {
   char msg[512];
@@ -36,9 +38,22 @@ void CoreChain::build(int bit, const char *name, int min_nodes) {
   located_builds = -1;
 }
 
+int CoreChain::find_group(const char *name) {
+  const int g = group->find(name);
+  if (g < 0) {
+    char msg[512];
+    snprintf(msg, sizeof(msg), "%s: core group '%s' no longer exists", style.c_str(), name);
+    error->all(FLERR, msg);
+  }
+  group_bit = group->bitmask[g];
+  return g;
+}
+
 void CoreChain::locate() {
-  if (located_builds == neighbor->ncalls && located_nlocal == atom->nlocal) return;
+  if (located_builds == neighbor->ncalls && located_step == neighbor->lastcall && located_nlocal == atom->nlocal)
+    return;
   located_builds = neighbor->ncalls;
+  located_step = neighbor->lastcall;
   located_nlocal = atom->nlocal;
   const int n = size(), *mask = atom->mask;
   local.assign(n, -1);

@@ -47,7 +47,9 @@ inline int chain_index(const std::vector<int> &chain, int tag) {
 // The chain of a core group and its nodes' state on every rank (fix core/contact, fix
 // vacuum/membrane, fix membrane/bag). Each rank finds the owned copy of each node through the atom
 // map (else a scan of its owned atoms), once per neighbour-list build (local indices change only
-// when atoms are exchanged or sorted); gather() then sums each node's x, v (and spin) from its
+// when atoms are exchanged or sorted). A run's set-up sorts the atoms and resets LIGGGHTS' count of
+// builds, and atoms may be moved between runs: a fix calls relocate() at its set-up and before a
+// gather at init. gather() then sums each node's x, v (and spin) from its
 // owner: one MPI_Allreduce of 7 n (10 n with spins) doubles, a copy on one rank. A node that no
 // rank owns (it left the box or was deleted) or two ranks do stops the run:
 //   jamrod-status: failed Fix STYLE: core atom ID N is lost (AXIS is broken)
@@ -59,7 +61,9 @@ class CoreChain : protected LAMMPS_NS::Pointers {
   // The chain of the atoms with group bit `bit` (group `name`): each ID once, at least
   // `min_nodes` of them ("core group 'G' has N atoms, AXIS needs at least M").
   void build(int bit, const char *name, int min_nodes);
-  void set_group_bit(int bit) { group_bit = bit; }  // the group found again at a later init
+  // The core group found again at an init (it may have been redefined since the fix was): its
+  // index, its bit kept for the chain; an error names a group that no longer exists.
+  int find_group(const char *name);
   bool empty() const { return ids.empty(); }
   int size() const { return (int)ids.size(); }
   int index_of(int tag) const { return chain_index(ids, tag); }
@@ -76,6 +80,7 @@ class CoreChain : protected LAMMPS_NS::Pointers {
   std::string style, axis;
   int group_bit;
   long long located_builds;  // neighbor->ncalls at the last locate(), -1: to find
+  long long located_step;    // neighbor->lastcall then
   int located_nlocal;
   std::vector<double> mine, all;  // gather buffers
 };

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include "atom.h"
 #include "error.h"
@@ -19,46 +20,47 @@ const char *HERTZ_NEEDS = "youngsModulus, poissonsRatio, coefficientRestitution,
 
 PairMaterials::PairMaterials(LAMMPS_NS::LAMMPS *lmp, const char *style_) : Pointers(lmp), style(style_), width(1) {}
 
-// A peratomtypepair property, per (i, j) at i * width + j.
-std::vector<double> PairMaterials::pair_property(const char *name, const char *law_name, const char *needed) {
+// The fix property/global holding `name` as `kind` (peratomtypepair: at least ntypes x ntypes
+// values; peratomtype: ntypes); `needed` lists what the law reads.
+LAMMPS_NS::FixPropertyGlobal *PairMaterials::find(const char *name, const char *kind, const char *law_name,
+                                                  const char *needed) {
   char msg[640];
   const int nt = atom->ntypes;
   LAMMPS_NS::FixPropertyGlobal *prop = static_cast<LAMMPS_NS::FixPropertyGlobal *>(
-      modify->find_fix_property(name, "property/global", "peratomtypepair", 0, 0, style.c_str(), false));
+      modify->find_fix_property(name, "property/global", kind, 0, 0, style.c_str(), false));
   if (!prop) {
-    snprintf(msg, sizeof(msg), "%s: no 'fix property/global %s peratomtypepair' found (law %s reads %s)",
-             style.c_str(), name, law_name, needed);
+    snprintf(msg, sizeof(msg), "%s: no 'fix property/global %s %s' found (law %s reads %s)", style.c_str(), name,
+             kind, law_name, needed);
     error->all(FLERR, msg);
   }
-  if (prop->size_array_rows < nt || prop->size_array_cols < nt) {
+  const bool pairs = strcmp(kind, "peratomtypepair") == 0;
+  if (pairs && (prop->size_array_rows < nt || prop->size_array_cols < nt)) {
     snprintf(msg, sizeof(msg), "%s: property %s has %d x %d values, %d atom types need %d x %d", style.c_str(), name,
              prop->size_array_rows, prop->size_array_cols, nt, nt, nt);
     error->all(FLERR, msg);
   }
+  if (!pairs && prop->size_vector < nt) {
+    snprintf(msg, sizeof(msg), "%s: property %s has %d values, %d atom types need %d", style.c_str(), name,
+             prop->size_vector, nt, nt);
+    error->all(FLERR, msg);
+  }
+  return prop;
+}
+
+// A peratomtypepair property, per (i, j) at i * width + j.
+std::vector<double> PairMaterials::pair_property(const char *name, const char *law_name, const char *needed) {
+  LAMMPS_NS::FixPropertyGlobal *prop = find(name, "peratomtypepair", law_name, needed);
   std::vector<double> values(width * width, 0.0);
-  for (int i = 1; i <= nt; ++i)
-    for (int j = 1; j <= nt; ++j) values[i * width + j] = prop->compute_array(i - 1, j - 1);
+  for (int i = 1; i < width; ++i)
+    for (int j = 1; j < width; ++j) values[i * width + j] = prop->compute_array(i - 1, j - 1);
   return values;
 }
 
 // A peratomtype property, per type at its index.
 std::vector<double> PairMaterials::type_property(const char *name, const char *needed) {
-  char msg[640];
-  const int nt = atom->ntypes;
-  LAMMPS_NS::FixPropertyGlobal *prop = static_cast<LAMMPS_NS::FixPropertyGlobal *>(
-      modify->find_fix_property(name, "property/global", "peratomtype", 0, 0, style.c_str(), false));
-  if (!prop) {
-    snprintf(msg, sizeof(msg), "%s: no 'fix property/global %s peratomtype' found (law hertz reads %s)",
-             style.c_str(), name, needed);
-    error->all(FLERR, msg);
-  }
-  if (prop->size_vector < nt) {
-    snprintf(msg, sizeof(msg), "%s: property %s has %d values, %d atom types need %d", style.c_str(), name,
-             prop->size_vector, nt, nt);
-    error->all(FLERR, msg);
-  }
+  LAMMPS_NS::FixPropertyGlobal *prop = find(name, "peratomtype", "hertz", needed);
   std::vector<double> values(width, 0.0);
-  for (int i = 1; i <= nt; ++i) values[i] = prop->compute_vector(i - 1);
+  for (int i = 1; i < width; ++i) values[i] = prop->compute_vector(i - 1);
   return values;
 }
 

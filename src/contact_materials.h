@@ -17,6 +17,10 @@
 #include "contact_laws.h"
 #include "pointers.h"
 
+namespace LAMMPS_NS {
+class FixPropertyGlobal;
+}
+
 namespace jamrod {
 
 enum ContactLawKind { LAW_HOOKE, LAW_HERTZ };
@@ -35,6 +39,7 @@ class PairMaterials : protected LAMMPS_NS::Pointers {
   int width;  // ntypes + 1
   std::vector<ContactMaterial> table;
 
+  LAMMPS_NS::FixPropertyGlobal *find(const char *name, const char *kind, const char *law_name, const char *needed);
   std::vector<double> pair_property(const char *name, const char *law_name, const char *needed);
   std::vector<double> type_property(const char *name, const char *needed);
   void read_hooke();

@@ -25,6 +25,7 @@
 #include "domain.h"
 #include "error.h"
 #include "fix_args.h"
+#include "fix_common.h"
 #include "force.h"
 #include "group.h"
 #include "modify.h"
@@ -77,12 +78,8 @@ FixChainKelvinVoigt::FixChainKelvinVoigt(LAMMPS *lmp, int narg, char **arg)
   if (cbend > 0.0 && bend_EI == 0.0)
     error->all(FLERR, "Fix chain/kelvinvoigt: cbend needs bending on ('bend EI' with EI > 0)");
 
-  scalar_flag = 1;
-  vector_flag = 1;
-  size_vector = 2;
-  global_freq = 1;
-  extscalar = 1;
-  extvector = 1;
+  const int extensive[2] = {1, 1};
+  jamrod::set_global_outputs(this, 1, 2, extensive);
   comm_forward = sections ? 3 : 0;  // the nodes' torques, to the ghosts that share their edges
 }
 

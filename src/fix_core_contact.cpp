@@ -71,6 +71,7 @@
 #include "domain.h"
 #include "error.h"
 #include "fix_args.h"
+#include "fix_common.h"
 #include "force.h"
 #include "group.h"
 #include "modify.h"
@@ -133,16 +134,8 @@ FixCoreContact::FixCoreContact(LAMMPS *lmp, int narg, char **arg)
   if (domain->dimension != 3)
     error->all(FLERR, "Fix core/contact: the core's surface is a 3-D tube: needs dimension 3, the deck has 2");
 
-  scalar_flag = 1;
-  vector_flag = 1;
-  size_vector = 4;
-  global_freq = 1;
-  extscalar = 1;
-  extvector = -1;
-  extlist = new int[4];
-  extlist[0] = 1;
-  extlist[1] = 0;
-  extlist[2] = extlist[3] = 1;
+  const int extensive[4] = {1, 0, 1, 1};
+  jamrod::set_global_outputs(this, 1, 4, extensive);
   restart_global = 1;  // the dissipated energy; the springs: their fix property/atom
   for (int m = 0; m < 4; ++m) accum_local[m] = accum_total[m] = 0.0;
 }
@@ -172,14 +165,11 @@ void FixCoreContact::parse(int narg, char **arg) {
 
 int FixCoreContact::setmask() { return POST_FORCE; }
 
-void FixCoreContact::post_create() { springs.attach(this); }
+void FixCoreContact::post_create() { jamrod::PerAtomState::attach(this, &springs, NULL); }
 
-void FixCoreContact::pre_delete(bool unfixflag) {
-  if (unfixflag) springs.detach();
-}
+void FixCoreContact::pre_delete(bool unfixflag) { jamrod::PerAtomState::detach(unfixflag, &springs, NULL); }
 
 void FixCoreContact::init() {
-  char msg[512];
   if (force->newton_pair)
     error->all(FLERR, "Fix core/contact: needs 'newton off' (it adds forces to owned atoms only), the deck has "
                       "newton on");
@@ -189,13 +179,8 @@ void FixCoreContact::init() {
   if (domain->xperiodic || domain->yperiodic || domain->zperiodic)
     error->all(FLERR, "Fix core/contact: needs a non-periodic box (the core polyline is not unwrapped): a periodic "
                       "boundary is given");
-  core_group = group->find(core_name.c_str());
-  if (core_group < 0) {
-    snprintf(msg, sizeof(msg), "%s: core group '%s' no longer exists", STYLE, core_name.c_str());
-    error->all(FLERR, msg);
-  }
+  core_group = core.find_group(core_name.c_str());
   core_bit = group->bitmask[core_group];
-  core.set_group_bit(core_bit);
   if (core.empty()) {
     core.build(core_bit, core_name.c_str(), 2);
     react.assign(6 * core.size(), 0.0);

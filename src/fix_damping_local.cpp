@@ -9,6 +9,7 @@
 #include "atom.h"
 #include "error.h"
 #include "fix_args.h"
+#include "fix_common.h"
 #include "force.h"
 #include "modify.h"
 #include "update.h"
@@ -42,9 +43,7 @@ FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg)
     }
   }
   args.require(have_alpha, "alpha", "fraction of the force, in [0, 1)");
-  scalar_flag = 1;
-  global_freq = 1;
-  extscalar = 0;
+  jamrod::set_global_outputs(this, 0, 0, NULL);
 }
 
 int FixDampingLocal::setmask() {
@@ -75,12 +74,11 @@ void FixDampingLocal::init() {
 
 void FixDampingLocal::setup(int vflag) { post_force(vflag); }
 
-void FixDampingLocal::post_force(int) {
-  double **f = atom->f, **v = atom->v;
-  int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
-  double p = 0.0;
-  for (int i = 0; i < nlocal; i++) {
+// The group's forces f damped against their velocities v (or torques against spins), adding the
+// damping's power to p.
+void FixDampingLocal::damp(double **f, double **v, double &p) const {
+  const int *mask = atom->mask;
+  for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     for (int k = 0; k < 3; k++) {
       double d = local_damping(f[i][k], v[i][k], alpha);
@@ -88,17 +86,12 @@ void FixDampingLocal::post_force(int) {
       p -= d * v[i][k];
     }
   }
-  if (damp_torque) {
-    double **t = atom->torque, **w = atom->omega;
-    for (int i = 0; i < nlocal; i++) {
-      if (!(mask[i] & groupbit)) continue;
-      for (int k = 0; k < 3; k++) {
-        double d = local_damping(t[i][k], w[i][k], alpha);
-        t[i][k] += d;
-        p -= d * w[i][k];
-      }
-    }
-  }
+}
+
+void FixDampingLocal::post_force(int) {
+  double p = 0.0;
+  damp(atom->f, atom->v, p);
+  if (damp_torque) damp(atom->torque, atom->omega, p);
   power = p;
 }
 

@@ -37,6 +37,7 @@ class FixDampingLocal : public Fix {
   double compute_scalar();
 
  protected:
+  void damp(double **f, double **v, double &p) const;
   double alpha;
   bool damp_torque;
   double power;  // the damping's power over the group in the last step (this rank's share)

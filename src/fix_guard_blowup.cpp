@@ -27,6 +27,7 @@
 #include "comm.h"
 #include "error.h"
 #include "fix_args.h"
+#include "fix_common.h"
 #include "force.h"
 #include "group.h"
 #include "neigh_list.h"
@@ -96,13 +97,7 @@ void FixGuardBlowup::init() {
   use_list = overlap_max > 0.0 && force->pair != NULL;
   if (overlap_max > 0.0 && !force->pair && comm->me == 0)
     error->warning(FLERR, "Fix guard/blowup: no pair style, so no contacts: overlap_max is not checked");
-  if (use_list) {
-    int irequest = neighbor->request((void *)this);
-    neighbor->requests[irequest]->pair = 0;
-    neighbor->requests[irequest]->fix = 1;
-    neighbor->requests[irequest]->half = 0;
-    neighbor->requests[irequest]->gran = 1;
-  }
+  if (use_list) jamrod::request_granular_list(neighbor, this);
 }
 
 void FixGuardBlowup::init_list(int, NeighList *ptr) { list = ptr; }

@@ -12,6 +12,7 @@
 #include "domain.h"
 #include "error.h"
 #include "fix_args.h"
+#include "fix_common.h"
 #include "force.h"
 #include "group.h"
 #include "restart_blob.h"
@@ -44,12 +45,8 @@ FixLoadCycle::FixLoadCycle(LAMMPS *lmp, int narg, char **arg)
   }
   if (!displacement && have_pusher) error->all(FLERR, "Fix load/cycle: 'pusher' is for mode displacement only");
 
-  scalar_flag = 1;
-  vector_flag = 1;
-  size_vector = 4;
-  global_freq = 1;
-  extscalar = 0;
-  extvector = 0;
+  const int intensive[4] = {0, 0, 0, 0};
+  jamrod::set_global_outputs(this, 0, 4, intensive);
   restart_global = 1;
 }
 

@@ -28,6 +28,7 @@
 #include "domain.h"
 #include "error.h"
 #include "fix_args.h"
+#include "fix_common.h"
 #include "force.h"
 #include "group.h"
 #include "modify.h"
@@ -71,15 +72,8 @@ FixMembraneBag::FixMembraneBag(LAMMPS *lmp, int narg, char **arg)
   const Tri none = {{0.0, 0.0, 0.0, 0.0}, 0.0, {0, 0}, 0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}};
   tris.assign(mesh.tris.size(), none);
 
-  scalar_flag = 1;
-  vector_flag = 1;
-  size_vector = 8;
-  global_freq = 1;
-  extscalar = 1;
-  extvector = -1;
-  extlist = new int[8];
-  extlist[0] = extlist[1] = extlist[2] = extlist[3] = extlist[7] = 1;
-  extlist[4] = extlist[5] = extlist[6] = 0;
+  const int extensive[8] = {1, 1, 1, 1, 0, 0, 0, 1};
+  jamrod::set_global_outputs(this, 1, 8, extensive);
   restart_global = 1;
   // The free cap is integrated here, but the flag stays 0: LIGGGHTS would count the skin nodes of
   // GROUP as integrated twice; check_integrators() refuses other integrators on cap and base nodes.
@@ -274,21 +268,12 @@ void FixMembraneBag::set_gram_forms() {
 }
 
 void FixMembraneBag::init() {
-  char msg[512];
   if (!atom->tag_enable || atom->map_style == 0)
     error->all(FLERR, "Fix membrane/bag: atoms need IDs and a map (atom_modify map array)");
   if (domain->xperiodic || domain->yperiodic || domain->zperiodic)
     error->all(FLERR, "Fix membrane/bag: needs a non-periodic box (triangles are not unwrapped)");
   zones->init();
-  if (bodies.any_on_core) {
-    core_group = group->find(core_name.c_str());
-    if (core_group < 0) {
-      snprintf(msg, sizeof(msg), "%s: core group '%s' no longer exists", STYLE, core_name.c_str());
-      error->all(FLERR, msg);
-    }
-    core_bit = group->bitmask[core_group];
-    bodies.resolve(core_bit, core_name.c_str(), mesh_file);
-  }
+  if (bodies.any_on_core) bodies.resolve(core_name.c_str(), mesh_file);
   std::vector<double> pos;
   gather_reference(pos);
   if (!ref_set) set_reference(pos);
@@ -420,7 +405,10 @@ void FixMembraneBag::setup(int vflag) {
   MPI_Allreduce(&part, &total, 1, MPI_DOUBLE, MPI_SUM, world);
   work_committed = comm->me == 0 ? total : 0.0;
   work_local = pend_local = 0.0;
-  if (bodies.any_on_core) bodies.gather();
+  if (bodies.any_on_core) {
+    bodies.relocate();  // the set-up sorted the atoms
+    bodies.gather();
+  }
   if (cap_mode == CAP_FREE) bodies.start_free_cap(local_cap, mesh);
   post_force(vflag);
   double p = power_at_step(), pg = 0.0;

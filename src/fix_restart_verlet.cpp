@@ -43,16 +43,9 @@ FixRestartVerlet::FixRestartVerlet(LAMMPS *lmp, int narg, char **arg)
 
 int FixRestartVerlet::setmask() { return PRE_FORCE; }
 
-void FixRestartVerlet::post_create() {
-  saved.attach(this);
-  captured.attach(this);
-}
+void FixRestartVerlet::post_create() { jamrod::PerAtomState::attach(this, &saved, &captured); }
 
-void FixRestartVerlet::pre_delete(bool unfixflag) {
-  if (!unfixflag) return;
-  saved.detach();
-  captured.detach();
-}
+void FixRestartVerlet::pre_delete(bool unfixflag) { jamrod::PerAtomState::detach(unfixflag, &saved, &captured); }
 
 // After Integrate::init (which sets the time's origin to the current step, keeping atime).
 void FixRestartVerlet::init() {

@@ -37,6 +37,7 @@
 #include "domain.h"
 #include "error.h"
 #include "fix_args.h"
+#include "fix_common.h"
 #include "fix_property_global.h"
 #include "force.h"
 #include "input.h"
@@ -75,15 +76,8 @@ FixVacuumContact::FixVacuumContact(LAMMPS *lmp, int narg, char **arg)
   parse(narg, arg);
   if (!atom->sphere_flag) error->all(FLERR, "Fix vacuum/contact: needs atom_style sphere");
 
-  scalar_flag = 1;
-  vector_flag = 1;
-  size_vector = 3;
-  global_freq = 1;
-  extscalar = 1;
-  extvector = -1;
-  extlist = new int[3];
-  extlist[0] = 1;
-  extlist[1] = extlist[2] = 0;
+  const int extensive[3] = {1, 0, 0};
+  jamrod::set_global_outputs(this, 1, 3, extensive);
   peratom_flag = 1;
   size_peratom_cols = 0;
   peratom_freq = 1;
@@ -130,16 +124,9 @@ FixVacuumContact::~FixVacuumContact() {
 
 int FixVacuumContact::setmask() { return POST_FORCE; }
 
-void FixVacuumContact::post_create() {
-  zone.attach(this);
-  level.attach(this);
-}
+void FixVacuumContact::post_create() { jamrod::PerAtomState::attach(this, &zone, &level); }
 
-void FixVacuumContact::pre_delete(bool unfixflag) {
-  if (!unfixflag) return;
-  zone.detach();
-  level.detach();
-}
+void FixVacuumContact::pre_delete(bool unfixflag) { jamrod::PerAtomState::detach(unfixflag, &zone, &level); }
 
 void FixVacuumContact::init() {
   if (force->newton_pair)
@@ -161,11 +148,7 @@ void FixVacuumContact::init() {
   levels_stale = 1;
   pairs_stale = 1;
 
-  int irequest = neighbor->request((void *)this);
-  neighbor->requests[irequest]->pair = 0;
-  neighbor->requests[irequest]->fix = 1;
-  neighbor->requests[irequest]->half = 0;
-  neighbor->requests[irequest]->gran = 1;
+  jamrod::request_granular_list(neighbor, this);
 }
 
 void FixVacuumContact::init_list(int, NeighList *ptr) { list = ptr; }

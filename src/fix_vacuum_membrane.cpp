@@ -58,6 +58,7 @@
 #include "domain.h"
 #include "error.h"
 #include "fix_args.h"
+#include "fix_common.h"
 #include "force.h"
 #include "group.h"
 #include "neighbor.h"
@@ -148,16 +149,8 @@ FixVacuumMembrane::FixVacuumMembrane(LAMMPS *lmp, int narg, char **arg)
 
   zone_geom_prev.assign(zones.size(), 0.0);
   zone_p_prev.assign(zones.size(), 0.0);
-  scalar_flag = 1;
-  vector_flag = 1;
-  size_vector = 8;
-  global_freq = 1;
-  extscalar = 1;
-  extvector = -1;
-  extlist = new int[8];
-  extlist[0] = extlist[1] = extlist[2] = extlist[3] = 1;
-  extlist[4] = extlist[5] = extlist[6] = 0;
-  extlist[7] = 1;
+  const int extensive[8] = {1, 1, 1, 1, 0, 0, 0, 1};
+  jamrod::set_global_outputs(this, 1, 8, extensive);
   restart_global = 1;  // the work's state; the per-bead tags: their fix property/atom
   const BeadTally none = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   beads_local = none;
@@ -227,32 +220,18 @@ int FixVacuumMembrane::parse_septa(int narg, char **arg, int iarg) {
 
 int FixVacuumMembrane::setmask() { return POST_FORCE; }
 
-void FixVacuumMembrane::post_create() {
-  tags.attach(this);
-  certificates.attach(this);
-}
+void FixVacuumMembrane::post_create() { jamrod::PerAtomState::attach(this, &tags, &certificates); }
 
-void FixVacuumMembrane::pre_delete(bool unfixflag) {
-  if (!unfixflag) return;
-  tags.detach();
-  certificates.detach();
-}
+void FixVacuumMembrane::pre_delete(bool unfixflag) { jamrod::PerAtomState::detach(unfixflag, &tags, &certificates); }
 
 void FixVacuumMembrane::init() {
-  char msg[512];
   if (force->newton_pair)
     error->all(FLERR, "Fix vacuum/membrane: needs 'newton off' (it adds forces to owned atoms only)");
   if (!atom->tag_enable) error->all(FLERR, "Fix vacuum/membrane: atoms need IDs (atom_modify id yes)");
   if (domain->xperiodic || domain->yperiodic || domain->zperiodic)
     error->all(FLERR, "Fix vacuum/membrane: needs a non-periodic box (the core polyline is not unwrapped)");
-  // The group may have been redefined since the constructor.
-  core_group = group->find(core_name.c_str());
-  if (core_group < 0) {
-    snprintf(msg, sizeof(msg), "%s: core group '%s' no longer exists", STYLE, core_name.c_str());
-    error->all(FLERR, msg);
-  }
+  core_group = core.find_group(core_name.c_str());
   core_bit = group->bitmask[core_group];
-  core.set_group_bit(core_bit);
   zones.init();
   if (core.empty()) build_chain();
   check_geometry();

@@ -31,6 +31,16 @@ class PerAtomState : protected LAMMPS_NS::Pointers {
   void attach(LAMMPS_NS::Fix *owner);
   // Removes the state fix with its owner (`unfix`): from the owner's pre_delete(true).
   void detach();
+  // The same for a fix's states a and b (b may be NULL); detach only when unfixflag.
+  static void attach(LAMMPS_NS::Fix *owner, PerAtomState *a, PerAtomState *b) {
+    a->attach(owner);
+    if (b) b->attach(owner);
+  }
+  static void detach(bool unfixflag, PerAtomState *a, PerAtomState *b) {
+    if (!unfixflag) return;
+    a->detach();
+    if (b) b->detach();
+  }
   bool attached() const { return fix != NULL; }
 
   double **array() const;   // values >= 2: per atom, `values` doubles

@@ -215,16 +215,10 @@ class SegmentGrid {
   double nearest_within(const double *p, double within, int &kbest, double &tbest) const {
     kbest = -1;
     tbest = 0.0;
-    long cell = 0;
-    for (int m = 0; m < 3; ++m) {
-      const double u = (p[m] - lo_[m]) * inv_cell_;  // outside the grid (u < 0): farther than reach
-      if (!(u >= 0.0 && u < dims_[m])) return -1.0;
-      cell = cell * dims_[m] + (long)u;
-    }
-    const int b = start_[cell], len = start_[cell + 1] - b;
-    const int *lst = list_.data() + b;
-    const double *key = key_.data() + b;
-    const double pa = p[axis_[cell]];
+    Candidates cand;
+    if (!candidates_of(p, cand)) return -1.0;
+    const int len = cand.len, *lst = cand.list;
+    const double *key = cand.key, pa = cand.pa;
     int lo = 0, hi = len;  // first key >= p_a
     while (lo < hi) {
       const int md = (lo + hi) >> 1;
@@ -249,16 +243,10 @@ class SegmentGrid {
   // it by round-off may join: a superset is what callers need), into out[0 .. cap): their
   // count, or -1 when p is outside the grid or more than cap segments are that close.
   int collect_within(const double *p, double radius, int *out, int cap) const {
-    long cell = 0;
-    for (int m = 0; m < 3; ++m) {
-      const double u = (p[m] - lo_[m]) * inv_cell_;
-      if (!(u >= 0.0 && u < dims_[m])) return -1;
-      cell = cell * dims_[m] + (long)u;
-    }
-    const int b = start_[cell], len = start_[cell + 1] - b;
-    const int *lst = list_.data() + b;
-    const double *key = key_.data() + b;
-    const double pa = p[axis_[cell]];
+    Candidates cand;
+    if (!candidates_of(p, cand)) return -1;
+    const int len = cand.len, *lst = cand.list;
+    const double *key = cand.key, pa = cand.pa;
     const double slack = 1e-12 * cell_, r_slack = radius + slack, r_pad = radius + move_ + h_now_ + slack;
     int count = 0;
     for (int j = 0; j < len; ++j) {
@@ -354,6 +342,29 @@ class SegmentGrid {
       s[HALF] = 0.5 * std::sqrt(s[L2]);
       h = std::max(h, s[HALF]);
     }
+  }
+
+  // The candidate list of the cell holding p: its segments, their keys along the list's axis and
+  // p's own coordinate on it; false outside the grid (farther than reach from every segment).
+  struct Candidates {
+    const int *list;
+    const double *key;
+    int len;
+    double pa;
+  };
+  bool candidates_of(const double *p, Candidates &c) const {
+    long cell = 0;
+    for (int m = 0; m < 3; ++m) {
+      const double u = (p[m] - lo_[m]) * inv_cell_;
+      if (!(u >= 0.0 && u < dims_[m])) return false;
+      cell = cell * dims_[m] + (long)u;
+    }
+    const int b = start_[cell];
+    c.list = list_.data() + b;
+    c.key = key_.data() + b;
+    c.len = start_[cell + 1] - b;
+    c.pa = p[axis_[cell]];
+    return true;
   }
 
   void cell_coords(const double *p, int *ic) const {
