@@ -58,7 +58,7 @@ inline double moving_level(const VacuumZones &zones, bool septum, const double *
 
 // The pressure factor under `tag dynamic`: each node of a triangle with nodes x1 x2 x3 and
 // edge cross product cr = (x2 - x1) x (x3 - x1) takes coef cr (a third of the force).
-inline double moving_pressure_coef(const VacuumZones &zones, double pressure, bool septum, const double *x1,
+JAMROD_KERNEL double moving_pressure_coef(const VacuumZones &zones, double pressure, bool septum, const double *x1,
                                    const double *x2, const double *x3, const double *cr) {
   const double twice_area = std::sqrt(dot3(cr, cr));
   double c[3], nrm[3];
@@ -73,7 +73,7 @@ inline double moving_pressure_coef(const VacuumZones &zones, double pressure, bo
 // The same under `tag static`, from the zones found at the reference: a septum's level is the
 // difference across it; a skin triangle's factor is the step's skin_coef of its zone,
 // -P v / 6 ((1/3)(1/2)).
-inline double static_pressure_coef(const VacuumZones &zones, double pressure, bool septum, const int *zone,
+JAMROD_KERNEL double static_pressure_coef(const VacuumZones &zones, double pressure, bool septum, const int *zone,
                                    const double *skin_coef) {
   if (septum) return pressure * (zones.level(zone[0]) - zones.level(zone[1])) / 6.0;
   return skin_coef[zone[0]];

@@ -9,6 +9,7 @@
 #include "group.h"
 #include "neighbor.h"
 #include "run_status.h"
+#include "vec3.h"
 
 namespace jamrod {
 
@@ -87,14 +88,18 @@ void CoreChain::gather(bool spins) {
   const int n = size();
   double **ax = atom->x, **av = atom->v, **aw = atom->omega;
   if (comm->nprocs == 1) {  // every node is this rank's own: copied
-    for (int k = 0; k < n; ++k) {
+    double *xk = x.data(), *vk = v.data(), *wk = w.data();
+    for (int k = 0; k < n; ++k, xk += 3, vk += 3, wk += 3) {
       const int i = local[k];
-      if (i < 0) lost(k, 0.0);
-      for (int m = 0; m < 3; ++m) {
-        x[3 * k + m] = ax[i][m];
-        v[3 * k + m] = av[i][m];
-        if (spins) w[3 * k + m] = aw[i][m];
+      if (i < 0) {
+        lost(k, 0.0);
+        continue;
       }
+      JAMROD_EACH_COMPONENT(m) {
+        xk[m] = ax[i][m];
+        vk[m] = av[i][m];
+      }
+      if (spins) JAMROD_EACH_COMPONENT(m) wk[m] = aw[i][m];
     }
     return;
   }

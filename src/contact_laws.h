@@ -65,7 +65,7 @@ inline double restitution_beta(double e) {
 
 // hooke/stiffness (Cundall & Strack, Geotechnique 29, 1979): constant kn, kt, gn, gt;
 // normal spring energy kn delta^2 / 2.
-inline ContactCoefficients hooke_law(const ContactMaterial &m, double delta) {
+JAMROD_KERNEL ContactCoefficients hooke_law(const ContactMaterial &m, double delta) {
   ContactCoefficients c;
   c.kn = m.kn;
   c.kt = m.kt;
@@ -81,7 +81,7 @@ inline ContactCoefficients hooke_law(const ContactMaterial &m, double delta) {
 // gt = -2 sqrt(5/6) beta sqrt(kt m*) (Tsuji et al. 1992; LIGGGHTS 3.8's hertz model), so a
 // normal impact rebounds with the restitution e that set beta. Normal spring energy: the
 // integral of 4/3 Y* sqrt(R_e) delta^1.5, 8/15 Y* sqrt(R_e) delta^2.5 = 2/5 kn delta^2.
-inline ContactCoefficients hertz_mindlin_law(const ContactMaterial &m, const ContactGeometry &g) {
+JAMROD_KERNEL ContactCoefficients hertz_mindlin_law(const ContactMaterial &m, const ContactGeometry &g) {
   ContactCoefficients c;
   const double sq = std::sqrt(g.r_eff * g.delta);  // sqrt(R_e delta)
   c.kn = 4.0 / 3.0 * m.Y * sq;
@@ -94,15 +94,15 @@ inline ContactCoefficients hertz_mindlin_law(const ContactMaterial &m, const Con
 }
 
 // Normal force on the bead along n: spring and dashpot, Fn = kn delta - gn vn (> 0 pushes apart).
-inline double normal_force(const ContactCoefficients &c, const ContactGeometry &g) {
+JAMROD_KERNEL double normal_force(const ContactCoefficients &c, const ContactGeometry &g) {
   return c.kn * g.delta - c.gn * g.vn;
 }
 
 // Coulomb's bound on the tangential force: mu |Fn|.
-inline double coulomb_limit(double mu, double Fn) { return mu * std::fabs(Fn); }
+JAMROD_KERNEL double coulomb_limit(double mu, double Fn) { return mu * std::fabs(Fn); }
 
 // Coulomb cap |Ft| <= cap on a tangential force (in place); true when it slides (the cap bound).
-inline bool coulomb_cap(double *Ft, double cap) {
+JAMROD_KERNEL bool coulomb_cap(double *Ft, double cap) {
   const double ftmag = std::sqrt(dot3(Ft, Ft));
   if (!(ftmag > cap)) return false;
   const double scale = ftmag > 0.0 ? cap / ftmag : 0.0;
@@ -113,7 +113,7 @@ inline bool coulomb_cap(double *Ft, double cap) {
 // Turn v (perpendicular to unit a) by the smallest rotation taking a to unit b (Rodrigues):
 // v' = c v + (a x b) x v + (a x b)((a x b) . v) / (1 + c), c = a . b; keeps |v|, v' . b = 0.
 // False when a and b are opposite (no unique rotation).
-inline bool turn_with_normal(double *v, const double *a, const double *b) {
+JAMROD_KERNEL bool turn_with_normal(double *v, const double *a, const double *b) {
   const double c = dot3(a, b);
   if (c <= -1.0 + 1e-12) return false;
   double k[3], kv[3];
@@ -127,7 +127,7 @@ inline bool turn_with_normal(double *v, const double *a, const double *b) {
 // A stored tangential spring xi carried to the contact's current normal n: turned from the
 // normal it was stored with (n_stored) and projected into the tangent plane (round-off); zero
 // when the contact is new (in_contact false) or its normal flipped.
-inline void carry_spring(double *xi, const double *n_stored, bool in_contact, const double *n) {
+JAMROD_KERNEL void carry_spring(double *xi, const double *n_stored, bool in_contact, const double *n) {
   if (!in_contact || !turn_with_normal(xi, n_stored, n)) xi[0] = xi[1] = xi[2] = 0.0;
   const double xin = dot3(xi, n);
   JAMROD_EACH_COMPONENT(m) xi[m] -= xin * n[m];
@@ -142,7 +142,7 @@ struct SpringEnergy {
 // under hertz): with `grow` (a step, not a set-up) the spring stretches by the sliding
 // xi += vt dt; Ft = -kt xi - gt vt, capped at |Ft| <= cap (mu |Fn|); when it slides the spring
 // is reset to the one that, with the dashpot, gives the capped force: xi = -(Ft + gt vt) / kt.
-inline SpringEnergy tangential_spring(double *xi, const double *vt, double kt, double gt, double cap, double dt,
+JAMROD_KERNEL SpringEnergy tangential_spring(double *xi, const double *vt, double kt, double gt, double cap, double dt,
                                       bool grow, double *Ft) {
   SpringEnergy u;
   const double u_old = 0.5 * kt * dot3(xi, xi);
@@ -157,7 +157,7 @@ inline SpringEnergy tangential_spring(double *xi, const double *vt, double kt, d
 }
 
 // Viscous tangential force without history, capped the same way: Ft = -gt vt, |Ft| <= cap.
-inline void tangential_viscous(const double *vt, double gt, double cap, double *Ft) {
+JAMROD_KERNEL void tangential_viscous(const double *vt, double gt, double cap, double *Ft) {
   JAMROD_EACH_COMPONENT(m) Ft[m] = -gt * vt[m];
   coulomb_cap(Ft, cap);
 }

@@ -104,6 +104,9 @@ const double GRID_MARGIN = 0.25;
 // The step's core state and shared nearest segments, in locals the contact loop keeps in
 // registers (the force stores could alias members).
 struct FixCoreContact::StepData {
+  double **x;                          // the atoms' positions, radii and masks
+  const double *radius;
+  const int *mask;
   const double *cx, *cv, *cw, *cinvm;  // per node: position, velocity, spin, 1 / mass
   const int *ctype;                    // per node: atom type
   const jamrod::ContactMaterial *mat;  // per (bead type, core type)
@@ -406,12 +409,12 @@ void FixCoreContact::post_force(int) {
 // Bead i's nearest point of the core polyline and its contact with the capsule surface (file
 // comment): false when it is farther than R_C + r from every segment. The membrane's d and
 // x - q where it serves the bead (the same operations on the same numbers), else this fix's grid.
-bool FixCoreContact::find_contact(int i, const StepData &sd, Capsule &c) {
-  const double *xi = atom->x[i];
-  const double r = atom->radius[i];
+JAMROD_KERNEL bool FixCoreContact::find_contact(int i, const StepData &sd, Capsule &c) {
+  const double *xi = sd.x[i];
+  const double r = sd.radius[i];
   const double reach = sd.rc + r;
   double d2, d;
-  if (atom->mask[i] & sd.shared_bit) {
+  if (sd.mask[i] & sd.shared_bit) {
     c.k = sd.sh_k[i];
     c.s = sd.sh_t[i];
     d2 = sd.sh_d2[i] < reach * reach ? sd.sh_d2[i] : -1.0;
@@ -438,7 +441,7 @@ namespace {
 // Relative velocity at the contact point p (bead minus core surface, file comment):
 // v_rel = v - v_q - (r - delta/2) w x n - (R_C - delta/2) w_q x n, split into vn and vt.
 // The core's velocity and spin at q: the lever-rule blend of its nodes' (1 - s, s).
-inline void contact_motion(const double *vi, const double *oi, const double *cvel, const double *cspin,
+JAMROD_KERNEL void contact_motion(const double *vi, const double *oi, const double *cvel, const double *cspin,
                            FixCoreContact::Capsule &c) {
   const int k = c.k;
   const double wa = 1.0 - c.s, wb = c.s;
@@ -456,7 +459,7 @@ inline void contact_motion(const double *vi, const double *oi, const double *cve
 
 // Hertz-Mindlin's effective radius and mass of a bead (radius r, mass m) on the capsule (file
 // comment): R_e = sqrt(R' R''), 1/R' = 1/r + 1/R_C, R'' = r; m* = 1 / (1/m + (1 - s)^2/m_a + s^2/m_b).
-inline void hertz_geometry(double r, double rc, double m, const double *cinvm, FixCoreContact::Capsule &c) {
+JAMROD_KERNEL void hertz_geometry(double r, double rc, double m, const double *cinvm, FixCoreContact::Capsule &c) {
   const double wa = 1.0 - c.s, wb = c.s;
   const double r1 = r * rc / (r + rc);
   c.geom.r_eff = std::sqrt(r1 * r);
@@ -466,7 +469,7 @@ inline void hertz_geometry(double r, double rc, double m, const double *cinvm, F
 
 // Bead: F = Fn n + F_t and the torque -(r - delta/2) n x F_t; core: -F on the segment's nodes by
 // the lever rule, the couple -(R_C - delta/2) n x F_t by the same weights (into react).
-inline void apply_contact(double Fn, const double *Ft, const FixCoreContact::Capsule &c, double *fi, double *tqi,
+JAMROD_KERNEL void apply_contact(double Fn, const double *Ft, const FixCoreContact::Capsule &c, double *fi, double *tqi,
                           double *react) {
   const double wa = 1.0 - c.s, wb = c.s;
   double nxft[3];
@@ -506,7 +509,7 @@ void FixCoreContact::touch_beads() {
   // the membrane's nearest segments of this very evaluation (file comment), or none
   const jamrod::NearestOfStep *shared = membrane ? membrane->nearest_of_step() : NULL;
   if (shared && !shared->valid_for(update->ntimestep, neighbor->ncalls, nlocal, atom->x)) shared = NULL;
-  const StepData sd = {core.x.data(), core.v.data(), core.w.data(), core_inv_mass.data(), core_type.data(),
+  const StepData sd = {atom->x, radius, mask, core.x.data(), core.v.data(), core.w.data(), core_inv_mass.data(), core_type.data(),
                        materials.data(), materials.stride(), radius_c, update->dt,
                        shared ? membrane->nearest_bead_bit() : 0, shared ? shared->k.data() : NULL,
                        shared ? shared->t.data() : NULL, shared ? shared->d2.data() : NULL,

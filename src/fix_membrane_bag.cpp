@@ -69,8 +69,12 @@ FixMembraneBag::FixMembraneBag(LAMMPS *lmp, int narg, char **arg)
 
   read_mesh();
   choose_cap(tip_choice);
-  const Tri none = {{0.0, 0.0, 0.0, 0.0}, 0.0, {0, 0}, 0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}};
+  const Tri none = {0, 0, {0.0, 0.0, 0.0, 0.0}, 0.0, {0, 0}, 0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}};
   tris.assign(mesh.tris.size(), none);
+  for (size_t e = 0; e < tris.size(); ++e) {
+    tris[e].septum = mesh.tris[e].septum;
+    tris[e].elastic = mesh.tris[e].elastic;
+  }
 
   const int extensive[8] = {1, 1, 1, 1, 0, 0, 0, 1};
   jamrod::set_global_outputs(this, 1, 8, extensive);
@@ -443,10 +447,10 @@ __attribute__((optimize("O3")))
 #endif
 void FixMembraneBag::stretch_and_press() {
   double **x = atom->x, **f = atom->f;
+  const double *skin_coef_ = skin_coef.data();
   const bool moving_zones = zones->dynamic();
   for (size_t j = 0; j < local_tri.size(); ++j) {
     const Tri &tr = tris[local_tri[j]];
-    const jamrod::BagTriangle &mt = mesh.tris[local_tri[j]];
     const int *idx = &local_idx[3 * j];
     const double *x1 = x[idx[0]], *x2 = x[idx[1]], *x3 = x[idx[2]];
     double e1[3], e2[3], cr[3];
@@ -455,11 +459,11 @@ void FixMembraneBag::stretch_and_press() {
     cross3(e1, e2, cr);
     // g1 = dW/de1, g2 = dW/de2; node 2 feels -g1, node 3 -g2, node 1 g1 + g2
     double g1[3] = {0.0, 0.0, 0.0}, g2[3] = {0.0, 0.0, 0.0};
-    if (mt.elastic) jamrod::skin_gradients(tr.gram0, tr.hess, e1, e2, g1, g2);
+    if (tr.elastic) jamrod::skin_gradients(tr.gram0, tr.hess, e1, e2, g1, g2);
     // follower pressure: f = coef A n = coef cr / 2, a third on each node
     double coef;
-    if (moving_zones) coef = jamrod::moving_pressure_coef(*zones, pressure, mt.septum, x1, x2, x3, cr);
-    else coef = jamrod::static_pressure_coef(*zones, pressure, mt.septum, tr.zone, &skin_coef[0]);
+    if (moving_zones) coef = jamrod::moving_pressure_coef(*zones, pressure, tr.septum, x1, x2, x3, cr);
+    else coef = jamrod::static_pressure_coef(*zones, pressure, tr.septum, tr.zone, skin_coef_);
     const double fp[3] = {coef * cr[0], coef * cr[1], coef * cr[2]};
     const double fe[3][3] = {{g1[0] + g2[0], g1[1] + g2[1], g1[2] + g2[2]}, {-g1[0], -g1[1], -g1[2]},
                              {-g2[0], -g2[1], -g2[2]}};
@@ -476,9 +480,10 @@ void FixMembraneBag::stretch_and_press() {
       pi[2] += fp[2];
     }
     if (tr.carried) {  // a triangle at a cap or disc: the skin's pull on the body's nodes, summed per body
+      const int *tag = mesh.tris[local_tri[j]].tag;
       for (int k = 0; k < 3; ++k) {
         if (!(owned & tr.carried & (1u << k))) continue;
-        double *elastic_sum = &body_sums[jamrod::BODY_SUMS * mesh.carried_body[mesh.carried_of_tag[mt.tag[k]]] + 9];
+        double *elastic_sum = &body_sums[jamrod::BODY_SUMS * mesh.carried_body[mesh.carried_of_tag[tag[k]]] + 9];
         for (int m = 0; m < 3; ++m) elastic_sum[m] += fe[k][m];
       }
     }

@@ -131,6 +131,8 @@ class FixMembraneBag : public Fix {
   enum CapMode { CAP_NONE, CAP_CORE, CAP_FREE };
   // A triangle's reference state (the mesh's triangle: mesh.tris, same index).
   struct Tri {
+    int septum;       // the mesh's KIND septum
+    int elastic;      // the mesh's: at least one skin node (kept here beside the data the step reads)
     double dinv[4];   // Dm^-1, row major
     double area0;     // m^2
     int zone[2];      // static zone (skin: [0]; septum: out, in)

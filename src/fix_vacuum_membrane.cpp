@@ -513,7 +513,7 @@ FixVacuumMembrane::BeadTally FixVacuumMembrane::press_beads() {
 // Bead i (file comment): nearest point q of the core polyline, penetration s = d + r - R_m,
 // pressure weight w(s), radial force F = w p A + max(0, kwall s + cwall ds/dt) inward,
 // reaction F n on the segment's nodes by the lever rule; the septum walls along the axis.
-inline void FixVacuumMembrane::press_bead(int i, const StepData &sd, BeadTally &tally) {
+JAMROD_KERNEL void FixVacuumMembrane::press_bead(int i, const StepData &sd, BeadTally &tally) {
   // Geometry: nearest point of the core polyline.
   const double *xi = sd.x[i];
   int kbest;

@@ -102,7 +102,7 @@ inline void gram_form(const double *A, double area0, double thick, double lam, d
 }
 
 // d = (e1.e1, e1.e2, e2.e2) - gram0, w = K d: W = d.w / 2 (gram_form).
-inline void gram_work(const double *gram0, const double *K, const double *e1, const double *e2, double *d,
+JAMROD_KERNEL void gram_work(const double *gram0, const double *K, const double *e1, const double *e2, double *d,
                       double *w) {
   d[0] = dot3(e1, e1) - gram0[0];
   d[1] = dot3(e1, e2) - gram0[1];
@@ -114,7 +114,7 @@ inline void gram_work(const double *gram0, const double *K, const double *e1, co
 
 // The energy's edge gradients g1 = dW/de1 = 2 w0 e1 + w1 e2, g2 = dW/de2 = w1 e1 + 2 w2 e2: the
 // nodal forces -dW/dx are g1 + g2 on node 1, -g1 on node 2, -g2 on node 3.
-inline void skin_gradients(const double *gram0, const double *K, const double *e1, const double *e2, double *g1,
+JAMROD_KERNEL void skin_gradients(const double *gram0, const double *K, const double *e1, const double *e2, double *g1,
                            double *g2) {
   double d[3], w[3];
   gram_work(gram0, K, e1, e2, d, w);
@@ -124,7 +124,7 @@ inline void skin_gradients(const double *gram0, const double *K, const double *e
   }
 }
 
-inline double skin_energy(const double *gram0, const double *K, const double *e1, const double *e2) {
+JAMROD_KERNEL double skin_energy(const double *gram0, const double *K, const double *e1, const double *e2) {
   double d[3], w[3];
   gram_work(gram0, K, e1, e2, d, w);
   return 0.5 * (w[0] * d[0] + w[1] * d[1] + w[2] * d[2]);

@@ -6,6 +6,14 @@
 // have a dozen of them (unrolled: ~15 % fewer instructions per contact, the same operations).
 #define JAMROD_EACH_COMPONENT(m) _Pragma("GCC unroll 3") for (int m = 0; m < 3; ++m)
 
+// A kernel called from a contact loop compiled with options of its own (an optimize attribute):
+// GCC inlines a plain inline function only into callers with its options, so the kernels ask for it.
+#if defined(__GNUC__)
+#define JAMROD_KERNEL inline __attribute__((always_inline))
+#else
+#define JAMROD_KERNEL inline
+#endif
+
 namespace jamrod {
 
 inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
