@@ -18,7 +18,7 @@ struct Failure {
   std::string what;
 };
 
-[[noreturn]] void fail(int line, const char *fmt_text) { throw Failure{line, fmt_text}; }
+[[noreturn]] void fail(int line, const char *what) { throw Failure{line, what}; }
 
 bool parse_int(const std::string &s, int &v) {
   char *end = NULL;

@@ -1,4 +1,6 @@
 // fix membrane/bag: its outputs (fix_membrane_bag.h, "Global scalar ... Vector") and its restart state.
+#include "fix_membrane_bag.h"
+
 #include <mpi.h>
 
 #include <algorithm>
@@ -8,7 +10,6 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
-#include "fix_membrane_bag.h"
 #include "neighbor.h"
 #include "restart_blob.h"
 #include "skin_kernels.h"
