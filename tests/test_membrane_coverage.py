@@ -132,24 +132,24 @@ def error_deck(fix_args: str, head: str | None = None, pre: str = "", beads=((0.
 BASE = f"core core radius {RM} pressure 100 level 1 kwall 1000"
 ERRORS = [
     ("septum_decreasing", f"beads vacuum/membrane {BASE} septum 0.01 0.005",
-     "Fix vacuum/membrane: septum positions must be positive and increasing (m), got 0.005"),
+     "Fix vacuum/membrane: keyword 'septum' positions must be > 0 and increasing (m), got 0.005"),
     ("septum_zero", f"beads vacuum/membrane {BASE} septum 0",
-     "Fix vacuum/membrane: septum positions must be positive and increasing (m), got 0"),
+     "Fix vacuum/membrane: keyword 'septum' positions must be > 0 and increasing (m), got 0"),
     ("septum_equal", f"beads vacuum/membrane {BASE} septum 0.004 0.004",
-     "Fix vacuum/membrane: septum positions must be positive and increasing (m), got 0.004"),
+     "Fix vacuum/membrane: keyword 'septum' positions must be > 0 and increasing (m), got 0.004"),
     ("septum_without_position", f"beads vacuum/membrane septum tag static {BASE}",
      "Fix vacuum/membrane: keyword 'septum' needs at least one arc position (m)"),
     ("kwall_zero", f"beads vacuum/membrane core core radius {RM} pressure 100 level 1 kwall 0",
-     "Fix vacuum/membrane: kwall must be positive (N/m), got 0"),
+     "Fix vacuum/membrane: keyword 'kwall' must be > 0 (N/m), got 0"),
     ("kwall_negative", f"beads vacuum/membrane core core radius {RM} pressure 100 level 1 kwall -5",
-     "Fix vacuum/membrane: kwall must be positive (N/m), got -5"),
+     "Fix vacuum/membrane: keyword 'kwall' must be > 0 (N/m), got -5"),
     ("radius_zero", "beads vacuum/membrane core core radius 0 pressure 100 level 1 kwall 1000",
-     "Fix vacuum/membrane: radius must be positive (m), got 0"),
+     "Fix vacuum/membrane: keyword 'radius' must be > 0 (m), got 0"),
     ("cwall_negative", f"beads vacuum/membrane {BASE} cwall -1",
-     "Fix vacuum/membrane: cwall must be non-negative (N s/m), got -1"),
+     "Fix vacuum/membrane: keyword 'cwall' must be >= 0 (N s/m), got -1"),
     ("band_negative", f"beads vacuum/membrane {BASE} band -0.001",
-     "Fix vacuum/membrane: band must be non-negative (m), got -0.001"),
-    ("fade_zero", f"beads vacuum/membrane {BASE} fade 0", "Fix vacuum/membrane: fade must be positive (m), got 0"),
+     "Fix vacuum/membrane: keyword 'band' must be >= 0 (m), got -0.001"),
+    ("fade_zero", f"beads vacuum/membrane {BASE} fade 0", "Fix vacuum/membrane: keyword 'fade' must be > 0 (m), got 0"),
     ("unknown_keyword", f"beads vacuum/membrane {BASE} colour red",
      "Fix vacuum/membrane: unknown keyword 'colour' (expected core, radius, pressure, level, region, kwall, cwall, "
      "band, fade, tag, septum)"),
@@ -168,7 +168,7 @@ ERRORS = [
     ("variable_wrong_style", f"beads vacuum/membrane core core radius {RM} pressure 100 level v_ax kwall 1000",
      "Fix vacuum/membrane: variable 'ax' must be equal-style"),
     ("region_level_out_of_range", f"beads vacuum/membrane {BASE} region r level 1.5",
-     "Fix vacuum/membrane: level of region r must be in [0, 1], got 1.5"),
+     "Fix vacuum/membrane: keyword 'level' of region r must be in [0, 1] (a vacuum level, or v_name), got 1.5"),
 ]
 
 
