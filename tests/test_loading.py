@@ -296,6 +296,47 @@ def test_force_mode_is_the_dead_load_of_the_wave_and_its_work_is_exact(run_deck)
 
 
 @pytest.mark.liggghts
+def test_cosine_wave_is_its_formula_and_the_particle_follows_its_integral(run_deck):
+    # The default shape, two cycles of (1 - cos(pi s)) / 2 (s the phase fraction, T = M / R): a free particle
+    # under the dead load F = M w(t). Reference: the formula at each step's time (thermo's Time, the time
+    # the fix reads), to 1e-12 of M (round-off); the velocity against the impulse of the wave so far in
+    # closed form: M T / 2 per full phase, plus M T / 2 (f - sin(pi f) / pi) into a rising phase and
+    # M T / 2 (f + sin(pi f) / pi) into a falling one (f the time fraction of the phase), to velocity
+    # Verlet's error on a smooth load ((dt / T)^2 = 4e-6 of the impulse): tolerance 1e-4 of M T / m. The
+    # triangle, the other shape, is up to 0.1 M away from the cosine: far outside the bound. The set
+    # point [4] is the same wave.
+    M, R, start, dt = 1e-6, 2e-5, 0.01, 1e-4
+    T = M / R
+    m_particle = 1000 * 4 / 3 * math.pi * 0.001 ** 3
+    steps = int((start + 4 * T) / dt) + 100
+    deck = (header(sort=False) + atoms(1, [(0.0, 0.0, 0.0)]) + "set type 1 diameter 0.002\nset type 1 density 1000\n"
+            + f"group tip id 1\nfix load tip load/cycle mode force max {M} rate {R} cycles 2 start {start} dir 0 -1 0\n"
+            + f"fix nve all nve\ntimestep {dt}\nvariable vy equal vy[1]\n"
+            + thermo_line("time", "f_load[2]", "f_load[4]", "v_vy") + f"run {steps}\n")
+    from postproc.log import read_log
+    table = read_log(run_deck(deck).log_path)[-1]
+    t = table["Time"].to_numpy()
+    u = (t - start) / T                       # phases: [0, 1) load, [1, 2) unload, ...
+    inside = (u > 0) & (u < 4)
+    k = np.floor(u)
+    s = np.where(k % 2 == 0, u - k, 1 - (u - k))
+    w = np.where(inside, 0.5 * (1 - np.cos(math.pi * s)), 0.0)
+    F = column(table, "f_load[2]").to_numpy()
+    assert np.abs(F - M * w).max() < 1e-12 * M
+    assert np.abs(column(table, "f_load[4]").to_numpy() - M * w).max() < 1e-12 * M
+    # impulse: each full phase gives T/2; within a rising phase T/2 (s - sin(pi s)/pi), a falling one
+    # T/2 (s + sin(pi s)/pi) with s the time fraction of the phase (u - k)
+    frac = np.clip(u, 0, 4) - np.clip(k, 0, 4)
+    within = np.where(k % 2 == 0, frac - np.sin(math.pi * frac) / math.pi, frac + np.sin(math.pi * frac) / math.pi)
+    impulse = 0.5 * T * (np.clip(k, 0, 4) + np.where(inside, within, 0.0)) * M
+    vy = column(table, "v_vy").to_numpy()
+    assert np.abs(vy + impulse / m_particle).max() < 1e-4 * M * T / m_particle
+    assert vy[-1] == pytest.approx(-2 * M * T / m_particle, rel=1e-4)   # two cycles: 2 M T
+    triangle = np.where(inside, s, 0.0)
+    assert np.abs(triangle - w).max() > 0.1    # the bound above tells the shapes apart
+
+
+@pytest.mark.liggghts
 def test_a_run_that_ends_before_the_load_is_analysed_with_a_note(tmp_path):
     # A protocol deck cut short (-var steps) before tip_force_start: no curve, no protocol
     # figures, a note that says why; the rest of the summary as for any run.
