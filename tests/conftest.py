@@ -30,19 +30,21 @@ def launcher() -> Path:
 
 @pytest.fixture
 def run_deck(tmp_path, launcher):
-    """run_deck(text, np=1, variables=None, expect_ok=True, name='in.deck') -> DeckRun.
+    """run_deck(text, np=1, variables=None, expect_ok=True, name='in.deck', files=None) -> DeckRun.
 
-    Writes `text` into a fresh folder and runs it; with expect_ok the test fails
-    with the LIGGGHTS error line when the run does not succeed.
+    Writes `text` (and `files`, {name: text}, beside it) into a fresh folder and runs it; with
+    expect_ok the test fails with the LIGGGHTS error line when the run does not succeed.
     """
     counter = {"n": 0}
 
     def _run(text: str, np: int = 1, variables: dict | None = None, expect_ok: bool = True,
-             name: str = "in.deck", timeout: float = 600) -> DeckRun:
+             name: str = "in.deck", timeout: float = 600, files: dict | None = None) -> DeckRun:
         counter["n"] += 1
         cwd = tmp_path / f"run{counter['n']}"
         cwd.mkdir()
         (cwd / name).write_text(text)
+        for file_name, content in (files or {}).items():
+            (cwd / file_name).write_text(content)
         proc = engine.run_liggghts(name, cwd, np=np, variables=variables, timeout=timeout)
         run = DeckRun(cwd, proc)
         if expect_ok and run.returncode != 0:

@@ -74,6 +74,51 @@ def test_alpha_zero_leaves_the_oscillator_undamped(run_deck):
     assert np.allclose(speeds, V0, rtol=1e-5)
 
 
+@pytest.mark.parametrize("torque", ["", " torque yes", " torque no"])
+def test_torques_are_damped_by_default_on_a_torsional_oscillator(run_deck, torque):
+    # A sphere pressed into a held core (fix core/contact, hooke/stiffness, tangential history, no dashpots,
+    # mu 10: no sliding) with its translation held (fix setforce; it does not move), spun up about z: the
+    # tangential spring kt at the lever arm c = r - delta/2 is a torsional spring k_t c^2 on the spin, a
+    # linear oscillator in the rotation angle (I = 2/5 m r^2). Cundall's local damping on the torque (the
+    # default `torque yes`) makes it piecewise exact as for the force: the spin at each crossing of zero
+    # angle (zero torque) falls by sqrt((1 - alpha) / (1 + alpha)) and the half period is
+    # (pi/2) sqrt(I / k) (1/sqrt(1 + alpha) + 1/sqrt(1 - alpha)). With `torque no` the spin keeps its size.
+    # dt = T / 2000: tolerances 1e-3 on the crossing spins and 3e-3 on the half periods, as the force test's.
+    from test_core_contact import RB, RC, contact_line, hooke_props
+    alpha, kt, w0, delta = 0.3, 800.0, 2.0, 1e-4
+    m = 1500.0 * 4 / 3 * math.pi * RB ** 3
+    inertia = 0.4 * m * RB ** 2
+    k_rot = kt * (RB - 0.5 * delta) ** 2
+    period = 2 * math.pi * math.sqrt(inertia / k_rot)
+    dt = period / 2000
+    # a data file: the spin is set there (LIGGGHTS 3.8's `set` has no omega)
+    data = ("spinning bead on a held core\n\n3 atoms\n2 atom types\n-0.1 0.1 xlo xhi\n-0.1 0.1 ylo yhi\n"
+            "-0.1 0.1 zlo zhi\n\nAtoms\n\n"
+            f"1 1 {2 * RC!r} 900 0 0 0\n2 1 {2 * RC!r} 900 0.0075 0 0\n"
+            f"3 2 {2 * RB!r} 1500 0.00375 {RC + RB - delta!r} 0\n\nVelocities\n\n"
+            f"1 0 0 0 0 0 0\n2 0 0 0 0 0 0\n3 0 0 0 0 0 {w0!r}\n")
+    deck = ("units si\natom_style sphere\natom_modify map array sort 0 0\nboundary f f f\nnewton off\n"
+            "communicate single vel yes\nread_data spin.data\nneighbor 0.002 bin\nneigh_modify delay 0\n"
+            + hooke_props(kn=1000.0, kt=kt, mu=10.0) + "group core type 1\ngroup beads type 2\n"
+            + contact_line(tangential="history")
+            + f"fix hold beads setforce 0 0 0\nfix damp beads damping/local alpha {alpha}{torque}\n"
+            + f"fix integ beads nve/sphere\ntimestep {dt!r}\n"
+            + "compute w beads property/atom omegaz\ncompute tq beads property/atom tqz\n"
+            + "compute ws beads reduce sum c_w\ncompute tqs beads reduce sum c_tq\n"
+            + thermo("time", "c_ws", "c_tqs", every=1) + f"run {int(3 * period / dt)}\n")
+    table = read_log(run_deck(deck, files={"spin.data": data}).log_path)[-1]
+    t, w, tq = (column(table, k).to_numpy() for k in ("Time", "c_ws", "c_tqs"))
+    times, spins = _crossings(t, tq, w)
+    assert len(spins) >= 4
+    damped = torque != " torque no"
+    a = alpha if damped else 0.0
+    ratio = math.sqrt((1 - a) / (1 + a))
+    # the start (zero angle, spin w0) is not a crossing of the sampled torque: the n-th crossing is n half cycles on
+    assert np.allclose(spins, w0 * ratio ** np.arange(1, len(spins) + 1), rtol=1e-3), spins
+    half = 0.5 * math.pi * math.sqrt(inertia / k_rot) * (1 / math.sqrt(1 + a) + 1 / math.sqrt(1 - a))
+    assert np.allclose(np.diff(times), half, rtol=3e-3)
+
+
 @pytest.mark.parametrize("fix_line, message", [
     ("fix damp all damping/local\n", "Fix damping/local: alpha -1 must be given, in [0, 1)"),
     ("fix damp all damping/local alpha 1\n", "Fix damping/local: alpha 1 must be given, in [0, 1)"),
