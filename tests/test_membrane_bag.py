@@ -71,8 +71,14 @@ def test_inflated_cylinder_follows_laplace(tmp_path, run_deck):
     pressure force is P n/2 R0^2 sin(2 pi/n) (0.9971 pi R0^2; the rigid cap keeps R0) plus a
     third of the rim triangles' pressure. t = T0 lambda3 with the plane-stress thickness stretch
     lambda3 = sqrt(1 - 2 nu/(1 - nu) (E_theta + E_x)) from the measured Green strains.
-    Tolerance 2 % (the brief's): the rim boundary layers are ~ R sqrt(strain/2) = 0.07 R long,
-    outside the middle third where the stresses are averaged.
+
+    Strain: the radial strain of a linear sheet, dR/R = P R (1 - nu/2)/(E t) = 0.85 %, within 1 %
+    (the SVK law at this strain gives -0.44 % of it, solved in closed form for the cylinder; the
+    facets another -0.2 %: measured -0.65 %). Stresses: 0.5 % (measured -0.26 % hoop, -0.21 % axial:
+    the rim boundary layers, ~ R sqrt(strain/2) = 0.07 R long, lie outside the middle third where
+    they are averaged). That band tells the Cauchy stress on the deformed shape from the same
+    stress on the undeformed one (P R/T0: +1.3 % away) and from the second Piola-Kirchhoff stress
+    (-1.1 %), both checked below to lie outside it. The cap force to 2 %.
     """
     bag, info = cylinder_files(tmp_path)
     run = run_deck(inflation_deck(tmp_path, info, steps=4000, ramp=0.01, damping=0.01))
@@ -94,8 +100,15 @@ def test_inflated_cylinder_follows_laplace(tmp_path, run_deck):
     E_t, E_x = ((1 + eps_t) ** 2 - 1) / 2, ((1 + eps_x) ** 2 - 1) / 2
     t_now = T0 * math.sqrt(1.0 - 2.0 * NU / (1.0 - NU) * (E_t + E_x))
     assert 0.005 < eps_t < 0.015, "strain ~1 % as designed"
-    assert s_theta == pytest.approx(P * r_now / t_now, rel=0.02)
-    assert s_x == pytest.approx(P * r_now / (2.0 * t_now), rel=0.02)
+    assert eps_t == pytest.approx(P * R * (1 - NU / 2) / (Y * T0), rel=0.01)
+    hoop, axial_ref = P * r_now / t_now, P * r_now / (2.0 * t_now)
+    assert s_theta == pytest.approx(hoop, rel=0.005)
+    assert s_x == pytest.approx(axial_ref, rel=0.005)
+    # the band rejects the stress on the undeformed geometry and the second Piola-Kirchhoff stress
+    lam, mu = Y * NU / (1 - NU**2), Y / (2 * (1 + NU))
+    pk2_hoop = lam * (E_t + E_x) + 2 * mu * E_t
+    for wrong in (P * R / T0, pk2_hoop):  # each over twice the band away from the reference
+        assert abs(wrong / hoop - 1) > 0.01
     assert press == pytest.approx(P * math.pi * R**2, rel=0.02)  # inflation: the cap is pushed along +x
     assert strain == pytest.approx(max(abs(E_t), abs(E_x)), rel=0.05)
     # at rest the cap's contact force [1] is only the (vanishing) drag
