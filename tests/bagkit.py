@@ -237,3 +237,42 @@ def last_frame(path) -> dict:
     rows = np.array([[float(v) for v in l.split()] for l in text[s + 9:s + 9 + n]])
     rows = rows[np.argsort(rows[:, 0])]
     return {"cols": cols, "data": rows}
+
+
+def svk_forces(x0: np.ndarray, x: np.ndarray, tri: np.ndarray, youngs: float, thickness: float,
+               poisson: float) -> np.ndarray:
+    """Nodal forces -dW/dx of plane-stress St Venant-Kirchhoff constant-strain triangles, formed in numpy
+    from each triangle's deformation gradient (a second implementation of the skin's law, fix
+    membrane/bag's header): F = [e1 e2] Dm^-1 in the reference triangle's own plane, E = (F^T F - I)/2,
+    S = lambda tr(E) I + 2 mu E, dW/d[e1 e2] = A0 t F S Dm^-T; node 2 takes minus its first column, node 3
+    minus its second, node 1 their sum. tri: (m, 3) indices into x0 and x (only triangles that carry energy)."""
+    lam, mu = youngs * poisson / (1 - poisson ** 2), youngs / (2 * (1 + poisson))
+    A, B, C = (x0[tri[:, k]] for k in range(3))
+    E1, E2 = B - A, C - A
+    n = np.cross(E1, E2)
+    twice_area = np.linalg.norm(n, axis=1)
+    u = E1 / np.linalg.norm(E1, axis=1)[:, None]
+    w = np.cross(n / twice_area[:, None], u)
+    dot = lambda p, q: np.einsum("ij,ij->i", p, q)  # noqa: E731
+    Dm = np.stack([np.stack([dot(E1, u), dot(E2, u)], axis=1), np.stack([dot(E1, w), dot(E2, w)], axis=1)], axis=1)
+    Dinv = np.linalg.inv(Dm)
+    a, b, c = (x[tri[:, k]] for k in range(3))
+    F = np.stack([b - a, c - a], axis=2) @ Dinv
+    E = 0.5 * (np.transpose(F, (0, 2, 1)) @ F - np.eye(2))
+    S = lam * (E[:, 0, 0] + E[:, 1, 1])[:, None, None] * np.eye(2) + 2 * mu * E
+    G = (0.5 * twice_area * thickness)[:, None, None] * (F @ S @ np.transpose(Dinv, (0, 2, 1)))
+    f = np.zeros_like(x)
+    np.add.at(f, tri[:, 1], -G[:, :, 0])
+    np.add.at(f, tri[:, 2], -G[:, :, 1])
+    np.add.at(f, tri[:, 0], G[:, :, 0] + G[:, :, 1])
+    return f
+
+
+def pressure_forces(x: np.ndarray, tri: np.ndarray, pressure: float) -> np.ndarray:
+    """Follower pressure -p A n per triangle (A n = (x2 - x1) x (x3 - x1) / 2), a third on each node."""
+    a, b, c = (x[tri[:, k]] for k in range(3))
+    per_node = -pressure * 0.5 * np.cross(b - a, c - a) / 3.0
+    f = np.zeros_like(x)
+    for k in range(3):
+        np.add.at(f, tri[:, k], per_node)
+    return f

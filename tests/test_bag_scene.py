@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
+
+import bagkit as bk
 
 from jamrod.case import bag_mesh, cases
 from jamrod.deck import render as decks
@@ -83,37 +86,117 @@ def test_cap_pressure_force_is_p_times_the_faceted_projected_area(bag_run):
     assert force == pytest.approx(run["thermo"][names.fix_output(names.BAG_FIX, 2)], rel=1e-6)
 
 
-def test_love_weber_mean_stress(bag_run):
-    """sigma_mean = (1/3V) sum_beads sum_contacts |r_branch| F_n against its boundary-traction estimate, 8 %.
+# the contact dump's columns with force_tangential (LIGGGHTS' order: pos, id, force_normal, force_tangential,
+# delta, contactPoint)
+FRICTION_COLUMNS = names.CONTACT_COLUMNS[:12] + ("ftx", "fty", "ftz") + names.CONTACT_COLUMNS[12:]
+assert names.CONTACT_COLUMNS[9:13] == ("fx", "fy", "fz", "delta")
 
-    The mean stress of a packing at rest is (1/3V) sum over its boundary's contacts of x . f (Love-Weber with
-    every bead in equilibrium). The estimate takes the boundary loads from the fixes, not the contact dump: the
-    skin's pressure p on the node-centre cylinder (mean radius R_n, length L_g between the caps' inner faces)
-    acting at the contact radius R_n - r_n, the beads' push on the tip cap -f_bag[1] over L_g, the core's normal
-    force f_cc[4] at r_c. It leaves out the friction the skin (mu 0.8), the caps and the core put on the packing
-    (their x . f_t) and puts the skin's whole pressure onto the packing at one radius, where the skin's own tension
-    carries part of it near the caps: the 8 % band. sigma_mean / p is reported, not asserted: it is not 1. A
-    hydrostatic p would give skin 2 R_o^2 / (3 (R_o^2 - r_c^2)), caps 1/3, core -2 r_c^2 / (3 (R_o^2 - r_c^2)); the
-    caps press the packing with the pressure on their whole area pi R^2 over the packing's smaller section, the
-    core carrying a tenth of it, and the shielded core pushes back with well under p (summary love_weber_parts_Pa)."""
-    s, p, traj = bag_run["summary"], bag_run["p"], bag_run["traj"]
-    X, ids, types = traj.positions[-1], traj.ids, traj.types
-    core = X[types == p["core_type"]]
-    _, _, _, d = bag_analysis.polyline_coords(X[types == p["membrane_type"]], core)
-    r_n, r_c = p["skin_node_radius"], p["core_radius"]
-    base = (ids >= p["bag_base_ids"][0]) & (ids <= p["bag_base_ids"][1])
+
+@pytest.fixture(scope="module")
+def friction_run(bag_run, tmp_path_factory):
+    """The module's deck again, its contact dump with the tangential forces too (compute pair/gran/local
+    allows one instance: force_tangential joins force_normal, and LIGGGHTS writes it right after it:
+    FRICTION_COLUMNS). A compute changes nothing of the motion: the last frame is the module run's to the
+    bit (checked). Returns the last frame's contact rows."""
+    p = cases.load_case("3d_bag_jammed", OVERRIDES)
+    cwd = tmp_path_factory.mktemp("bag_friction")
+    deck = decks.write_case(p, cwd)
+    text = deck.read_text()
+    old = "pair/gran/local pos id force_normal delta contactPoint"
+    assert old in text
+    text = text.replace(old, "pair/gran/local pos id force_normal force_tangential delta contactPoint")
+    ncol = len(names.CONTACT_COLUMNS)
+    text = re.sub(r"(dump \S+ all local \S+ dump\.contacts(?: c_\w+\[\d+\])+)",
+                  lambda m: m.group(1) + "".join(f" c_contacts[{k}]" for k in range(ncol + 1, ncol + 4)), text)
+    text = text.replace('format "' + " ".join(["%.17g"] * ncol), 'format "' + " ".join(["%.17g"] * (ncol + 3)))
+    deck.write_text(text)
+    proc = engine.run_liggghts("in.deck", cwd, np=1)
+    assert proc.returncode == 0, engine.error_message(cwd, proc, "log.liggghts")
+    traj = read_dump(cwd / "dump.atoms")
+    assert np.array_equal(traj.positions[-1], bag_run["traj"].positions[-1])
+    _, _, rows = bag_analysis.read_local_dump(cwd / names.CONTACT_DUMP_FILE, int(traj.steps[-1]))
+    assert rows.shape[1] == ncol + 3
+    return rows
+
+
+def test_love_weber_parts_each_against_its_own_estimate(bag_run, friction_run):
+    """The packing's mean stress, sigma = (1/3V) sum_beads sum_contacts (x_c - x_b) . f_c, is at rest (every
+    bead's forces balance) the boundary's sum (1/3V) sum x_c . f_c over the beads' contacts with the skin, the
+    caps and the core, each with its normal and friction force (compressive positive; the origin on the axis
+    at the clamp). Each part against an estimate of its own:
+
+    - skin, normal + friction: the skin nodes' equilibrium. On a node at rest the beads' forces balance the
+      pressure and the skin's tension, both formed here with numpy from the dumped positions and the mesh
+      (bagkit.pressure_forces, bagkit.svk_forces), so sum x_c . f_c(on beads) = sum_nodes x_i . (f_p + f_e)
+      - sum_c (x_c - x_i) . f_c(on the node) (the last term from the dump's contact points: the node's
+      radius, 5 % of the part). Tolerance 1e-3: the skin nodes' residual motion (measured 2e-5);
+    - core, normal: -r_c f_cc[4] / (3V) from fix core/contact's own sum of the normal forces, at the lever
+      r_c of a straight core on the axis. The contact point lies at R_C - delta/2: tolerance 2 % (measured
+      0.85 %, half the overlap over r_c);
+    - caps, the axial part: -x_face (-f_bag[1]) / (3V), the tip cap's pair force from fix membrane/bag at
+      its nodes' plane less their radius; the base's own push at x = r_n adds r_n / L of it: tolerance 3 %
+      (measured 1.5 %). Their in-plane part (the beads' push across the caps' node spheres) is reported;
+    - what is left, the core's friction and the beads' inertia: within 0.03 p (measured -0.008 p).
+    The skin's friction is 0.18 p here: an estimate that leaves it out is off by that much."""
+    s, p, traj, row = bag_run["summary"], bag_run["p"], bag_run["traj"], bag_run["thermo"]
+    pressure, volume, sigma = s["pressure_Pa"], s["granular_volume_m3"], s["love_weber_mean_stress_Pa"]
+    per_p = -1.0 / (3.0 * volume * pressure)           # a virial sum (N m) -> its share of sigma / p
+    X, X0, ids, types = traj.positions[-1], traj.positions[0], traj.ids, traj.types
+    rows = friction_run
+    col = {c: k for k, c in enumerate(FRICTION_COLUMNS)}
+    id1, id2 = rows[:, col["id1"]].astype(np.int64), rows[:, col["id2"]].astype(np.int64)
+    _, first = np.unique(np.stack([np.minimum(id1, id2), np.maximum(id1, id2)], axis=1), axis=0, return_index=True)
+    rows, id1, id2 = rows[first], id1[first], id2[first]    # a pair across two ranks is listed by both
+    i1, i2 = np.searchsorted(ids, id1), np.searchsorted(ids, id2)
+    fn, ft = rows[:, [col["fx"], col["fy"], col["fz"]]], rows[:, [col["ftx"], col["fty"], col["ftz"]]]
+    cp = rows[:, [col["cx"], col["cy"], col["cz"]]]
+
+    def boundary(kind_mask, force, component=slice(None)):
+        """sum x_c . f_c over the beads' contacts with atoms of kind_mask (f on the bead)."""
+        total = 0.0
+        for side, other, sign in ((i1, i2, 1.0), (i2, i1, -1.0)):
+            m = (types[side] == p["bead_type"]) & kind_mask[other]
+            total += float(np.sum(cp[m][:, component] * sign * force[m][:, component]))
+        return total
+
+    tags, roles, tris, _ = bag_mesh.read_mesh(bag_run["dir"] / names.BAG_MESH_FILE)
+    skin_role = np.isin(ids, tags[roles == "skin"])
+    caps = types == p["cap_type"]
+    parts = {"skin_normal": boundary(skin_role, fn) * per_p, "skin_friction": boundary(skin_role, ft) * per_p,
+             "caps_axial": boundary(caps, fn + ft, 0) * per_p,
+             "caps_in_plane": boundary(caps, fn + ft, slice(1, 3)) * per_p,
+             "core_normal": s["love_weber_parts_Pa"]["core"] / pressure}
+    # the dump's normal parts are the analysis' own (the same contacts)
+    assert parts["skin_normal"] == pytest.approx(s["love_weber_parts_Pa"]["skin"] / pressure, rel=1e-9)
+    rest = sigma / pressure - sum(parts.values())
+
+    # skin: the nodes' equilibrium
+    index = np.searchsorted(ids, tris)
+    assert np.array_equal(ids[index], tris)
+    tri_roles = roles[np.searchsorted(tags, tris)]
+    elastic = (tri_roles == "skin").any(axis=1)
+    f_skin = (bk.pressure_forces(X, index, pressure)
+              + bk.svk_forces(X0, X, index[elastic], p["skin_youngs_modulus"], p["skin_thickness"],
+                              p["skin_poisson_ratio"]))
+    offset = 0.0
+    for side, other, sign in ((i1, i2, 1.0), (i2, i1, -1.0)):
+        m = (types[side] == p["bead_type"]) & skin_role[other]
+        offset += float(np.sum(np.einsum("ij,ij->i", cp[m] - X[other[m]], -sign * (fn[m] + ft[m]))))
+    skin_estimate = (float(np.sum(np.einsum("ij,ij->i", X[skin_role], f_skin[skin_role]))) - offset) * per_p
+    # core: fix core/contact's normal force sum at the lever r_c
+    core_estimate = p["core_radius"] * row[names.fix_output(names.CORE_CONTACT_FIX, 4)] * per_p
+    # caps: the tip cap's pair force (fix membrane/bag) at its face
     tip = (ids >= p["bag_cap_ids"][0]) & (ids <= p["bag_cap_ids"][1])
-    length = X[tip, 0].mean() - X[base, 0].mean() - 2.0 * r_n
-    R_n = float(np.mean(d))
-    boundary = (s["pressure_Pa"] * 2.0 * math.pi * R_n * length * (R_n - r_n) + s["cap_beads_force_N"] * length
-                - bag_run["thermo"][names.fix_output(names.CORE_CONTACT_FIX, 4)] * r_c)
-    estimate = boundary / (3.0 * s["granular_volume_m3"])
-    sigma = s["love_weber_mean_stress_Pa"]
-    print(f"\nLove-Weber mean stress {sigma:.1f} Pa = {sigma / s['pressure_Pa']:.4f} p; boundary estimate "
-          f"{estimate:.1f} Pa (ratio {sigma / estimate:.4f}); core pressure "
-          f"{s['core_contact_force_N'] / (2 * math.pi * r_c * length) / s['pressure_Pa']:.3f} p; parts / p "
-          + ", ".join(f"{k} {v / s['pressure_Pa']:+.4f}" for k, v in s["love_weber_parts_Pa"].items()))
-    assert sigma == pytest.approx(estimate, rel=0.08)
+    x_face = X[tip, 0].mean() - p["skin_node_radius"]
+    caps_estimate = x_face * row[names.fix_output(names.BAG_FIX, 1)] * per_p
+    print("\nLove-Weber sigma / p = " + f"{sigma / pressure:.4f} = "
+          + " + ".join(f"{k} {v:+.4f}" for k, v in parts.items()) + f" + rest {rest:+.4f}; estimates: skin "
+          f"{skin_estimate:+.4f}, core {core_estimate:+.4f}, caps axial {caps_estimate:+.4f}")
+    assert parts["skin_normal"] + parts["skin_friction"] == pytest.approx(skin_estimate, rel=1e-3)
+    assert parts["core_normal"] == pytest.approx(core_estimate, rel=0.02)
+    assert parts["caps_axial"] == pytest.approx(caps_estimate, rel=0.03)
+    assert abs(rest) < 0.03
+    assert parts["skin_friction"] > 0.1  # the friction an estimate from the normal forces alone would miss
 
 
 def test_no_bead_leaves_the_bag(bag_run):

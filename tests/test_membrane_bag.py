@@ -254,6 +254,9 @@ def test_forces_are_minus_the_energy_gradient(tmp_path, run_deck):
     scale = np.abs(forces).max()
     assert np.abs(forces - fd).max() < 1e-6 * scale
     assert np.abs(forces.sum(axis=0)).max() < 1e-12 * scale  # internal forces balance
+    # and the forces of a numpy implementation from F and S (bagkit.svk_forces, used by the bag scene's
+    # Love-Weber check): round-off of the 17 printed digits
+    assert np.abs(forces - bk.svk_forces(bag.x, deformed, bag.tri, Y, T0, NU)).max() < 1e-9 * scale
 
 
 def svk_energy(x0, x, tri, youngs, thickness, poisson):
