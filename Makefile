@@ -1,4 +1,4 @@
-# jamrod: make setup | build | decks | run-case CASE=... | sweep | test | bench | clean
+# jamrod: make setup | build | decks | run-case CASE=... | sweep | test | mutants | bench | clean
 SHELL := /bin/bash
 # mpicxx brings MPI's include and link flags (make's built-in default CXX is g++).
 ifeq ($(origin CXX),default)
@@ -16,7 +16,7 @@ APT_PACKAGES := liggghts libliggghts-dev libopenmpi-dev openmpi-bin
 SOURCES := $(wildcard src/*.cpp)
 HEADERS := $(wildcard src/*.h)
 
-.PHONY: setup apt venv build decks run-case sweep test bench bench-peer-deps bench-tradeoff clean
+.PHONY: setup apt venv build decks run-case sweep test mutants bench bench-peer-deps bench-tradeoff clean
 
 setup: apt venv
 
@@ -54,6 +54,12 @@ sweep: setup build
 
 test: setup build
 	$(PY) -m pytest -q
+
+# One-line changes to the plugin's physics, each rebuilt outside the tree and run against the tests that must
+# catch it (tests/mutants.toml; one line a mutant: killed or SURVIVED). Not part of `make test`: it rebuilds a
+# file per mutant. ONLY=name1,name2 runs those alone.
+mutants: setup build
+	nice -n 10 $(PY) tests/mutants.py tests/mutants.toml $(if $(ONLY),--only $(ONLY))
 
 bench: setup build bench-peer-deps
 	$(PY) bench/run_all.py

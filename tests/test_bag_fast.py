@@ -116,6 +116,7 @@ def _rows_every_25_steps(overrides: dict) -> dict:
     return dict(overrides, thermo_count=p["steps"] // 25)
 
 
+@pytest.mark.liggghts
 def test_small_bag_peak_run_reads_the_whole_protocols_first_loading(tmp_path):
     """The fast case on a small bag, ended at the peak, reads the first loading of the same run through the whole
     protocol (push and release).

@@ -67,6 +67,7 @@ def septum_plane(run, X):
     return X[c[k]], t / np.linalg.norm(t)
 
 
+@pytest.mark.liggghts
 def test_septum_sits_on_the_core_node_at_the_boundary(half_run):
     """The rendered case: K is the core node nearest L/2 (node 5 of 9, exactly L/2), vacuum_boundary_x is its x,
     every disc node lies in its plane at the start, and the two chambers hold the bead counts the case derives
@@ -84,6 +85,7 @@ def test_septum_sits_on_the_core_node_at_the_boundary(half_run):
     assert [int(np.sum(xb < x_s)), int(np.sum(xb > x_s))] == counts
 
 
+@pytest.mark.liggghts
 def test_beads_stay_in_their_chamber(half_run):
     """In every dump frame each bead stays on its starting side of the septum's current plane, its centre at
     least r + r_n - sink from it: the largest sink of a bead of radius r into a hole of the disc's mesh of
@@ -115,6 +117,7 @@ def test_beads_stay_in_their_chamber(half_run):
     print(f"\nclosest bead to the septum: {worst * 1e3:+.4f} mm beyond the bound; rho {rho * 1e3:.4f} mm")
 
 
+@pytest.mark.liggghts
 def test_septum_pressure_force_is_p_times_its_projected_area(half_run):
     """f_bag[8] at the last step (both levels at their final values, 0 and 1) = p (v_distal - v_proximal) x the
     area the disc's nodes carry, projected on the tangent t at node K: sum over septum triangles of
@@ -153,6 +156,7 @@ def chamber_volumes(run, X):
     return v[skin & (cx < x_s)].sum() + v[sep].sum(), v[skin & (cx > x_s)].sum() - v[sep].sum()
 
 
+@pytest.mark.liggghts
 def test_distal_chamber_compacts_the_proximal_less(half_run):
     """The distal chamber (v = 1) loses more than twice the proximal chamber's (v = 0) share of its volume; the
     two start equal (the septum at L/2; 1e-12 relative). The proximal chamber shrinks too: its skin is one sheet

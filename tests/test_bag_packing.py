@@ -278,6 +278,7 @@ run 0
 """
 
 
+@pytest.mark.liggghts
 def test_data_file_read_by_liggghts(tmp_path, run_deck):
     """LIGGGHTS reads the bag scene's data file: IDs in the order core, beads, skin; types 1, 2, 4;
     radii, masses and positions in its dump equal the intended ones to 1e-9 relative (17 digits
@@ -330,6 +331,7 @@ print "RESULT ${e} ${capf} ${ntri}"
 """
 
 
+@pytest.mark.liggghts
 @pytest.mark.parametrize("septa", [[], [0.03]])
 def test_mesh_and_data_read_by_fix_membrane_bag(tmp_path, run_deck, septa):
     """fix membrane/bag reads the data and mesh files (closed skin, septum rim on the skin, outward

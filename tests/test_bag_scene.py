@@ -22,6 +22,8 @@ from jamrod.run import engine, runner
 from postproc import bag_analysis, names
 from postproc.dump import read_dump
 
+pytestmark = pytest.mark.liggghts
+
 OVERRIDES = {"core_length": 0.03, "n_core": 9, "vacuum_ramp_time": 0.004, "duration": 0.008, "dump_interval": 0.001}
 SUMMARY_KEYS = ("n_beads", "n_membrane_nodes", "solid_fraction", "coordination_number", "pressure_Pa",
                 "axial_force_cap_N")
@@ -237,6 +239,7 @@ def test_core_contact_hertz_matches_the_fix(bag_run):
     assert s["core_contact_force_N"] == pytest.approx(s["core_contact_force_fix_N"], rel=1e-6)
 
 
+@pytest.mark.mpi
 def test_one_and_two_ranks_agree(tmp_path):
     """300 steps of the same deck on 1 and 2 ranks (LIGGGHTS splits the box 2 x 1 x 1 along x: both ranks own
     beads and bag nodes): tip and bead positions within 1e-10 m. Only the summation order differs; over 300

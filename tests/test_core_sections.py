@@ -126,6 +126,7 @@ def test_couples_become_force_pairs_and_nodes_spin_with_the_rod(run_deck):
     assert p_pairs == pytest.approx(p_couples, rel=1e-9)
 
 
+@pytest.mark.mpi
 def test_one_and_two_ranks_give_the_same_trajectory_with_sections(run_deck):
     # 2000 steps of the frictional system, split at x = 0.02 m (edges and contacts cross ranks, the
     # torque forward communication is exercised). Same trajectory to round-off: 1e-10 m.

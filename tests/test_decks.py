@@ -105,7 +105,6 @@ def test_rendered_deck_runs_a_few_hundred_steps(name, run_deck):
 
 
 @pytest.mark.liggghts
-@pytest.mark.liggghts
 @pytest.mark.parametrize("name", ["2d_jammed", "3d_half_jammed"])
 def test_core_sections_compose_with_every_scene_block(name, run_deck):
     # core_nodes = "sections" in scenes with the contact fix, the ground wall and (2-D) enforce2d:
@@ -126,6 +125,7 @@ def test_core_sections_compose_with_every_scene_block(name, run_deck):
         assert np.abs(w[:, :2]).max() == 0.0
 
 
+@pytest.mark.liggghts
 def test_var_override_reaches_the_run(run_deck):
     _launcher_or_skip()
     text = decks.render_case(cases.load_case("core_only"))

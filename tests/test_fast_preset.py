@@ -72,6 +72,7 @@ def test_calibration_fast_deck_has_the_preset(name):
     assert p["tip_force_ramp"] < stability.first_mode_period(p)
 
 
+@pytest.mark.liggghts
 def test_fast_bare_core_settles_at_the_static_elastica(tmp_path):
     """The fast settings on the probe's bare core (no sleeve): the settled tip is the static elastica's.
 
@@ -90,6 +91,7 @@ def test_fast_bare_core_settles_at_the_static_elastica(tmp_path):
     assert abs(y[-1] - y_static) <= TOL * abs(y_static), (y[-1], y_static)
 
 
+@pytest.mark.liggghts
 def test_fast_membrane_probe_matches_the_dynamic_run(tmp_path):
     """The jammed fast probe's settled tip deflection against the fully dynamic case's (10 s, dt 2.5e-5 s).
 

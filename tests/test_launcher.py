@@ -84,7 +84,7 @@ def test_error_is_one_clean_line_on_a_joke_draw(launcher, shims, tmp_path, draw,
 @pytest.mark.parametrize("draw", [1, 2])
 def test_control_plain_liggghts_shows_the_joke_output_under_the_shim(shims, tmp_path, draw):
     plain = shutil.which("liggghts")
-    if plain is None:
-        pytest.skip("no plain liggghts binary: the control needs Debian's liggghts package")
+    # `make setup` installs Debian's liggghts package (its binary is the control): missing, the control fails
+    assert plain is not None, "no plain liggghts binary: the control needs Debian's liggghts package (make setup)"
     tail = error_tail(run_with_shim(plain, shims[draw], DECKS["liggghts_error"], tmp_path / "plain"))
     assert tail.count(b"\n") > 1, tail  # the generator appended a second line (garbage or text)

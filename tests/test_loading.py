@@ -296,6 +296,28 @@ def test_force_mode_is_the_dead_load_of_the_wave_and_its_work_is_exact(run_deck)
 
 
 @pytest.mark.liggghts
+def test_displacement_pusher_only_pushes(run_deck):
+    # mode displacement: a pusher at M w(t) along d acts through a spring K that only pushes,
+    # F = K max(M w - delta, 0). A free particle (no other force) is pushed out during the loading phase and
+    # keeps its speed once the pusher retracts: from then on the gap M w - delta is negative and the force
+    # exactly 0. Reference: the formula from the logged deflection [1] and set point [4], to 1e-12 of K M
+    # (the fix's own arithmetic); the rows where the pusher has lost the particle are checked to exist.
+    K, M, R = 1e-3, 1e-3, 0.02
+    deck = (header(sort=False) + atoms(1, [(0.0, 0.0, 0.0)]) + "set type 1 diameter 0.002\nset type 1 density 1000\n"
+            + f"group tip id 1\nfix load tip load/cycle mode displacement max {M} rate {R} cycles 1 start 0.01 "
+              f"dir 1 0 0 pusher {K} shape triangle\n"
+            + "fix nve all nve\ntimestep 1e-4\n" + thermo_line("time", "f_load[1]", "f_load[2]", "f_load[4]")
+            + "run 1500\n")
+    from postproc.log import read_log
+    table = read_log(run_deck(deck).log_path)[-1]
+    delta, F, setpoint = (column(table, k).to_numpy() for k in ("f_load[1]", "f_load[2]", "f_load[4]"))
+    assert np.abs(F - K * np.maximum(setpoint - delta, 0.0)).max() < 1e-12 * K * M
+    lost = setpoint < delta
+    assert lost.sum() > 100 and np.all(F[lost] == 0.0)
+    assert F.max() > 0.1 * K * M  # it did push
+
+
+@pytest.mark.liggghts
 def test_cosine_wave_is_its_formula_and_the_particle_follows_its_integral(run_deck):
     # The default shape, two cycles of (1 - cos(pi s)) / 2 (s the phase fraction, T = M / R): a free particle
     # under the dead load F = M w(t). Reference: the formula at each step's time (thermo's Time, the time
@@ -304,13 +326,14 @@ def test_cosine_wave_is_its_formula_and_the_particle_follows_its_integral(run_de
     # M T / 2 (f + sin(pi f) / pi) into a falling one (f the time fraction of the phase), to velocity
     # Verlet's error on a smooth load ((dt / T)^2 = 4e-6 of the impulse): tolerance 1e-4 of M T / m. The
     # triangle, the other shape, is up to 0.1 M away from the cosine: far outside the bound. The set
-    # point [4] is the same wave.
+    # point [4] is the same wave. `dir 0 -2 0`: the load's direction is the unit vector
+    # of `dir`, whatever its length.
     M, R, start, dt = 1e-6, 2e-5, 0.01, 1e-4
     T = M / R
     m_particle = 1000 * 4 / 3 * math.pi * 0.001 ** 3
     steps = int((start + 4 * T) / dt) + 100
     deck = (header(sort=False) + atoms(1, [(0.0, 0.0, 0.0)]) + "set type 1 diameter 0.002\nset type 1 density 1000\n"
-            + f"group tip id 1\nfix load tip load/cycle mode force max {M} rate {R} cycles 2 start {start} dir 0 -1 0\n"
+            + f"group tip id 1\nfix load tip load/cycle mode force max {M} rate {R} cycles 2 start {start} dir 0 -2 0\n"
             + f"fix nve all nve\ntimestep {dt}\nvariable vy equal vy[1]\n"
             + thermo_line("time", "f_load[2]", "f_load[4]", "v_vy") + f"run {steps}\n")
     from postproc.log import read_log

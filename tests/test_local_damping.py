@@ -35,7 +35,7 @@ def _deck(alpha: float, extra: str = "", fix_line: str | None = None, steps: int
             + f"fix tether all spring tether {K} 0.0 NULL NULL 0.0\n" + extra + fix
             + f"fix nve all nve\ntimestep {dt}\n"
             + "variable x equal x[1]\nvariable vx equal vx[1]\n"
-            + thermo("time", "v_x", "v_vx", every=1) + f"run {steps}\n")
+            + thermo("time", "v_x", "v_vx", "f_damp", every=1) + f"run {steps}\n")
 
 
 def _crossings(t, x, v):
@@ -62,6 +62,15 @@ def test_speed_at_each_crossing_and_half_period_follow_the_piecewise_oscillator(
     expected = V0 * ratio ** np.arange(1, len(speeds) + 1)
     assert np.allclose(speeds, expected, rtol=1e-3), (speeds, expected)
     assert np.allclose(np.diff(times), half, rtol=3e-3)
+    # the fix's scalar, the power the damping takes (>= 0), integrated over the run (trapezoid, every step) is the
+    # oscillator's energy lost, m v^2 / 2 + k x^2 / 2 from E0: to 2e-3 of E0 (the power jumps at each turning point,
+    # where the trapezoid is first order: ~dt / T per half cycle)
+    power = column(table, "f_damp").to_numpy()
+    assert power.min() >= 0.0
+    energy = 0.5 * m * v ** 2 + 0.5 * K * x ** 2
+    lost = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))])
+    assert np.abs(energy[0] - energy - lost).max() < 2e-3 * energy[0]
+    assert lost[-1] > 0.5 * energy[0]
 
 
 def test_alpha_zero_leaves_the_oscillator_undamped(run_deck):

@@ -213,7 +213,7 @@ def test_coiled_core_nearest_segment_matches_a_full_scan(run_deck):
     assert np.abs(f[types == 1] - fc_ref).max() < 1e-9 * scale
 
 
-@pytest.mark.parametrize("nprocs", [1, 2])
+@pytest.mark.parametrize("nprocs", [1, pytest.param(2, marks=pytest.mark.mpi)])
 def test_moving_core_and_beads_nearest_segment_matches_a_full_scan_every_frame(run_deck, nprocs):
     # The fix keeps, per bead, the segments that can still be nearest while the bead and the core
     # stay within a skin of where they were (docs/membrane.md "Cost"), and re-queries its grid
@@ -278,6 +278,7 @@ def test_energy_accounting_closes(run_deck):
     assert err.max() < 5e-3 * w.max(), f"energy balance off by {err.max():.3g} J of {w.max():.3g} J"
 
 
+@pytest.mark.mpi
 def test_one_and_two_ranks_give_the_same_trajectory(run_deck):
     # Same undamped scene on 1 and 2 ranks, split at x = 0.0115 m (box -0.0885 ... 0.1115 m): the
     # left rank owns the nodes at x = 0 and 0.0075 and their 4 beads, the right rank the other 3

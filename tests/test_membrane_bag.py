@@ -130,6 +130,7 @@ def test_energy_balance_of_undamped_inflation(tmp_path, run_deck):
         assert energy + ke == pytest.approx(work, rel=0.01)
 
 
+@pytest.mark.mpi
 def test_one_and_two_ranks_agree(tmp_path, run_deck):
     """processors 2 1 1 cuts the cylinder at x = L/2, through a ring of triangles: node
     positions after 300 steps agree with one rank's to 1e-10 m (only the order of floating-point
@@ -161,6 +162,7 @@ def test_one_and_two_ranks_agree(tmp_path, run_deck):
         assert r2[5] == pytest.approx(work, rel=1e-9)
 
 
+@pytest.mark.mpi
 def test_a_read_before_the_bag_fix_sees_this_steps_atoms(tmp_path, run_deck):
     """A fix defined before the bag (here fix addforce on the free cap's nodes, a force in proportion
     to the bag's elastic energy) reads f_bag before the bag's own post_force, after atoms may have
@@ -189,6 +191,7 @@ def test_a_read_before_the_bag_fix_sees_this_steps_atoms(tmp_path, run_deck):
     assert np.abs(one[:, 1:4] - free[:, 1:4]).max() > 1e-8, "the push moves the bag"
 
 
+@pytest.mark.mpi
 def test_cap_on_the_core_one_and_two_ranks_agree(tmp_path, run_deck):
     """The cap on the core, inflating (the restart test's deck, 300 steps): processors 1 2 1
     splits along y, so the cap's nodes lie on both ranks and the tip node on one: positions
@@ -693,6 +696,7 @@ def disc_run_deck(tmp_path, info, start, processors="", steps=400):
     return head + body + DUMP.format(every=400) + thermo.format(every=100) + "run 200\n"
 
 
+@pytest.mark.mpi
 def test_disc_one_and_two_ranks_agree(tmp_path, run_deck):
     """The disc bag inflating for 300 steps (its septum pushed by half the pressure): processors 1 2 1
     splits along y, so the disc's nodes lie on both ranks, the core on one: positions agree with one

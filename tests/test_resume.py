@@ -37,11 +37,10 @@ SLEEVE = {"n_core": 5, "sleeve_rings": 3, "duration": 0.03, "dump_interval": 5.0
 
 
 @pytest.fixture(scope="module")
-def launcher_or_skip():
-    try:
-        return engine.find_launcher()
-    except UserError as exc:
-        pytest.skip(str(exc))
+def launcher_or_skip(launcher):
+    # the name is kept for the tests that ask for it: a launcher that is not built fails them (conftest's
+    # fixture), it never skips them
+    return launcher
 
 
 def _kill_when(cmd: list[str], run_dir: Path, step: int, timeout: float = 60) -> None:
@@ -85,6 +84,7 @@ def _frames(path: Path) -> list[int]:
     return [s for s, _ in resume.frame_offsets(path)]
 
 
+@pytest.mark.liggghts
 def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path, launcher_or_skip):
     """Kill -9 between restarts, resume: dump atoms and thermo byte-identical to an uninterrupted run.
 
@@ -115,6 +115,7 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path, launcher_or_
     assert sa["tip_y_mean_last"] == sb["tip_y_mean_last"]
 
 
+@pytest.mark.liggghts
 def test_without_the_restored_forces_the_seam_shows(tmp_path, launcher_or_skip):
     """Control: the same resume without fix restart/verlet is not round-off (dashpots see v(S), not v(S-1/2)).
 
@@ -139,6 +140,7 @@ def test_without_the_restored_forces_the_seam_shows(tmp_path, launcher_or_skip):
     assert np.abs(x_full - x_part).max() > 5e-8
 
 
+@pytest.mark.liggghts
 def test_sleeve_resume_matches_to_print_precision(tmp_path, launcher_or_skip):
     """3-D sleeve with contacts, ground and guard: killed, resumed; every frame once and equal.
 
@@ -162,6 +164,7 @@ def test_sleeve_resume_matches_to_print_precision(tmp_path, launcher_or_skip):
     assert np.all(np.abs(a - b) <= 1e-5 * np.abs(a) + 1e-12)
 
 
+@pytest.mark.liggghts
 @pytest.mark.parametrize("mode, peak, rate", [("force", 0.005, 0.05), ("displacement", 0.01, 0.1)])
 def test_load_protocol_resumes_mid_cycle(tmp_path, launcher_or_skip, mode, peak, rate):
     """A load -> unload cycle (fix load/cycle: its reference position and work in the restart) resumed at
@@ -183,6 +186,7 @@ def test_load_protocol_resumes_mid_cycle(tmp_path, launcher_or_skip, mode, peak,
     assert list(a.columns) == list(b.columns) and np.array_equal(a.to_numpy(), b.to_numpy())
 
 
+@pytest.mark.liggghts
 def test_sigint_stops_cleanly_and_says_interrupted(tmp_path, launcher_or_skip):
     """SIGINT to jamrod: LIGGGHTS stopped, summary.json says interrupted, the dump's frames whole; resumable."""
     run_dir = tmp_path / "r"
@@ -211,6 +215,7 @@ def test_sigint_stops_cleanly_and_says_interrupted(tmp_path, launcher_or_skip):
     assert info["status"] == "ok" and _frames(run_dir / "dump.atoms") == list(range(0, 40001, 100))
 
 
+@pytest.mark.liggghts
 def test_resume_errors_name_the_problem(tmp_path, launcher_or_skip):
     """Not a run folder; a case changed since (the keys named); a finished run is left alone."""
     (tmp_path / "junk").mkdir()
@@ -236,6 +241,7 @@ def _stand_in_for_a_kill(p, folder: Path, steps: int) -> None:
     (folder / "run.json").write_text(json.dumps({"case": p.case, "status": "running", "overrides": p.overrides}))
 
 
+@pytest.mark.liggghts
 def test_static_tags_survive_the_restart(tmp_path, launcher_or_skip):
     """Half jammed, tag static: beads that crossed the boundary before the restart keep their level.
 
@@ -265,6 +271,7 @@ def test_static_tags_survive_the_restart(tmp_path, launcher_or_skip):
         assert np.all(np.abs(xa - xb) <= 1e-5 * np.abs(xa) + 1e-12)
 
 
+@pytest.mark.liggghts
 def test_membrane_chambers_and_work_survive_the_restart(tmp_path, launcher_or_skip):
     """Membrane half jammed: chambers (septum), static zones, sections spin, history contacts, time ramps.
 

@@ -67,6 +67,7 @@ def settled_lines(log: str):
     return [(int(s), float(t)) for s, t in SETTLED.findall(log)]
 
 
+@pytest.mark.liggghts
 def test_oscillator_stops_at_the_analytic_settling_step(run_deck):
     """`run 100000` ends at the settling step of the closed-form solution.
 
@@ -107,6 +108,7 @@ def test_oscillator_stops_at_the_analytic_settling_step(run_deck):
     assert (column(after, "f_settle[1]") == 0.0).all()
 
 
+@pytest.mark.liggghts
 def test_after_delays_the_settling(run_deck):
     """With after 6 s (past the free settling at ~4.8 s) the first counted check is at 6 s
     exactly, so the run settles at 6 s + (window - 1) checks: exact (integer steps)."""
@@ -116,6 +118,7 @@ def test_after_delays_the_settling(run_deck):
     assert time >= 6.0
 
 
+@pytest.mark.liggghts
 def test_resumed_from_the_settled_state(run_deck, tmp_path):
     """A stopped run's state written by write_restart resumes: the resumed run's first thermo
     line has the stopped run's kinetic energy (fix restart/verlet restores the velocities:
@@ -141,6 +144,7 @@ def test_resumed_from_the_settled_state(run_deck, tmp_path):
     assert step2 == step + WINDOW * EVERY
 
 
+@pytest.mark.liggghts
 def test_resumed_inside_the_window_settles_at_the_same_step(run_deck):
     """Resumed from the periodic restart file of step 46000, inside the window that ends at the
     settling step (45300 .. 47750), the run settles at the uninterrupted run's step (exact):
@@ -190,6 +194,7 @@ def column_deck(action: str, processors: str = "", dump: bool = False) -> str:
     return deck
 
 
+@pytest.mark.liggghts
 def test_column_stops_and_note_records_the_same_settling(run_deck):
     """action stop ends `run 100000` at the settling step; action note under plain verlet runs
     all 100000 steps and records the same step and time (the same trajectory: exact)."""
@@ -206,6 +211,7 @@ def test_column_stops_and_note_records_the_same_settling(run_deck):
     assert int(frames.steps[-1]) == s_stop and int(frames.steps[-2]) == (s_stop // 5000) * 5000
 
 
+@pytest.mark.liggghts
 def test_column_ratio_matches_the_definition(run_deck):
     """f_settle[4] = sum |F_i| / sum (|P_i| + |F_i - P_i|), recomputed from the dump: F_i is the
     dumped force (end of step), P_i the contact springs kn (2R - gap) between neighbours, from
@@ -231,6 +237,7 @@ def test_column_ratio_matches_the_definition(run_deck):
     assert checked == 3
 
 
+@pytest.mark.liggghts
 def test_free_fall_ratio_is_one(run_deck):
     """A bead without contacts: P = 0, so the ratio is |F| / |F| = 1 (exact)."""
     deck = (header(box=(-1, 1, -1, 1, -1, 1)) + materials(KN) + atom(1, 0.0, 0.0)
@@ -243,6 +250,7 @@ def test_free_fall_ratio_is_one(run_deck):
     assert column(table, "f_settle[4]").iloc[0] == -1.0  # not measured at the set-up
 
 
+@pytest.mark.liggghts
 def test_rotation_group_selects_the_spin_energy(run_deck, tmp_path):
     """Two spinning beads without forces: the energy is (1/2) m |v|^2 + (1/2) (2/5) m r^2 |omega|^2
     summed over the rotation group's spins only (closed form; round-off)."""
@@ -268,6 +276,7 @@ def test_rotation_group_selects_the_spin_energy(run_deck, tmp_path):
     assert energy("rotation none") == pytest.approx(trans, rel=1e-12)
 
 
+@pytest.mark.liggghts
 @pytest.mark.mpi
 def test_one_and_two_ranks_settle_at_the_same_step(run_deck):
     """The column split across 2 ranks (4 beads each, a contact across the boundary) settles
@@ -296,6 +305,7 @@ def test_one_and_two_ranks_settle_at_the_same_step(run_deck):
     ("every 10 window 5 ke_max 1 rotation spinners", "run_style verlet/settle", "rotation group 'spinners' does not"),
     ("every 10 window 5 ke_max 1", "run_style verlet/settle extra", "run_style verlet/settle takes no arguments"),
 ])
+@pytest.mark.liggghts
 def test_errors_name_the_culprit(run_deck, settle, run_style, message):
     run = run_deck(oscillator_deck(settle, run_style=run_style, runs="run 10\n"), expect_ok=False)
     assert message in run.error
@@ -343,6 +353,7 @@ def test_settle_after_past_the_run_is_refused():
         _render("core_only", settle_ke_max=1e-9, settle_after=5.0)  # duration 5 s
 
 
+@pytest.mark.liggghts
 def test_rendered_core_only_stops_settled(run_deck):
     """core_only (gravity + damping, the cantilever the Newton solver matches) with a tip speed
     bound: `run ${steps}` ends before its 25000 steps, at the settling step; the tip then

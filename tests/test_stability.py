@@ -235,6 +235,7 @@ def test_guard_stops_a_non_finite_state_naming_atom_and_step(run_deck):
     assert traj.n_frames == 1 and np.all(np.isfinite(np.asarray(traj.positions)))
 
 
+@pytest.mark.mpi
 def test_guard_stop_is_collective_on_two_ranks(tmp_path):
     # error->all on every rank: the message reaches the log (error->one would not), status unstable.
     info = runner.run_case("3d_jammed", {"core_youngs_modulus": 1.0e9}, run_dir=tmp_path / "np2", np=2,

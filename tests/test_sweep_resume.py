@@ -26,11 +26,10 @@ POINTS = ["tip_force_start-0", "tip_force_start-0_dF", "tip_force_start-0.5", "t
 
 
 @pytest.fixture(scope="module")
-def launcher_or_skip():
-    try:
-        return engine.find_launcher()
-    except UserError as exc:
-        pytest.skip(str(exc))
+def launcher_or_skip(launcher):
+    # the name is kept for the tests that ask for it: a launcher that is not built fails them (conftest's
+    # fixture), it never skips them
+    return launcher
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +53,7 @@ def _snapshot(folder: Path) -> dict:
     return {p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in sorted(folder.iterdir()) if p.is_file()}
 
 
+@pytest.mark.liggghts
 def test_killed_sweep_resumes_to_the_same_table(tmp_path, reference):
     """SIGKILL of the whole sweep (jamrod, workers, LIGGGHTS) mid-way; --resume: identical table, ok folders untouched."""
     sweep_file, table = reference
@@ -85,6 +85,7 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path, reference):
     assert resumed, "no interrupted point continued from its restart file"
 
 
+@pytest.mark.liggghts
 def test_emit_commands_xargs_then_collect(tmp_path, reference):
     """--emit commands, the lines run by `xargs -P 2`, --collect: the local sweep's table."""
     sweep_file, table = reference

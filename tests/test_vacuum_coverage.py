@@ -165,3 +165,19 @@ def test_ghost_velocities_are_required(run_deck):
                                                                     "communicate single vel no")
     run = run_deck(deck, expect_ok=False)
     assert run.returncode != 0 and "velocit" in run.error, run.error
+
+
+def test_the_last_region_listed_decides_where_regions_overlap(run_deck):
+    # Two regions overlapping on 0 < x < 0.01: A (x < 0.01) at level 0.3, then B (x > 0) at 0.7, default 0.1. An
+    # atom's zone is the last listed region that holds it (src/vacuum_zones.h): the per-atom level (the fix's
+    # per-atom vector) is 0.3 in A only, 0.7 in both and in B only, 0.1 outside both. Exact (the levels as given).
+    xs = [-0.02, 0.005, 0.02]
+    body = (atoms(1, [(x, 0.0, 0.0) for x in xs]) + f"set group all diameter {2 * R} density {RHO}\n"
+            + "region A block -0.03 0.01 INF INF INF INF units box\nregion B block 0 INF INF INF INF INF units box\n"
+            + f"fix vac all vacuum/contact kbase {KBASE} gain {GAIN} level 0.1 region A level 0.3 region B level 0.7\n"
+            + "dump d all custom 1 dump.levels id f_vac\ndump_modify d sort id\nrun 0\n")
+    run = run_deck(vacuum_deck(body))
+    levels = read_dump(run.path("dump.levels"))["f_vac"][-1]
+    assert levels.tolist() == [0.3, 0.7, 0.7]
+    outside = run_deck(vacuum_deck(body.replace("-0.03 0.01", "-0.01 0.01")))
+    assert read_dump(outside.path("dump.levels"))["f_vac"][-1].tolist() == [0.1, 0.7, 0.7]

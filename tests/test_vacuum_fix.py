@@ -346,6 +346,10 @@ def test_one_and_two_ranks_give_the_same_trajectory(run_deck):
     assert np.abs(a.positions - b.positions).max() < 1e-10
     assert np.abs(a["f_vac"] - b["f_vac"]).max() == 0.0
     assert np.abs(a.positions[-1] - a.positions[0]).max() > 1e-3
+    # the scaled contacts' energy, summed over ranks (a pair across the split counted half by each): the same
+    # rows to 1e-9 relative (the heap's contacts straddle x = 0; a pair counted once per rank moves it by far more)
+    e1, e2 = (column(read_log(r.log_path)[-1], "f_vac").to_numpy() for r in runs)
+    assert e1[-1] > 0 and np.allclose(e1, e2, rtol=1e-9, atol=0.0)
 
 
 def test_wall_only_material_may_have_its_own_stiffness(run_deck):
