@@ -121,25 +121,9 @@ def friction_run(bag_run, tmp_path_factory):
     return rows
 
 
-def test_love_weber_parts_each_against_its_own_estimate(bag_run, friction_run):
-    """The packing's mean stress, sigma = (1/3V) sum_beads sum_contacts (x_c - x_b) . f_c, is at rest (every
-    bead's forces balance) the boundary's sum (1/3V) sum x_c . f_c over the beads' contacts with the skin, the
-    caps and the core, each with its normal and friction force (compressive positive; the origin on the axis
-    at the clamp). Each part against an estimate of its own:
-
-    - skin, normal + friction: the skin nodes' equilibrium. On a node at rest the beads' forces balance the
-      pressure and the skin's tension, both formed here with numpy from the dumped positions and the mesh
-      (bagkit.pressure_forces, bagkit.svk_forces), so sum x_c . f_c(on beads) = sum_nodes x_i . (f_p + f_e)
-      - sum_c (x_c - x_i) . f_c(on the node) (the last term from the dump's contact points: the node's
-      radius, 5 % of the part). Tolerance 1e-3: the skin nodes' residual motion (measured 2e-5);
-    - core, normal: -r_c f_cc[4] / (3V) from fix core/contact's own sum of the normal forces, at the lever
-      r_c of a straight core on the axis. The contact point lies at R_C - delta/2: tolerance 2 % (measured
-      0.85 %, half the overlap over r_c);
-    - caps, the axial part: -x_face (-f_bag[1]) / (3V), the tip cap's pair force from fix membrane/bag at
-      its nodes' plane less their radius; the base's own push at x = r_n adds r_n / L of it: tolerance 3 %
-      (measured 1.5 %). Their in-plane part (the beads' push across the caps' node spheres) is reported;
-    - what is left, the core's friction and the beads' inertia: within 0.03 p (measured -0.008 p).
-    The skin's friction is 0.18 p here: an estimate that leaves it out is off by that much."""
+def love_weber_parts(bag_run, friction_run):
+    """sigma / p, its parts and remainder (/ p), and the parts' estimates (/ p): the docstring of
+    test_love_weber_parts_each_against_its_own_estimate says which and how."""
     s, p, traj, row = bag_run["summary"], bag_run["p"], bag_run["traj"], bag_run["thermo"]
     pressure, volume, sigma = s["pressure_Pa"], s["granular_volume_m3"], s["love_weber_mean_stress_Pa"]
     per_p = -1.0 / (3.0 * volume * pressure)           # a virial sum (N m) -> its share of sigma / p
@@ -191,14 +175,50 @@ def test_love_weber_parts_each_against_its_own_estimate(bag_run, friction_run):
     tip = (ids >= p["bag_cap_ids"][0]) & (ids <= p["bag_cap_ids"][1])
     x_face = X[tip, 0].mean() - p["skin_node_radius"]
     caps_estimate = x_face * row[names.fix_output(names.BAG_FIX, 1)] * per_p
-    print("\nLove-Weber sigma / p = " + f"{sigma / pressure:.4f} = "
-          + " + ".join(f"{k} {v:+.4f}" for k, v in parts.items()) + f" + rest {rest:+.4f}; estimates: skin "
-          f"{skin_estimate:+.4f}, core {core_estimate:+.4f}, caps axial {caps_estimate:+.4f}")
-    assert parts["skin_normal"] + parts["skin_friction"] == pytest.approx(skin_estimate, rel=1e-3)
-    assert parts["core_normal"] == pytest.approx(core_estimate, rel=0.02)
-    assert parts["caps_axial"] == pytest.approx(caps_estimate, rel=0.03)
+    estimates = {"skin": skin_estimate, "core_normal": core_estimate, "caps_axial": caps_estimate}
+    return sigma / pressure, parts, rest, estimates
+
+
+def test_love_weber_parts_each_against_its_own_estimate(bag_run, friction_run):
+    """The packing's mean stress, sigma = (1/3V) sum_beads sum_contacts (x_c - x_b) . f_c, is at rest (every
+    bead's forces balance) the boundary's sum (1/3V) sum x_c . f_c over the beads' contacts with the skin, the
+    caps and the core, each with its normal and friction force (compressive positive; the origin on the axis
+    at the clamp). Each part against an estimate of its own:
+
+    - skin, normal + friction: the skin nodes' equilibrium. On a node at rest the beads' forces balance the
+      pressure and the skin's tension, both formed here with numpy from the dumped positions and the mesh
+      (bagkit.pressure_forces, bagkit.svk_forces), so sum x_c . f_c(on beads) = sum_nodes x_i . (f_p + f_e)
+      - sum_c (x_c - x_i) . f_c(on the node) (the last term from the dump's contact points: the node's
+      radius, 5 % of the part). Tolerance 1e-3: the skin nodes' residual motion (measured 2e-5);
+    - core, normal: -r_c f_cc[4] / (3V) from fix core/contact's own sum of the normal forces, at the lever
+      r_c of a straight core on the axis. The contact point lies at R_C - delta/2: tolerance 2 % (measured
+      0.85 %, half the overlap over r_c);
+    - caps, the axial part: -x_face (-f_bag[1]) / (3V), the tip cap's pair force from fix membrane/bag at
+      its nodes' plane less their radius; the base's own push at x = r_n adds r_n / L of it: tolerance 3 %
+      (measured 1.5 %). Their in-plane part (the beads' push across the caps' node spheres) is reported;
+    - what is left, the core's friction and the beads' inertia: within 0.03 p (measured -0.008 p).
+    The skin's friction is 0.18 p here: an estimate that leaves it out is off by that much."""
+    sigma, parts, rest, est = love_weber_parts(bag_run, friction_run)
+    print("\nLove-Weber sigma / p = " + f"{sigma:.4f} = " + " + ".join(f"{k} {v:+.4f}" for k, v in parts.items())
+          + f" + rest {rest:+.4f}; estimates: " + ", ".join(f"{k} {v:+.4f}" for k, v in est.items()))
+    assert parts["skin_normal"] + parts["skin_friction"] == pytest.approx(est["skin"], rel=1e-3)
+    assert parts["core_normal"] == pytest.approx(est["core_normal"], rel=0.02)
+    assert parts["caps_axial"] == pytest.approx(est["caps_axial"], rel=0.03)
     assert abs(rest) < 0.03
     assert parts["skin_friction"] > 0.1  # the friction an estimate from the normal forces alone would miss
+
+
+def test_love_weber_mean_stress(bag_run, friction_run):
+    """The packing's mean stress (1/3V) sum_beads sum_contacts |r_branch| F_n (postproc.bag_analysis, normal forces
+    and branch vectors only) against the boundary's loads from the fixes and the skin's equilibrium: the sum of
+    the three estimates of test_love_weber_parts_each_against_its_own_estimate, plus the caps' in-plane part
+    (measured, -0.025 p here), within 3 %: what the estimates leave out, the core's friction and the beads'
+    inertia, is -0.008 p (0.7 %), the caps' estimate's own error 1.5 % of 0.42 p. sigma / p is 1.12: not 1
+    (printed)."""
+    sigma, parts, rest, est = love_weber_parts(bag_run, friction_run)
+    total = est["skin"] + est["core_normal"] + est["caps_axial"] + parts["caps_in_plane"]
+    print(f"\nLove-Weber mean stress {sigma:.4f} p against the boundary's {total:.4f} p")
+    assert sigma == pytest.approx(total, rel=0.03)
 
 
 def test_no_bead_leaves_the_bag(bag_run):
