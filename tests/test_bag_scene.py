@@ -292,3 +292,53 @@ def test_one_and_two_ranks_agree(tmp_path):
     print(f"\n1 vs 2 ranks after 300 steps: largest core/bead position difference {diff:.3g} m "
           f"(largest displacement {moved:.3g} m)")
     assert diff < 1e-10
+
+
+def canonical_contacts(rows: np.ndarray) -> np.ndarray:
+    """Contact rows (names.CONTACT_COLUMNS) with the lower atom ID first (positions swapped, the force on it
+    reversed), sorted by the ID pair: a neighbour list built anew may list a pair the other way round."""
+    col = {c: k for k, c in enumerate(names.CONTACT_COLUMNS)}
+    rows = rows.copy()
+    flip = rows[:, col["id1"]] > rows[:, col["id2"]]
+    first, second = [col[c] for c in ("x1", "y1", "z1")], [col[c] for c in ("x2", "y2", "z2")]
+    rows[np.ix_(flip, first + second)] = rows[np.ix_(flip, second + first)]
+    rows[np.ix_(flip, [col["id1"], col["id2"]])] = rows[np.ix_(flip, [col["id2"], col["id1"]])]
+    rows[np.ix_(flip, [col["fx"], col["fy"], col["fz"]])] *= -1.0
+    return rows[np.lexsort((rows[:, col["id2"]], rows[:, col["id1"]]))]
+
+
+def test_pipeline_resume_of_a_killed_bag_run_continues_it(bag_run, tmp_path):
+    """`jamrod run` of the module's case killed (SIGKILL, the whole process group) past its restart file of
+    step 5000, then `jamrod run --resume`: the last frame's atoms, the contact dump's last frame and the summary's
+    figures equal the uninterrupted module run's: up to the restart's step bit for bit, after it to 1e-12 m
+    (measured 2e-14 m at the end: fix restart/verlet and the fixes' restart state continue the same operations,
+    the set-up's new neighbour list sums the pair's forces in another order), the contacts' columns to 1e-9 of
+    their largest value (measured 1e-11) and the summary's figures to 1e-9 relative."""
+    import subprocess
+    import sys
+
+    from test_resume import _kill_when, _set
+    cut = tmp_path / "cut"
+    cmd = [sys.executable, "-m", "jamrod", "run", "3d_bag_jammed", *_set(OVERRIDES), "-o", str(cut)]
+    _kill_when(cmd, cut, step=5200, timeout=600)
+    assert (cut / "restart.5000").is_file()
+    done = subprocess.run([sys.executable, "-m", "jamrod", "run", "3d_bag_jammed", "--resume", str(cut)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    info = json.loads((cut / "run.json").read_text())
+    assert info["status"] == "ok" and info["resumed_from"], info
+    ref, got = read_dump(bag_run["dir"] / "dump.atoms"), read_dump(cut / "dump.atoms")
+    assert list(got.steps) == list(ref.steps)
+    before = ref.steps <= 5000
+    assert np.array_equal(got.positions[before], ref.positions[before])
+    assert np.abs(got.positions - ref.positions).max() < 1e-12
+    assert np.abs(got.positions[-1] - got.positions[before][-1]).max() > 1e-5, "it moved after the resume"
+    step = int(ref.steps[-1])
+    _, _, a = bag_analysis.read_local_dump(bag_run["dir"] / names.CONTACT_DUMP_FILE, step)
+    _, _, b = bag_analysis.read_local_dump(cut / names.CONTACT_DUMP_FILE, step)
+    a, b = canonical_contacts(a), canonical_contacts(b)
+    assert a.shape == b.shape and np.array_equal(a[:, 6:8], b[:, 6:8])
+    assert np.all(np.abs(a - b) <= 1e-9 * np.abs(a).max(axis=0))  # each column to 1e-9 of its largest value
+    s = json.loads((cut / "summary.json").read_text())
+    for name in ("love_weber_mean_stress_Pa", "axial_force_cap_N", "solid_fraction"):
+        assert s[name] == pytest.approx(bag_run["summary"][name], rel=1e-9), name

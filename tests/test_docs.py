@@ -10,7 +10,11 @@ Checks over every tracked file (``git ls-files``, read from the working tree):
 - every relative link in README.md and docs/*.md resolves to a file of the repository, and
   its #anchor, if any, to a heading of that file (GitHub's heading slugs);
 - every quoted section of docs/model.md or docs/verification.md cited in code, tests or docs
-  (`docs/model.md, "Clamp"`) is a heading of that page.
+  (`docs/model.md, "Clamp"`) is a heading of that page;
+- every test that docs/verification.md or README.md names exists: a quoted `test_x.py` (or
+  `tests/test_x.py`) is a file of tests/, a `test_x.py::test_y` a function of that file, and a bare
+  `::test_y` or `test_y` a function of the file last named in the same paragraph or table row (of
+  any test file when none is).
 
 Reference: the file system and the pages' own headings. No tolerance: any hit fails, and the
 message names the file, the line and the text. The patterns are checked first against
@@ -38,6 +42,9 @@ HISTORY = re.compile(r"\bissues?\s+#?\d+(?:\s+and\s+#?\d+)?\b", re.IGNORECASE)
 LINK = re.compile(r"(?<!!)\[[^\]\n]*\]\(([^)\s]+)\)")
 SECTION_REF = re.compile(r"docs/(model|verification)\.md`?,?\s*((?:\"[^\"\n]+\"(?:,?\s*(?:and|to)?\s*)?)+)")
 QUOTED = re.compile(r"\"([^\"\n]+)\"")
+CODE = re.compile(r"`([^`\n]+)`")
+TEST_FILE = re.compile(r"(?:tests/)?(test_\w+\.py)(?:::(test_\w+))?")
+TEST_NAME = re.compile(r"(?:::)?(test_\w+)")
 
 
 def tracked_text_files() -> dict[str, str]:
@@ -147,3 +154,55 @@ def test_cited_sections_of_model_and_verification_exist(files):
                     missing.append(f"{name}:{line}: docs/{m.group(1)}.md has no section \"{section}\"")
     assert not missing, "citations of sections that do not exist:\n" + "\n".join(missing)
     assert cited > 10  # code and tests do cite sections: the pattern saw them
+
+
+def named_tests(text: str) -> list[tuple[str | None, str | None, str]]:
+    """(file, function or None, the quoted text) of every test a page names, in order. A block is a paragraph
+    or a table row; within it a bare function name belongs to the file named last (None when none is)."""
+    out = []
+    for block in re.split(r"\n\s*\n|\n(?=\|)", text):
+        current = None
+        for quoted in CODE.findall(block):
+            for word in re.split(r"[\s,()]+", quoted):
+                m = TEST_FILE.fullmatch(word)
+                if m:
+                    current = m.group(1)
+                    out.append((current, m.group(2), quoted))
+                    continue
+                m = TEST_NAME.fullmatch(word)
+                if m:
+                    out.append((current, m.group(1), quoted))
+    return out
+
+
+def functions_of(path: Path) -> set[str]:
+    import ast
+    return {n.name for n in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and n.name.startswith("test_")}
+
+
+def test_the_test_name_scan_reads_files_rows_and_bare_names():
+    text = ("| a | `test_x.py::test_one`, `::test_two` | b |\n| c | `tests/test_y.py` (every test) |\n\n"
+            "Used by `tests/test_z.py`: `test_three` and `test_four`.\n\nAlone: `test_five`.")
+    assert named_tests(text) == [
+        ("test_x.py", "test_one", "test_x.py::test_one"), ("test_x.py", "test_two", "::test_two"),
+        ("test_y.py", None, "tests/test_y.py"), ("test_z.py", None, "tests/test_z.py"),
+        ("test_z.py", "test_three", "test_three"), ("test_z.py", "test_four", "test_four"),
+        (None, "test_five", "test_five")]
+
+
+@pytest.mark.parametrize("page", ["docs/verification.md", "README.md"])
+def test_every_test_a_page_names_exists(files, page):
+    tests_dir = ROOT / "tests"
+    every = {f.name: functions_of(f) for f in tests_dir.glob("test_*.py")}
+    names = named_tests(files[page])
+    missing = []
+    for file_name, function, quoted in names:
+        if file_name is not None and file_name not in every:
+            missing.append(f"`{quoted}`: no file tests/{file_name}")
+        elif function and file_name is not None and function not in every[file_name]:
+            missing.append(f"`{quoted}`: no function {function} in tests/{file_name}")
+        elif function and file_name is None and not any(function in f for f in every.values()):
+            missing.append(f"`{quoted}`: no test function {function} in tests/")
+    assert not missing, f"{page} names tests that do not exist:\n" + "\n".join(missing)
+    assert len(names) > 20  # the page does name tests: the scan saw them
