@@ -24,6 +24,7 @@ import pytest
 
 import test_core_contact as cc
 from deckkit import crossings
+from postproc.log import column, read_log
 
 pytestmark = pytest.mark.liggghts
 
@@ -119,7 +120,7 @@ def pulled_bead_deck(e: float, F: float, P: float, steps: int, release: int = 0,
             + f"fix integ beads nve\ntimestep {dt:.17g}\n")
     if release:
         deck += cc.dump_lines(release, name="dump.pull") + f"run {release}\nunfix pull\nundump d\n"
-    return deck + cc.dump_lines(dump_every) + f"run {steps}\n"
+    return deck + cc.dump_lines(dump_every) + cc.thermo("f_cc", "f_cc[3]", every=dump_every) + f"run {steps}\n"
 
 
 def test_static_friction_stretch_is_the_pull_over_mindlins_stiffness(run_deck):
@@ -138,6 +139,13 @@ def test_static_friction_stretch_is_the_pull_over_mindlins_stiffness(run_deck):
     assert abs(v[-1, b, 0]) < 1e-9
     delta = RC + RB - x[-1, b, 1]
     assert delta == pytest.approx(hertz_overlap(F), rel=1e-9)
+    # energy: a step load on a damped spring stores P^2 / (2 k_t) and its dashpot dissipates as much (the
+    # load's work is P^2 / k_t); the normal contact starts at its equilibrium overlap and stores 2/5 F delta.
+    # Tolerances: the stored energy 1e-9 (the state), the dissipated 1 % (the fix's per-step account is first
+    # order in omega dt = 7e-3 over the transient: measured 3.3e-3)
+    t = read_log(run.log_path)[-1]
+    assert column(t, "f_cc").iloc[-1] == pytest.approx(0.4 * F * delta + P ** 2 / (2 * kt), rel=1e-9)
+    assert column(t, "f_cc[3]").iloc[-1] == pytest.approx(P ** 2 / (2 * kt), rel=0.01)
 
 
 def test_tangential_oscillation_rings_and_decays_at_mindlins_rates(run_deck):
