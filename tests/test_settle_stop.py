@@ -71,9 +71,9 @@ def settled_lines(log: str):
 def test_oscillator_stops_at_the_analytic_settling_step(run_deck):
     """`run 100000` ends at the settling step of the closed-form solution.
 
-    Tolerances: one check interval against the closed form sampled at the check steps
-    (velocity Verlet's phase and amplitude errors at omega dt = 0.003 are ~1e-5, far below the
-    margin of the nearest hump to KE_MAX); against the envelope, the settling time lies in
+    Tolerances: exact against the closed form sampled at the check steps (velocity Verlet's phase
+    and amplitude errors at omega dt = 0.003 are ~1e-5, far below the margin of the nearest hump to
+    KE_MAX, so the same checks pass: a window one check short or long is caught); against the envelope, the settling time lies in
     (t* + window - T/2 - one check, t* + window], t* = ln(E0 / KE_MAX) m / c: the last kinetic
     energy hump above KE_MAX peaks at most half a period T before t* (it peaks at the energy,
     E0 exp(-c t / m) to O(zeta) = 2 %: 0.016 s of the 0.1 s margin).
@@ -84,7 +84,7 @@ def test_oscillator_stops_at_the_analytic_settling_step(run_deck):
 
     checks = np.arange(EVERY, 100001, EVERY)
     expected = first_settled_check(oscillator_ke(checks * DT), checks, WINDOW)
-    assert abs(step - expected) <= EVERY
+    assert step == expected
     assert time == pytest.approx(step * DT, rel=1e-12)
 
     t_star = math.log(E0 / KE_MAX) * M / C
