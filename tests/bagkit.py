@@ -276,3 +276,39 @@ def pressure_forces(x: np.ndarray, tri: np.ndarray, pressure: float) -> np.ndarr
     for k in range(3):
         np.add.at(f, tri[:, k], per_node)
     return f
+
+
+def middle_third_cauchy_stress(x0: np.ndarray, x: np.ndarray, tri: np.ndarray, youngs: float, thickness: float,
+                               poisson: float) -> tuple[float, float]:
+    """Mean hoop and axial Cauchy stress (Pa) of the triangles whose current centroid lies in the middle third
+    of the nodes' reference x-range, as fix membrane/bag defines its outputs [5] and [6], formed with numpy:
+    sigma = F S F^T / (J lambda3), J = A / A0, lambda3 = sqrt(1 - 2 nu/(1 - nu) tr E) (plane stress), hoop
+    along (0, -z, y)/r at the centroid. tri: the triangles with a skin node (septa excluded)."""
+    lam, mu = youngs * poisson / (1 - poisson ** 2), youngs / (2 * (1 + poisson))
+    A, B, C = (x0[tri[:, k]] for k in range(3))
+    E1, E2 = B - A, C - A
+    n = np.cross(E1, E2)
+    twice_area0 = np.linalg.norm(n, axis=1)
+    u = E1 / np.linalg.norm(E1, axis=1)[:, None]
+    w = np.cross(n / twice_area0[:, None], u)
+    dot = lambda p, q: np.einsum("ij,ij->i", p, q)  # noqa: E731
+    Dm = np.stack([np.stack([dot(E1, u), dot(E2, u)], axis=1), np.stack([dot(E1, w), dot(E2, w)], axis=1)], axis=1)
+    a, b, c = (x[tri[:, k]] for k in range(3))
+    F = np.stack([b - a, c - a], axis=2) @ np.linalg.inv(Dm)
+    E = 0.5 * (np.transpose(F, (0, 2, 1)) @ F - np.eye(2))
+    trE = E[:, 0, 0] + E[:, 1, 1]
+    S = lam * trE[:, None, None] * np.eye(2) + 2 * mu * E
+    J = np.linalg.norm(np.cross(b - a, c - a), axis=1) / twice_area0
+    lambda3 = np.sqrt(np.maximum(1e-12, 1.0 - 2.0 * poisson / (1.0 - poisson) * trE))
+    centroid = (a + b + c) / 3.0
+    lo, hi = x0[:, 0].min(), x0[:, 0].max()
+    third = (hi - lo) / 3.0
+    r = np.hypot(centroid[:, 1], centroid[:, 2])
+    mid = (centroid[:, 0] >= lo + third) & (centroid[:, 0] <= hi - third) & (r > 0)
+    e_theta = np.stack([np.zeros_like(r), -centroid[:, 2] / r, centroid[:, 1] / r], axis=1)
+    e_x = np.tile([1.0, 0.0, 0.0], (len(r), 1))
+    out = []
+    for e in (e_theta, e_x):
+        f = np.einsum("mki,mk->mi", F, e)        # F^T e
+        out.append(float(np.mean((np.einsum("mi,mij,mj->m", f, S, f) / (J * lambda3))[mid])))
+    return out[0], out[1]

@@ -109,6 +109,12 @@ def test_inflated_cylinder_follows_laplace(tmp_path, run_deck):
     pk2_hoop = lam * (E_t + E_x) + 2 * mu * E_t
     for wrong in (P * R / T0, pk2_hoop):  # each over twice the band away from the reference
         assert abs(wrong / hoop - 1) > 0.01
+    # and the reported means are the Cauchy stress of those triangles, formed with numpy from the dumped
+    # nodes (bagkit.middle_third_cauchy_stress): 1e-9, the 17 printed digits. At 0.85 % strain the Kirchhoff
+    # stress (not divided by J lambda3) is only 0.6 % away, inside the physical band: this pins the measure.
+    s_theta_np, s_x_np = bk.middle_third_cauchy_stress(ref, xyz, bag.tri, Y, T0, NU)
+    assert s_theta == pytest.approx(s_theta_np, rel=1e-9)
+    assert s_x == pytest.approx(s_x_np, rel=1e-9)
     assert press == pytest.approx(P * math.pi * R**2, rel=0.02)  # inflation: the cap is pushed along +x
     assert strain == pytest.approx(max(abs(E_t), abs(E_x)), rel=0.05)
     # at rest the cap's contact force [1] is only the (vanishing) drag
@@ -795,3 +801,28 @@ def test_a_triangle_changes_level_when_its_centroid_crosses_a_zone_boundary(tmp_
         straddling += int(np.sum((xs.min(axis=1) < x_b) & (xs.max(axis=1) > x_b)))
     assert straddling > 50
     assert x[:, 0].min() > x_b, "the bag has crossed the boundary"
+
+
+def test_free_cap_moves_as_one_rigid_body_of_its_nodes_mass(tmp_path, run_deck):
+    """`tip_cap free` with no pressure and a skin of E = 1e-3 Pa (1e-9 of the others'): a constant axial
+    load on the cap's nodes (fix addforce, before the bag fix, so the cap's sum sees it) accelerates the cap as
+    one body of the summed nodes' mass, a = F / m_cap. Velocity Verlet is exact under a constant force:
+    after n steps every cap node has moved by a (n dt)^2 / 2 and moves at a n dt, the same for all (no
+    rotation). The skin's pull (the cap's ring stretched by 7e-5: E t strain 2 pi R ~ 5e-12 N against the load's
+    1.7e-4 N, a 1e-8 effect on the displacement) and round-off: 1e-6."""
+    bag = bk.cylinder(R, L, 16, 2)
+    info = bk.write_bag(tmp_path, bag, RHO, T0, D_NODE, margin=0.02)
+    cap = bag.tags("cap") - bag.first_tag
+    m_cap = info["masses"][cap].sum()
+    f_node, steps, dt = 1e-5, 400, DT
+    F = f_node * len(cap)
+    text = (bk.head(str(tmp_path / "bag.data"), dt=dt) + bk.role_groups(info["ranges"])
+            + f"fix push cap addforce {f_node!r} 0 0\n"
+            + bag_fix(tmp_path, pressure=0.0, level="0", extra="tip_cap free", youngs=1e-3)
+            + "fix nve skin nve\n" + DUMP.format(every=steps) + f"run {steps}\n")
+    run = run_deck(text)
+    frame = bk.last_frame(run.path("dump.bag"))["data"]
+    a, t = F / m_cap, steps * dt
+    assert np.abs(frame[cap, 1] - bag.x[cap, 0] - 0.5 * a * t ** 2).max() < 1e-6 * 0.5 * a * t ** 2
+    assert np.abs(frame[cap, 4] - a * t).max() < 1e-6 * a * t
+    assert np.abs(frame[cap, 2:4] - bag.x[cap, 1:3]).max() < 1e-6 * 0.5 * a * t ** 2

@@ -120,9 +120,11 @@ def test_core_contact_springs_resume_on_two_ranks(run_deck):
     assert da > 0 and db == pytest.approx(da, rel=1e-9)
 
 
-def heap_runs(run_deck, pair_tangential: str, wall_tangential: str, np_resume: int = 2):
+def heap_runs(run_deck, pair_tangential: str, wall_tangential: str, np_resume: int = 2, restart_step: int = 1500):
     """27 beads dropped into a heap on a ground wall, granular pair hooke/stiffness with both dashpots and
-    friction: straight for 3000 steps on one rank, and resumed from step 1500 on `np_resume`."""
+    friction: straight for 3000 steps on one rank writing restart files every `restart_step` (fix
+    restart/verlet keeps the half-step values at multiples of 1500 only), and resumed from the first on
+    `np_resume` ranks."""
     rng = np.random.default_rng(9)
     g = np.arange(3) * 0.0046 - 0.0046
     pts = np.array([(a, b, c) for a in g for b in g for c in g]) + 1e-4 * rng.standard_normal((27, 3))
@@ -136,10 +138,10 @@ def heap_runs(run_deck, pair_tangential: str, wall_tangential: str, np_resume: i
              + "dump d all custom 3000 dump.a id x y z vx vy vz\n"
              + 'dump_modify d sort id format "%d' + " %.17g" * 6 + '"\n' + thermo("ke", every=500))
     straight = run_deck(header(box=(-0.03, 0.03, -0.011, 0.03, -0.03, 0.03)) + body + fixes
-                        + "restart 1500 restart.*\nrun 3000\n")
+                        + f"restart {restart_step} restart.*\nrun 3000\n")
     procs = "processors 2 1 1" if np_resume == 2 else ""
-    resumed = run_deck(resume_head(straight.path("restart.1500"), processors=procs) + fixes + "run 1500\n",
-                       np=np_resume)
+    resumed = run_deck(resume_head(straight.path(f"restart.{restart_step}"), processors=procs) + fixes
+                       + f"run {3000 - restart_step}\n", np=np_resume)
     return last_positions(straight), last_positions(resumed)
 
 
@@ -150,6 +152,15 @@ def test_restart_verlet_half_steps_resume_on_two_ranks(run_deck):
     (ta, a), (_, b) = heap_runs(run_deck, "no_history", "no_history")
     assert np.abs(a - b).max() < 1e-10
     assert a[:, 0].min() < 0.0 < a[:, 0].max() and np.abs(a - ta.positions[0]).max() > 1e-3
+
+
+def test_a_restart_file_without_half_steps_still_restores_the_force(run_deck):
+    # A restart file of step 1000, not a multiple of fix restart/verlet's `every 1500`: it holds no half-step
+    # velocities, so the set-up's force sees v(S), but the force, torque and spin of step 1000 are restored
+    # and the first half kick uses them: with damped contacts without springs the resume on 2 ranks is the
+    # uninterrupted run (1e-10 m). With the set-up's force instead, each dashpot's kick is off by c a dt^2 / 4m.
+    (ta, a), (_, b) = heap_runs(run_deck, "no_history", "no_history", restart_step=1000)
+    assert np.abs(a - b).max() < 1e-10
 
 
 def test_pair_history_resumes_on_one_rank(run_deck):
