@@ -155,11 +155,12 @@ def test_restart_verlet_half_steps_resume_on_two_ranks(run_deck):
 
 
 def test_a_restart_file_without_half_steps_still_restores_the_force(run_deck):
-    # A restart file of step 1000, not a multiple of fix restart/verlet's `every 1500`: it holds no half-step
-    # velocities, so the set-up's force sees v(S), but the force, torque and spin of step 1000 are restored
-    # and the first half kick uses them: with damped contacts without springs the resume on 2 ranks is the
-    # uninterrupted run (1e-10 m). With the set-up's force instead, each dashpot's kick is off by c a dt^2 / 4m.
-    (ta, a), (_, b) = heap_runs(run_deck, "no_history", "no_history", restart_step=1000)
+    # A restart file of step 2000 (the heap has landed: its contacts' dashpots act), not a multiple of fix
+    # restart/verlet's `every 1500`: it holds no half-step velocities, so the set-up's force sees v(S), but the
+    # force, torque and spin of step 2000 are restored and the first half kick uses them: with damped contacts
+    # without springs the resume on 2 ranks is the uninterrupted run (1e-10 m). With the set-up's force
+    # instead, each dashpot's kick is off by c a dt^2 / (4 m).
+    (ta, a), (_, b) = heap_runs(run_deck, "no_history", "no_history", restart_step=2000)
     assert np.abs(a - b).max() < 1e-10
 
 
