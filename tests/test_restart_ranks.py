@@ -53,10 +53,10 @@ def chain_body() -> str:
             + "group tip id 9\ngroup free id > 2\n")
 
 
-def chain_fixes(rest: str) -> str:
-    return (f"fix chain all chain/kelvinvoigt kbond 200 cbond 0.002 bend 1e-4 cbend 1e-10 {rest}\n"
-            "fix push tip addforce 0 -0.002 0.001\n"
-            "fix nve free nve\nfix rv all restart/verlet every 1000\ntimestep 1e-4\n"
+def chain_fixes(rest: str, rv_every: int = 1000) -> str:
+    return (f"fix chain all chain/kelvinvoigt kbond 200 cbond 0.05 bend 1e-4 cbend 1e-10 {rest}\n"
+            "fix push tip addforce 0 -0.005 0.0025\n"
+            f"fix nve free nve\nfix rv all restart/verlet every {rv_every}\ntimestep 1e-4\n"
             "dump d all custom 1000 dump.a id x y z vx vy vz\n"
             'dump_modify d sort id format "%d' + " %.17g" * 6 + '"\n'
             + thermo("f_chain", "f_chain[1]", "f_chain[2]", every=500))
@@ -70,9 +70,10 @@ def test_chain_rest_lengths_are_the_given_ones(run_deck):
     assert table(run_deck(deck), "f_chain[1]")[-1] == pytest.approx(8 * 0.5 * 200 * 1e-3 ** 2, rel=1e-9)
 
 
-def chain_restart_runs(run_deck, rest: str):
-    straight = run_deck(chain_body() + chain_fixes(rest) + "restart 1000 restart.*\nrun 2000\n")
-    resumed = run_deck(resume_head(straight.path("restart.1000")) + chain_fixes(rest) + "run 1000\n", np=2)
+def chain_restart_runs(run_deck, rest: str, rv_every: int = 1000):
+    straight = run_deck(chain_body() + chain_fixes(rest, rv_every) + "restart 1000 restart.*\nrun 2000\n")
+    resumed = run_deck(resume_head(straight.path("restart.1000")) + chain_fixes(rest, rv_every) + "run 1000\n",
+                       np=2)
     return straight, resumed
 
 
@@ -155,13 +156,13 @@ def test_restart_verlet_half_steps_resume_on_two_ranks(run_deck):
 
 
 def test_a_restart_file_without_half_steps_still_restores_the_force(run_deck):
-    # A restart file of step 2000 (the heap has landed: its contacts' dashpots act), not a multiple of fix
-    # restart/verlet's `every 1500`: it holds no half-step velocities, so the set-up's force sees v(S), but the
-    # force, torque and spin of step 2000 are restored and the first half kick uses them: with damped contacts
-    # without springs the resume on 2 ranks is the uninterrupted run (1e-10 m). With the set-up's force
-    # instead, each dashpot's kick is off by c a dt^2 / (4 m).
-    (ta, a), (_, b) = heap_runs(run_deck, "no_history", "no_history", restart_step=2000)
-    assert np.abs(a - b).max() < 1e-10
+    # The damped chain's restart file of step 1000 with fix restart/verlet keeping half-step values every 1500
+    # steps only: the file holds none, so the set-up's force sees v(S) (the bond and bending dashpots differ
+    # from step S's by c a dt / 2), but the force, torque and spin of step 1000 are restored and the first half
+    # kick uses them: the resume on 2 ranks is the uninterrupted run, to 1e-12 m here (measured 0). With the
+    # set-up's force the first kick is off by c a dt^2 / (4 m) per dashpot: 5e-10 m at the end.
+    straight, resumed = chain_restart_runs(run_deck, "rest 0.01", rv_every=1500)
+    assert np.abs(last_positions(straight)[1] - last_positions(resumed)[1]).max() < 1e-12
 
 
 def test_pair_history_resumes_on_one_rank(run_deck):
