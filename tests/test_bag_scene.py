@@ -193,7 +193,7 @@ def test_love_weber_parts_each_against_its_own_estimate(bag_run, friction_run):
     - core, normal: -r_c f_cc[4] / (3V) from fix core/contact's own sum of the normal forces, at the lever
       r_c of a straight core on the axis. The contact point lies at R_C - delta/2: tolerance 2 % (measured
       0.85 %, half the overlap over r_c);
-    - caps, the axial part: -x_face (-f_bag[1]) / (3V), the tip cap's pair force from fix membrane/bag at
+    - caps, the axial part: x_face (-f_bag[1]) / (3V), the tip cap's pair force from fix membrane/bag at
       its nodes' plane less their radius; the base's own push at x = r_n adds r_n / L of it: tolerance 3 %
       (measured 1.5 %). Their in-plane part (the beads' push across the caps' node spheres) is reported;
     - what is left, the core's friction and the beads' inertia: within 0.03 p (measured -0.008 p).
