@@ -68,6 +68,7 @@ def marker_problem(markers: set[str], ranks: list[int]) -> str | None:
 
 _pending: list[tuple[str, int]] = []        # launches read, not yet judged
 _launching_fixtures: dict[str, int] = {}    # fixture name -> the most MPI ranks its set-up started
+_RANKS = pytest.StashKey[list]()            # per test: the ranks of the launches of its phases so far
 
 
 def _read_launches() -> None:
@@ -89,16 +90,21 @@ def pytest_fixture_setup(fixturedef, request):
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
+    """Launches are gathered over a test's set-up, call and teardown and judged once, at the teardown."""
     outcome = yield
     report = outcome.get_result()
     _read_launches()
-    ranks = [r for test, r in _pending if test == item.nodeid]
+    ranks = item.stash.setdefault(_RANKS, [])
+    ranks += [r for test, r in _pending if test == item.nodeid]
     _pending.clear()
+    if call.when != "teardown":
+        return
     ranks += [_launching_fixtures[f] for f in getattr(item, "fixturenames", ()) if f in _launching_fixtures]
     problem = marker_problem({m.name for m in item.iter_markers()}, ranks)
     if problem and not report.failed:
         report.outcome = "failed"
         report.longrepr = f"{item.nodeid}: {problem}"
+
 
 
 @pytest.fixture(scope="session")

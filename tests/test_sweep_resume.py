@@ -103,6 +103,7 @@ def test_emit_commands_xargs_then_collect(tmp_path, reference):
     assert (out / "sweep.csv").read_text() == table
 
 
+@pytest.mark.liggghts
 def test_emit_slurm_script(tmp_path, reference):
     """The job-array script passes `bash -n` and maps each array index to exactly one point."""
     sweep_file, _ = reference
@@ -120,6 +121,7 @@ def test_emit_slurm_script(tmp_path, reference):
         assert (out / name / "in.deck").is_file()
 
 
+@pytest.mark.liggghts
 def test_collect_and_resume_errors(tmp_path, reference):
     """--collect of an incomplete folder reports what is missing (not fatal); folders of another sweep are refused."""
     sweep_file, _ = reference
