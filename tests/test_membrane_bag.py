@@ -71,8 +71,14 @@ def test_inflated_cylinder_follows_laplace(tmp_path, run_deck):
     pressure force is P n/2 R0^2 sin(2 pi/n) (0.9971 pi R0^2; the rigid cap keeps R0) plus a
     third of the rim triangles' pressure. t = T0 lambda3 with the plane-stress thickness stretch
     lambda3 = sqrt(1 - 2 nu/(1 - nu) (E_theta + E_x)) from the measured Green strains.
-    Tolerance 2 % (the brief's): the rim boundary layers are ~ R sqrt(strain/2) = 0.07 R long,
-    outside the middle third where the stresses are averaged.
+
+    Strain: the radial strain of a linear sheet, dR/R = P R (1 - nu/2)/(E t) = 0.85 %, within 1 %
+    (the SVK law at this strain gives -0.44 % of it, solved in closed form for the cylinder; the
+    facets another -0.2 %: measured -0.65 %). Stresses: 0.5 % (measured -0.26 % hoop, -0.21 % axial:
+    the rim boundary layers, ~ R sqrt(strain/2) = 0.07 R long, lie outside the middle third where
+    they are averaged). That band tells the Cauchy stress on the deformed shape from the same
+    stress on the undeformed one (P R/T0: +1.3 % away) and from the second Piola-Kirchhoff stress
+    (-1.1 %), both checked below to lie outside it. The cap force to 2 %.
     """
     bag, info = cylinder_files(tmp_path)
     run = run_deck(inflation_deck(tmp_path, info, steps=4000, ramp=0.01, damping=0.01))
@@ -94,8 +100,21 @@ def test_inflated_cylinder_follows_laplace(tmp_path, run_deck):
     E_t, E_x = ((1 + eps_t) ** 2 - 1) / 2, ((1 + eps_x) ** 2 - 1) / 2
     t_now = T0 * math.sqrt(1.0 - 2.0 * NU / (1.0 - NU) * (E_t + E_x))
     assert 0.005 < eps_t < 0.015, "strain ~1 % as designed"
-    assert s_theta == pytest.approx(P * r_now / t_now, rel=0.02)
-    assert s_x == pytest.approx(P * r_now / (2.0 * t_now), rel=0.02)
+    assert eps_t == pytest.approx(P * R * (1 - NU / 2) / (Y * T0), rel=0.01)
+    hoop, axial_ref = P * r_now / t_now, P * r_now / (2.0 * t_now)
+    assert s_theta == pytest.approx(hoop, rel=0.005)
+    assert s_x == pytest.approx(axial_ref, rel=0.005)
+    # the band rejects the stress on the undeformed geometry and the second Piola-Kirchhoff stress
+    lam, mu = Y * NU / (1 - NU**2), Y / (2 * (1 + NU))
+    pk2_hoop = lam * (E_t + E_x) + 2 * mu * E_t
+    for wrong in (P * R / T0, pk2_hoop):  # each over twice the band away from the reference
+        assert abs(wrong / hoop - 1) > 0.01
+    # and the reported means are the Cauchy stress of those triangles, formed with numpy from the dumped
+    # nodes (bagkit.middle_third_cauchy_stress): 1e-9, the 17 printed digits. At 0.85 % strain the Kirchhoff
+    # stress (not divided by J lambda3) is only 0.6 % away, inside the physical band: this pins the measure.
+    s_theta_np, s_x_np = bk.middle_third_cauchy_stress(ref, xyz, bag.tri, Y, T0, NU)
+    assert s_theta == pytest.approx(s_theta_np, rel=1e-9)
+    assert s_x == pytest.approx(s_x_np, rel=1e-9)
     assert press == pytest.approx(P * math.pi * R**2, rel=0.02)  # inflation: the cap is pushed along +x
     assert strain == pytest.approx(max(abs(E_t), abs(E_x)), rel=0.05)
     # at rest the cap's contact force [1] is only the (vanishing) drag
@@ -117,6 +136,7 @@ def test_energy_balance_of_undamped_inflation(tmp_path, run_deck):
         assert energy + ke == pytest.approx(work, rel=0.01)
 
 
+@pytest.mark.mpi
 def test_one_and_two_ranks_agree(tmp_path, run_deck):
     """processors 2 1 1 cuts the cylinder at x = L/2, through a ring of triangles: node
     positions after 300 steps agree with one rank's to 1e-10 m (only the order of floating-point
@@ -148,6 +168,7 @@ def test_one_and_two_ranks_agree(tmp_path, run_deck):
         assert r2[5] == pytest.approx(work, rel=1e-9)
 
 
+@pytest.mark.mpi
 def test_a_read_before_the_bag_fix_sees_this_steps_atoms(tmp_path, run_deck):
     """A fix defined before the bag (here fix addforce on the free cap's nodes, a force in proportion
     to the bag's elastic energy) reads f_bag before the bag's own post_force, after atoms may have
@@ -176,6 +197,7 @@ def test_a_read_before_the_bag_fix_sees_this_steps_atoms(tmp_path, run_deck):
     assert np.abs(one[:, 1:4] - free[:, 1:4]).max() > 1e-8, "the push moves the bag"
 
 
+@pytest.mark.mpi
 def test_cap_on_the_core_one_and_two_ranks_agree(tmp_path, run_deck):
     """The cap on the core, inflating (the restart test's deck, 300 steps): processors 1 2 1
     splits along y, so the cap's nodes lie on both ranks and the tip node on one: positions
@@ -241,6 +263,9 @@ def test_forces_are_minus_the_energy_gradient(tmp_path, run_deck):
     scale = np.abs(forces).max()
     assert np.abs(forces - fd).max() < 1e-6 * scale
     assert np.abs(forces.sum(axis=0)).max() < 1e-12 * scale  # internal forces balance
+    # and the forces of a numpy implementation from F and S (bagkit.svk_forces, used by the bag scene's
+    # Love-Weber check): round-off of the 17 printed digits
+    assert np.abs(forces - bk.svk_forces(bag.x, deformed, bag.tri, Y, T0, NU)).max() < 1e-9 * scale
 
 
 def svk_energy(x0, x, tri, youngs, thickness, poisson):
@@ -677,6 +702,7 @@ def disc_run_deck(tmp_path, info, start, processors="", steps=400):
     return head + body + DUMP.format(every=400) + thermo.format(every=100) + "run 200\n"
 
 
+@pytest.mark.mpi
 def test_disc_one_and_two_ranks_agree(tmp_path, run_deck):
     """The disc bag inflating for 300 steps (its septum pushed by half the pressure): processors 1 2 1
     splits along y, so the disc's nodes lie on both ranks, the core on one: positions agree with one
@@ -732,3 +758,4 @@ def test_disc_errors(tmp_path, run_deck):
     mesh.write_text(good.replace(f" disc {K_DISC}\n", " disc x\n"))
     run = run_deck(base + bag_fix(tmp_path, extra="core core") + "run 0\n", expect_ok=False)
     assert f"bag.mesh:{line}: expected 'TAG ROLE'" in run.error
+
