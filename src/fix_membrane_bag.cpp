@@ -124,7 +124,8 @@ int FixMembraneBag::parse(int narg, char **arg) {
   return tip_choice;
 }
 
-// The tip cap's mode (a mesh with cap nodes needs the core or tip_cap free) and the bodies.
+// The tip cap's mode (a mesh with cap nodes needs the core or tip_cap free, tip_cap free needs cap
+// nodes) and the bodies.
 void FixMembraneBag::choose_cap(int tip_choice) {
   char msg[1024];
   if (mesh.cap_body >= 0) {
@@ -138,6 +139,10 @@ void FixMembraneBag::choose_cap(int tip_choice) {
                "'tip_cap free' is given", STYLE, mesh_file.c_str(), n);
       error->all(FLERR, msg);
     }
+  } else if (tip_choice == 1) {
+    snprintf(msg, sizeof(msg), "%s: keyword 'tip_cap free' is given but mesh %s has no cap nodes (role 'cap'): "
+             "there is no cap to move; drop the keyword or give the tip's nodes role cap", STYLE, mesh_file.c_str());
+    error->all(FLERR, msg);
   }
   bodies.create(mesh, cap_mode == CAP_CORE);
   for (size_t b = 0; b < bodies.list.size(); ++b)

@@ -251,10 +251,10 @@ SETTLE_DECK = (header(box=(-1, 1, -1, 1, -1, 1), sort=False) + atom(1, 0.0) + "s
 @pytest.mark.parametrize("args, culprit", [
     ("window 5 ke_max 1", r"every"),
     ("every 10 ke_max 1", r"window"),
-    ("every 0 window 5 ke_max 1", r"every must be a positive integer"),
-    ("every 1.5 window 5 ke_max 1", r"every must be a positive integer"),
-    ("every 10 window 5 ke_max -1", r"ke_max must be a finite number >= 0"),
-    ("every 10 window 5 ratio_max -0.5", r"ratio_max must be a finite number >= 0"),
+    ("every 0 window 5 ke_max 1", r"\bevery\b.*\binteger\b.*\b0\b"),
+    ("every 1.5 window 5 ke_max 1", r"\bevery\b.*\binteger\b.*\b1\.5\b"),
+    ("every 10 window 5 ke_max -1", r"\bke_max\b.*>= ?0\b.*-1\b"),
+    ("every 10 window 5 ratio_max -0.5", r"\bratio_max\b.*>= ?0\b.*-0\.5\b"),
     ("every 10 window 5 ke_max 1 after -2", r"after"),
     ("every 10 window 5 tip tip", r"tip.*vmax"),
     ("every 10 window 5 vmax 0 tip tip", r"vmax"),
@@ -288,7 +288,6 @@ def test_restart_verlet_without_spins_is_named(run_deck):
 # ----------------------------------------------------------------------------- checks the plugin does not make yet
 # Each passes once src/ checks the input and names the culprit (then its mark must go: strict xfail).
 
-@NEEDS_SRC
 def test_bag_free_tip_cap_without_cap_nodes_is_named(tmp_path, run_deck):
     # `tip_cap free` given for a mesh without cap nodes: the keyword has nothing to act on
     bag = bk.cylinder(0.01, 0.02, 8, 2, cap="skin", base="skin")
