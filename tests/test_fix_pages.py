@@ -3,9 +3,12 @@
 For each `FixStyle(name, Class)` in src/*.h the page
 docs/fixes/<name with '/' as '_'>.md must exist, have the sections of a LAMMPS manual page, name in
 its Syntax section every keyword the fix's parser accepts, and give the global vector's length the
-fix sets; each run style the launcher registers has its page docs/fixes/run_style_<name>.md. Reference: the parser itself (the keyword list of its "unknown keyword" message, the one
-list a user sees) and the `size_vector` assignment of the fix's constructor in src/. No tolerance:
-a missing page, section or keyword fails, naming the page and what is missing.
+fix sets; each run style the launcher registers has its page docs/fixes/run_style_<name>.md. Reference: the
+parser itself in src/ (src/fix_args.h): each fix lists its keywords once, in its `args.unknown("a, b, c")`
+call (the list its "unknown keyword" error shows a user), and that list must be exactly the keywords its
+parse loop accepts (`args.is("k")`, and the level zones' `level`, `region`, `tag` where it hands them to
+VacuumZones::parse); the vector's length is the fix's `set_global_outputs(this, SCALAR, N, ...)` or
+`size_vector = N`. No tolerance: a missing page, section or keyword fails, naming the page and what is missing.
 """
 from __future__ import annotations
 
@@ -20,9 +23,12 @@ PAGES = ROOT / "docs" / "fixes"
 SECTIONS = ["Syntax", "Examples", "Description", "Restart, fix_modify, output, run start/stop, minimize info",
             "Restrictions", "Related commands", "Default"]
 STYLE = re.compile(r"^FixStyle\(([\w/]+),(\w+)\)", re.MULTILINE)
-# "unknown keyword '%s' (expected a, b, c)" or "... (a, b, c)", after joining split string literals
-UNKNOWN = re.compile(r"unknown keyword '[^']*' \((?:expected )?([^)]*)\)")
-SIZE_VECTOR = re.compile(r"\bsize_vector = (\d+);")
+# the fix's keyword list: args.unknown("a, b, c") (after joining split string literals)
+UNKNOWN = re.compile(r'\bargs\.unknown\(\s*"([^"]*)"\s*\)')
+ACCEPTED = re.compile(r'\bargs\.is\("([^"]+)"\)')
+ZONES_PARSE = re.compile(r"\bzones(->|\.)parse\(")
+ZONE_KEYWORDS = re.compile(r'strcmp\(key, "(\w+)"\)')  # VacuumZones::parse (src/vacuum_zones.cpp)
+SIZE_VECTOR = re.compile(r"\bsize_vector = (\d+);|\bset_global_outputs\(this, -?\d+, (\d+),")
 RUN_STYLE = re.compile(r'add_integrate_style\("([\w/]+)"')
 
 
@@ -50,10 +56,25 @@ def section(text: str, title: str) -> str:
 
 
 def parser_keywords(cpp: Path) -> set[str]:
+    """The keywords the fix lists in its unknown-keyword error."""
     words = set()
     for listed in UNKNOWN.findall(source(cpp)):
         words.update(w.strip() for w in listed.split(","))
     return words
+
+
+def accepted_keywords(cpp: Path) -> set[str]:
+    """The keywords the fix's parse loop takes: its own and, where it hands words to them, the zones'."""
+    text = source(cpp)
+    words = set(ACCEPTED.findall(text))
+    if ZONES_PARSE.search(text):
+        words |= set(ZONE_KEYWORDS.findall(source(SRC / "vacuum_zones.cpp")))
+    return words
+
+
+def vector_sizes(cpp: Path) -> list[int]:
+    """The global vector's length as the constructor sets it (0: none)."""
+    return [int(a or b) for a, b in SIZE_VECTOR.findall(source(cpp))]
 
 
 def test_the_scan_sees_the_plugin():
@@ -62,8 +83,11 @@ def test_the_scan_sees_the_plugin():
     assert {"chain/kelvinvoigt", "vacuum/contact", "membrane/bag", "settle/stop"} <= set(found)
     assert len(found) >= 10
     assert {"kbond", "cbond", "sections"} <= parser_keywords(found["chain/kelvinvoigt"])
-    assert {"youngs", "tip_cap", "region"} <= parser_keywords(found["membrane/bag"])  # a split literal
-    assert UNKNOWN.search("unknown keyword '%s' (alpha, torque)")
+    assert {"youngs", "tip_cap", "region"} <= parser_keywords(found["membrane/bag"])
+    assert {"youngs", "tip_cap", "level", "region", "tag"} <= accepted_keywords(found["membrane/bag"])  # zones'
+    assert UNKNOWN.search('args.unknown("alpha, torque");')
+    assert vector_sizes(found["membrane/bag"]) == [8] and vector_sizes(found["settle/stop"]) == [5]
+    assert vector_sizes(found["damping/local"]) == [0]
 
 
 @pytest.mark.parametrize("style", sorted(styles()))
@@ -80,7 +104,10 @@ def test_every_fix_has_a_page_with_the_manual_sections(style):
 def test_the_syntax_names_every_keyword_of_the_parser(style):
     cpp = styles()[style]
     words = parser_keywords(cpp)
-    assert words, f"{cpp.name}: no 'unknown keyword' list found"
+    assert words, f"{cpp.name}: no args.unknown(...) keyword list found"
+    accepted = accepted_keywords(cpp)
+    assert words == accepted, (f"{cpp.name}: the unknown-keyword list and the parser differ: listed only "
+                               f"{sorted(words - accepted)}, accepted only {sorted(accepted - words)}")
     syntax = section(page_of(style).read_text(), "Syntax")
     missing = sorted(w for w in words if f"`{w}" not in syntax and not re.search(rf"\b{w} [A-Z]", syntax))
     assert not missing, f"{page_of(style).name}: the Syntax section does not name {missing} ({cpp.name} accepts them)"
@@ -89,7 +116,7 @@ def test_the_syntax_names_every_keyword_of_the_parser(style):
 @pytest.mark.parametrize("style", sorted(styles()))
 def test_the_page_gives_the_vector_length_of_the_code(style):
     cpp = styles()[style]
-    sizes = SIZE_VECTOR.findall(source(cpp))
+    sizes = [n for n in vector_sizes(cpp) if n > 0]
     text = page_of(style).read_text()
     if not sizes:
         assert "global vector" not in text, f"{page_of(style).name}: {cpp.name} has no global vector"
