@@ -1,7 +1,9 @@
 """Every `jamrod` and `make` command that README.md and docs/*.md show runs, in its cheap form.
 
 The extraction and the cheap forms (20 steps for a run, `make -n`, --help for a bare subcommand,
-synopses skipped, a small allow-list) are tests/doc_commands.py's. Commands run in page order
+synopses left out, a small allow-list) are tests/doc_commands.py's. The commands left out (synopses and the
+allow-list's) are not parametrised: one test counts them and checks each is one. A command on more than one
+MPI rank (`--np N`, N > 1) carries the `mpi` marker. Commands run in page order
 (README.md, then docs/ by name), each page in a scratch folder of its own whose runs/ stands for the
 project's, so a page's `jamrod analyze runs/X` reads the run its `jamrod run X` made. Reference: the command's own
 exit code (0; `--collect` may say 1) and, for a failure, its output in the message.
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -41,7 +44,16 @@ def all_commands() -> list[dc.Command]:
     return out
 
 
-COMMANDS = all_commands()
+def ranks(cmd: dc.Command) -> int:
+    """The MPI ranks a command asks for (`--np N`; 1 without)."""
+    argv = shlex.split(cmd.text)
+    at = [k for k, tok in enumerate(argv[:-1]) if tok == "--np"]
+    return max([int(argv[k + 1]) for k in at if argv[k + 1].isdigit()] or [1])
+
+
+PLANNED = [(c, dc.plan(c.text)) for c in all_commands()]
+COMMANDS = [c for c, (kind, _) in PLANNED if kind != "skip"]
+LEFT_OUT = [(c, reason) for c, (kind, reason) in PLANNED if kind == "skip"]
 
 
 def test_the_extractor_finds_commands_in_blocks_and_spans_and_nothing_in_prose(tmp_path):
@@ -62,6 +74,18 @@ def test_the_extractor_finds_commands_in_blocks_and_spans_and_nothing_in_prose(t
 
 def test_the_pages_show_commands():
     assert len(COMMANDS) > 20 and any(c.page == "README.md" for c in COMMANDS)
+
+
+def test_the_commands_left_out_are_synopses_or_allow_listed():
+    # Not run: a synopsis (a placeholder among its words, the extractor's rule) or a command the allow-list
+    # skips with its reason. Counted: a placeholder rule that matched real examples would leave out most of
+    # them (today 48 commands run and 28 synopses are left out).
+    wrong = [c.id for c, _ in LEFT_OUT
+             if not any(dc.PLACEHOLDER.search(tok) for tok in shlex.split(c.text)[1:])
+             and dc.ALLOW_LIST.get(c.text, ("",))[0] != "skip"]
+    assert not wrong, f"left out but neither a synopsis nor allow-listed: {wrong}"
+    synopses = sum(1 for c, _ in LEFT_OUT if c.text not in dc.ALLOW_LIST)
+    assert 0 < synopses < len(COMMANDS), f"{synopses} synopses left out, {len(COMMANDS)} commands run"
 
 
 WORKSPACES: dict[str, Path] = {}
@@ -125,13 +149,13 @@ def resume_target(argv: list[str]) -> Path | None:
     return None
 
 
-@pytest.mark.parametrize("cmd", COMMANDS, ids=[c.id for c in COMMANDS])
+@pytest.mark.parametrize("cmd", [pytest.param(c, marks=[pytest.mark.mpi] if ranks(c) > 1 else [])
+                                 for c in COMMANDS], ids=[c.id for c in COMMANDS])
 def test_the_command_runs(cmd, workspace, request):
     if cmd.text in KNOWN_BROKEN:
         request.applymarker(pytest.mark.xfail(reason=KNOWN_BROKEN[cmd.text], strict=True))
     kind, value = dc.plan(cmd.text)
-    if kind == "skip":
-        pytest.skip(value)
+    assert kind == "run", cmd.id  # the left-out commands are not parametrised
     argv, allowed, needed = value
     if argv[0] == "make":
         proc = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=120)

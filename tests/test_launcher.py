@@ -112,7 +112,7 @@ def test_a_missing_data_file_names_itself_on_screen(launcher, tmp_path):
 
 def test_control_plain_liggghts_loses_the_missing_file_message(tmp_path):
     plain = shutil.which("liggghts")
-    if plain is None:
-        pytest.skip("no plain liggghts binary: the control needs Debian's liggghts package")
+    # `make setup` installs Debian's liggghts package (its binary is the control): missing, the control fails
+    assert plain is not None, "no plain liggghts binary: the control needs Debian's liggghts package (make setup)"
     out = run_screen(plain, tmp_path / "plain")
     assert "Cannot open file" not in out, out  # Open MPI prints its MPI_ABORT notice (or fails to)
