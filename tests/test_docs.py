@@ -191,7 +191,12 @@ def test_the_test_name_scan_reads_files_rows_and_bare_names():
         (None, "test_five", "test_five")]
 
 
-@pytest.mark.parametrize("page", ["docs/verification.md", "README.md"])
+# how many tests each page names at least (the verification page cites one per check, the README's results
+# table one per headline result): fewer means the scan no longer sees them
+NAMED_AT_LEAST = {"docs/verification.md": 20, "README.md": 5}
+
+
+@pytest.mark.parametrize("page", sorted(NAMED_AT_LEAST))
 def test_every_test_a_page_names_exists(files, page):
     tests_dir = ROOT / "tests"
     every = {f.name: functions_of(f) for f in tests_dir.glob("test_*.py")}
@@ -205,4 +210,4 @@ def test_every_test_a_page_names_exists(files, page):
         elif function and file_name is None and not any(function in f for f in every.values()):
             missing.append(f"`{quoted}`: no test function {function} in tests/")
     assert not missing, f"{page} names tests that do not exist:\n" + "\n".join(missing)
-    assert len(names) > 20  # the page does name tests: the scan saw them
+    assert len(names) >= NAMED_AT_LEAST[page]  # the page does name tests: the scan saw them
