@@ -9,6 +9,7 @@ the end, marked xfail (strict: once the check exists they pass, and the mark mus
 from __future__ import annotations
 
 import re
+import struct
 
 import numpy as np
 import pytest
@@ -276,6 +277,33 @@ RV_DECK = (header(box=(-1, 1, -1, 1, -1, 1), sort=False) + atom(1, 0.0) + "set a
 ])
 def test_restart_verlet_argument_errors_are_named(run_deck, fix, culprit):
     assert_names(run_deck(RV_DECK.format(fix=fix), expect_ok=False), "Fix restart/verlet", culprit)
+
+
+# The head of every fix's global restart state (src/restart_blob.h): the tag "jamrod" as a double, the layout
+# version, the count of values that follow (doubles, little-endian on this machine as LIGGGHTS writes them).
+BLOB_TAG = struct.pack("<d", 116873213357924.0)
+
+
+@pytest.mark.parametrize("field, value, culprit", [
+    (0, 1.0, r"restart file.*not in this build's layout"),
+    (1, 7.0, r"restart file.*layout version 7\b.*reads version 1\b"),
+    (2, 4.0, r"restart file holds 4 values.*expects 1\b"),
+], ids=["tag", "version", "count"])
+def test_restart_state_of_another_layout_is_named(run_deck, field, value, culprit):
+    # fix restart/verlet's state (version 1, one value: the simulated time) written at step 10, its head
+    # edited in the file: the resume must refuse it naming the fix, not read values into the wrong places
+    deck = RV_DECK.format(fix="fix rv all restart/verlet every 10").replace("run 10", "restart 10 restart.*\nrun 10")
+    first = run_deck(deck)
+    data = bytearray(first.path("restart.10").read_bytes())
+    at = data.find(BLOB_TAG)
+    assert at >= 0 and data.find(BLOB_TAG, at + 1) < 0, "one fix state in the file"
+    assert struct.unpack_from("<2d", data, at + 8) == (1.0, 1.0)
+    struct.pack_into("<d", data, at + 8 * field, value)
+    first.path("restart.bad").write_bytes(bytes(data))
+    resume = ("units si\natom_style sphere\natom_modify map array sort 0 0\nboundary f f f\nnewton off\n"
+              f"read_restart {first.path('restart.bad')}\nfix rv all restart/verlet every 10\n"
+              "fix nve all nve/sphere\ntimestep 1e-4\nrun 10\n")
+    assert_names(run_deck(resume, expect_ok=False), "Fix restart/verlet", culprit)
 
 
 def test_restart_verlet_without_spins_is_named(run_deck):
